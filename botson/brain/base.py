@@ -1,0 +1,36 @@
+"""What the brain promises: a chat backend streams tokens; the Brain turns them into reply events."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from typing import Any, Protocol
+
+Message = dict[str, str]
+"""One chat message: {'role': 'system'|'user'|'assistant', 'content': ...}."""
+
+
+class BackendError(Exception):
+    """A backend failed; `transient` says whether retrying may help."""
+
+    def __init__(self, message: str, transient: bool = False) -> None:
+        super().__init__(message)
+        self.transient = transient
+
+
+class ChatBackend(Protocol):
+    """An LLM that streams a chat completion."""
+
+    name: str
+    """Shown in events and logs, e.g. 'embedded:SmolLM2-135M' or 'openai:gpt-4o'."""
+    context_tokens: int
+    """The model's context window, tokens."""
+
+    def stream(
+        self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int
+    ) -> AsyncIterator[str]:
+        """Text deltas of the reply as they come; raises BackendError on failure."""
+        ...
+
+    def close(self) -> None:
+        """Free the model or the connection."""
+        ...

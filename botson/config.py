@@ -1,0 +1,232 @@
+"""botson.toml: one file of settings, validated so a typo names itself and the allowed values.
+
+Each organ has a section (a frozen dataclass below). A field's allowed values are
+given by a Literal type or by CHOICES; unknown keys are refused with the list of
+known ones. Secrets never live here: a section names the environment variable.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tomllib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from botson.errors import ConfigError
+
+CONFIG_ENV = "BOTSON_CONFIG"
+"""Environment variable that points at botson.toml."""
+
+
+def data_dir() -> Path:
+    """Where Botson keeps its log and generated files (BOTSON_HOME or ~/.local/share/botson)."""
+    home = os.environ.get("BOTSON_HOME")
+    if home:
+        return Path(home).expanduser()
+    return Path(os.environ.get("XDG_DATA_HOME", "~/.local/share")).expanduser() / "botson"
+
+
+@dataclass(frozen=True)
+class BrainConfig:
+    """The LLM: which model answers, and what to fall back on."""
+
+    model: str = "embedded"
+    """'embedded' (in-process llama.cpp), 'openai:MODEL', 'azure:DEPLOYMENT', or 'http://host/v1|MODEL'."""
+    fallback: tuple[str, ...] = ("embedded",)
+    """Models tried in order when the first one fails."""
+    api_key_env: str = "OPENAI_API_KEY"
+    """Name of the environment variable holding the API key (never the key itself)."""
+    base_url: str = ""
+    """Base URL of an OpenAI-compatible server (Ollama, vLLM, LM Studio, llama.cpp)."""
+    azure_endpoint: str = ""
+    azure_api_version: str = "2024-10-21"
+    timeout_s: float = 20.0
+    """Longest wait for the whole reply, seconds."""
+    max_retries: int = 2
+    context_tokens: int = 2048
+    """Context window of the model: the history is trimmed to fit."""
+    threads: int = 2
+    """CPU threads for the embedded model."""
+    temperature: float = 0.7
+    seed: int = -1
+    """Sampling seed for the embedded model (-1: random each turn)."""
+
+
+@dataclass(frozen=True)
+class EarsConfig:
+    """Microphone, end-of-speech detection and speech-to-text."""
+
+    mic: str = "default"
+    """Input device name or index for sounddevice, or 'default'."""
+    stt: Literal["whisper", "google", "openai"] = "whisper"
+    vad: Literal["webrtc", "energy"] = "webrtc"
+    vad_aggressiveness: int = 2
+    end_silence_ms: int = 0
+    """Silence that ends a turn; 0 takes the profile's value."""
+    min_speech_ms: int = 250
+    """Shorter bursts (clicks, coughs) don't start a turn."""
+    max_utterance_ms: int = 15000
+    no_speech_timeout_ms: int = 8000
+    pre_roll_ms: int = 300
+    whisper_model: str = "tiny.en"
+    """'tiny.en' (bundled), 'base' (bundled, more accurate) or a path to a CTranslate2 model."""
+    whisper_compute_type: str = "int8"
+    whisper_threads: int = 2
+    language: str = "en"
+    openai_base_url: str = ""
+    openai_model: str = "whisper-1"
+
+
+@dataclass(frozen=True)
+class VoiceConfig:
+    """Text-to-speech and the speaker."""
+
+    tts: Literal["profile", "piper", "espeak", "openai"] = "profile"
+    """'profile' takes the profile's voice."""
+    speaker: str = "default"
+    """Output device name or index for sounddevice, or 'default'."""
+    espeak_voice: str = ""
+    espeak_rate_wpm: int = 0
+    espeak_pitch: int = -1
+    openai_base_url: str = ""
+    openai_model: str = "tts-1"
+    openai_voice: str = "alloy"
+
+
+@dataclass(frozen=True)
+class BodyConfig:
+    """Which body plays the gestures."""
+
+    uri: str = "sim://"
+    """'sim://', 'none://' (voice only), 'serial:///dev/ttyACM0', 'serial://auto', 'firmware-sim://'."""
+    seed: int = -1
+    """Seed for gesture randomization (-1: random each play)."""
+
+
+@dataclass(frozen=True)
+class TriggerConfig:
+    """What starts a conversation."""
+
+    kind: Literal["keyboard", "gpio", "web", "always"] = "keyboard"
+    gpio_pin: int = 17
+    """BCM pin of the push-button (wired to ground, internal pull-up)."""
+
+
+@dataclass(frozen=True)
+class RecordConfig:
+    """Where turns are logged."""
+
+    path: str = ""
+    """SQLite file; empty means DATA_DIR/botson.sqlite."""
+    keep_audio: bool = False
+
+    def sqlite_path(self) -> Path:
+        """The log file's path, defaults applied."""
+        return Path(self.path).expanduser() if self.path else data_dir() / "botson.sqlite"
+
+
+@dataclass(frozen=True)
+class WebConfig:
+    """The local web page."""
+
+    host: str = "127.0.0.1"
+    port: int = 8765
+    token_env: str = "BOTSON_WEB_TOKEN"
+
+
+@dataclass(frozen=True)
+class Config:
+    """All of botson.toml."""
+
+    profile: str = "botson"
+    """'botson' (tuned for small local models), 'paper' (the seed's system), or a path to a profile TOML."""
+    brain: BrainConfig = field(default_factory=BrainConfig)
+    ears: EarsConfig = field(default_factory=EarsConfig)
+    voice: VoiceConfig = field(default_factory=VoiceConfig)
+    body: BodyConfig = field(default_factory=BodyConfig)
+    trigger: TriggerConfig = field(default_factory=TriggerConfig)
+    record: RecordConfig = field(default_factory=RecordConfig)
+    web: WebConfig = field(default_factory=WebConfig)
+
+
+def _check_value(where: str, value: Any, kind: Any) -> Any:
+    """Coerce one TOML value to the field's type or raise ConfigError naming it."""
+    origin = typing.get_origin(kind)
+    if origin is Literal:
+        allowed = typing.get_args(kind)
+        if value not in allowed:
+            raise ConfigError(f"{where} = {value!r}: allowed values are {', '.join(map(str, allowed))}")
+        return value
+    if origin is tuple and dataclasses.is_dataclass(typing.get_args(kind)[0]):
+        row_type = typing.get_args(kind)[0]
+        if not isinstance(value, list) or not all(isinstance(row, dict) for row in value):
+            raise ConfigError(f"{where}: expected a list of tables ([[{where}]])")
+        return tuple(build(row_type, row, where) for row in value)
+    if origin is tuple:
+        items = [value] if isinstance(value, str) else value
+        if not isinstance(items, list) or not all(isinstance(i, str) for i in items):
+            raise ConfigError(f"{where} = {value!r}: expected a list of strings")
+        return tuple(items)
+    if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if kind is int and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind in (str, bool) and isinstance(value, kind):
+        return value
+    raise ConfigError(f"{where} = {value!r}: expected {getattr(kind, '__name__', kind)}")
+
+
+def build(cls: type, table: dict[str, Any], where: str = "") -> Any:
+    """A config dataclass from a TOML table; unknown keys and bad values name themselves."""
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    values: dict[str, Any] = {}
+    for key, value in table.items():
+        path = f"{where}.{key}" if where else key
+        if key not in names:
+            raise ConfigError(f"unknown key '{path}': allowed keys are {', '.join(names)}")
+        kind = hints[key]
+        if dataclasses.is_dataclass(kind):
+            if not isinstance(value, dict):
+                raise ConfigError(f"'{path}' must be a table ([{path}])")
+            values[key] = build(kind, value, path)  # type: ignore[arg-type]
+        else:
+            values[key] = _check_value(path, value, kind)
+    return cls(**values)
+
+
+def find_config_file(explicit: str | None = None) -> Path | None:
+    """The config file to use: --config, $BOTSON_CONFIG, ./botson.toml, or none."""
+    candidate = explicit or os.environ.get(CONFIG_ENV)
+    if candidate:
+        path = Path(candidate).expanduser()
+        if not path.is_file():
+            raise ConfigError(f"config file {path} not found")
+        return path
+    local = Path("botson.toml")
+    return local if local.is_file() else None
+
+
+def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> Config:
+    """Read and validate botson.toml (or defaults), then apply dotted overrides like {'body.uri': 'none://'}."""
+    table: dict[str, Any] = {}
+    file = find_config_file(str(path) if path else None)
+    if file:
+        try:
+            table = tomllib.loads(file.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{file}: not valid TOML ({exc})") from None
+    for dotted, value in (overrides or {}).items():
+        *parents, leaf = dotted.split(".")
+        node = table
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    where = f"{file}: " if file else ""
+    try:
+        return build(Config, table)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}{exc}") from None

@@ -1,0 +1,219 @@
+"""Typed, timestamped events: the one record of what happened in a turn.
+
+Every stage emits these; the benchmark, the log, the web view and the study kit
+all read them, so nothing measures time on its own.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any, ClassVar
+
+
+def now_ms() -> float:
+    """Monotonic clock in milliseconds, shared by every event."""
+    return time.monotonic_ns() / 1e6
+
+
+@dataclass(kw_only=True)
+class Event:
+    """Base of all events."""
+
+    kind: ClassVar[str] = "event"
+    at_ms: float = field(default_factory=now_ms)
+    """Monotonic time of the event, milliseconds (see now_ms)."""
+    turn: int = 0
+    """Turn number within the conversation, from 1; 0 outside a turn."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The event as plain JSON-ready data, with its kind."""
+        return {"kind": self.kind, **asdict(self)}
+
+
+@dataclass(kw_only=True)
+class ConversationStarted(Event):
+    """The trigger fired: a new conversation starts from the pre-prompt."""
+
+    kind: ClassVar[str] = "conversation_started"
+    conversation_id: str = ""
+
+
+@dataclass(kw_only=True)
+class ListeningStarted(Event):
+    """The ears opened for the person's utterance."""
+
+    kind: ClassVar[str] = "listening_started"
+
+
+@dataclass(kw_only=True)
+class SpeechStarted(Event):
+    """The VAD heard the person start speaking."""
+
+    kind: ClassVar[str] = "speech_started"
+    audio_ms: float = 0.0
+    """Position in the input audio where speech starts, milliseconds."""
+
+
+@dataclass(kw_only=True)
+class SpeechEnded(Event):
+    """The VAD decided the person finished speaking (after the end silence)."""
+
+    kind: ClassVar[str] = "speech_ended"
+    audio_ms: float = 0.0
+    """Position in the input audio of the last voiced frame, milliseconds."""
+    speech_end_at_ms: float = 0.0
+    """Monotonic time at which the last voiced audio arrived: the turn's zero."""
+
+
+@dataclass(kw_only=True)
+class NoSpeech(Event):
+    """The ears timed out, or heard nothing worth transcribing."""
+
+    kind: ClassVar[str] = "no_speech"
+    reason: str = ""
+
+
+@dataclass(kw_only=True)
+class Transcript(Event):
+    """Speech-to-text finished."""
+
+    kind: ClassVar[str] = "transcript"
+    text: str = ""
+    recognition_ms: float = 0.0
+    """How long recognition took after the end of speech, milliseconds."""
+
+
+@dataclass(kw_only=True)
+class FirstToken(Event):
+    """The LLM produced its first token."""
+
+    kind: ClassVar[str] = "first_token"
+
+
+@dataclass(kw_only=True)
+class SentimentKnown(Event):
+    """The reply's sentiment is known: the gesture can start."""
+
+    kind: ClassVar[str] = "sentiment_known"
+    sentiment: str = ""
+
+
+@dataclass(kw_only=True)
+class ReplySentence(Event):
+    """One sentence of the reply is ready to speak."""
+
+    kind: ClassVar[str] = "reply_sentence"
+    text: str = ""
+
+
+@dataclass(kw_only=True)
+class ReplyDone(Event):
+    """The whole reply is parsed: text, sentiment and what was repaired."""
+
+    kind: ClassVar[str] = "reply_done"
+    text: str = ""
+    sentiment: str = ""
+    repaired: list[str] = field(default_factory=list)
+    raw: str = ""
+    model: str = ""
+
+
+@dataclass(kw_only=True)
+class GestureStarted(Event):
+    """The body accepted a gesture."""
+
+    kind: ClassVar[str] = "gesture_started"
+    gesture: str = ""
+    body: str = ""
+
+
+@dataclass(kw_only=True)
+class GestureDone(Event):
+    """The body finished a gesture and is back at rest."""
+
+    kind: ClassVar[str] = "gesture_done"
+    gesture: str = ""
+
+
+@dataclass(kw_only=True)
+class PoseSent(Event):
+    """Joint angles the body was told to reach (for the web view)."""
+
+    kind: ClassVar[str] = "pose"
+    angles_deg: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(kw_only=True)
+class AudioStarted(Event):
+    """The first sample of a reply sentence went out to the speaker."""
+
+    kind: ClassVar[str] = "audio_started"
+    text: str = ""
+
+
+@dataclass(kw_only=True)
+class AudioEnded(Event):
+    """The speaker finished (or was stopped on) a reply sentence."""
+
+    kind: ClassVar[str] = "audio_ended"
+    stopped: bool = False
+
+
+@dataclass(kw_only=True)
+class TurnDone(Event):
+    """The turn is over: reply spoken and gesture done."""
+
+    kind: ClassVar[str] = "turn_done"
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    audio_path: str = ""
+
+
+@dataclass(kw_only=True)
+class StageError(Event):
+    """A stage failed; the turn went on without it where it could."""
+
+    kind: ClassVar[str] = "error"
+    stage: str = ""
+    message: str = ""
+
+
+Listener = Callable[[Event], None]
+
+
+class EventBus:
+    """Fan-out of events to sync listeners and async subscribers."""
+
+    def __init__(self) -> None:
+        self._listeners: list[Listener] = []
+        self._queues: list[asyncio.Queue[Event]] = []
+
+    def listen(self, listener: Listener) -> None:
+        """Call listener(event) for every event, synchronously."""
+        self._listeners.append(listener)
+
+    def subscribe(self, maxsize: int = 1000) -> asyncio.Queue[Event]:
+        """A queue that receives every event from now on (drops when full)."""
+        queue: asyncio.Queue[Event] = asyncio.Queue(maxsize)
+        self._queues.append(queue)
+        return queue
+
+    def unsubscribe(self, queue: asyncio.Queue[Event]) -> None:
+        """Stop feeding a queue from subscribe()."""
+        with contextlib.suppress(ValueError):
+            self._queues.remove(queue)
+
+    def emit(self, event: Event) -> Event:
+        """Send an event to everyone; a failing listener never breaks the turn."""
+        for listener in list(self._listeners):
+            try:
+                listener(event)
+            except Exception as exc:  # noqa: BLE001 - a broken observer must not stop the robot
+                print(f"botson: event listener failed: {exc}")
+        for queue in list(self._queues):
+            with contextlib.suppress(asyncio.QueueFull):
+                queue.put_nowait(event)
+        return event

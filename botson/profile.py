@@ -1,0 +1,107 @@
+"""Profiles: a pre-prompt, a voice, timing and a sentiment set, bundled as one TOML file."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from botson.config import build
+from botson.errors import ConfigError
+
+VOICES = ("piper", "espeak", "openai")
+
+
+@dataclass(frozen=True)
+class Sentiment:
+    """One sentiment the LLM may pick: its letter, its name and the gesture it plays."""
+
+    letter: str
+    name: str
+    gesture: str
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Everything that makes one persona of Botson."""
+
+    name: str
+    preprompt: str
+    sentiments: tuple[Sentiment, ...]
+    description: str = ""
+    word_budget: int = 30
+    """Replies are held to about this many words."""
+    end_silence_ms: int = 500
+    """Silence that ends the person's turn."""
+    fallback_sentiment: str = "serious"
+    """Used when the model gives no usable sentiment."""
+    voice: str = "piper"
+    espeak_voice: str = "en-us"
+    espeak_rate_wpm: int = 175
+    espeak_pitch: int = 50
+
+    def sentiment(self, name_or_letter: str) -> Sentiment | None:
+        """The sentiment with this name or letter (any case), or None."""
+        key = name_or_letter.strip().lower()
+        for s in self.sentiments:
+            if key in (s.name, s.letter):
+                return s
+        return None
+
+    @property
+    def sentiment_names(self) -> list[str]:
+        """Names in table order."""
+        return [s.name for s in self.sentiments]
+
+    def gesture_for(self, sentiment_name: str) -> str:
+        """The gesture a sentiment plays (the fallback's when unknown)."""
+        found = self.sentiment(sentiment_name) or self.sentiment(self.fallback_sentiment)
+        return found.gesture if found else sentiment_name
+
+
+def builtin_profiles() -> list[str]:
+    """Names of the profiles shipped in the package."""
+    folder = resources.files("botson.profiles")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def _profile_text(name_or_path: str) -> tuple[str, str]:
+    """The TOML text of a built-in profile or a profile file, and where it came from."""
+    if name_or_path in builtin_profiles():
+        return resources.files("botson.profiles").joinpath(f"{name_or_path}.toml").read_text(), name_or_path
+    path = Path(name_or_path).expanduser()
+    if path.suffix == ".toml" and path.is_file():
+        return path.read_text(encoding="utf-8"), str(path)
+    raise ConfigError(
+        f"profile = {name_or_path!r}: allowed values are {', '.join(builtin_profiles())} or a path to a profile .toml"
+    )
+
+
+def load_profile(name_or_path: str) -> Profile:
+    """Load and validate a profile by built-in name or file path."""
+    text, origin = _profile_text(name_or_path)
+    try:
+        table: dict[str, Any] = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"profile {origin}: not valid TOML ({exc})") from None
+    if not table.get("sentiments") or not table.get("name") or not table.get("preprompt"):
+        raise ConfigError(f"profile {origin}: needs a name, a preprompt and at least one [[sentiments]]")
+    try:
+        profile: Profile = build(Profile, table)
+    except (ConfigError, TypeError) as exc:
+        raise ConfigError(f"profile {origin}: {exc}") from None
+    _validate(profile, origin)
+    return profile
+
+
+def _validate(profile: Profile, origin: str) -> None:
+    """Refuse a profile whose parts don't fit together."""
+    if profile.voice not in VOICES:
+        raise ConfigError(f"profile {origin}: voice = {profile.voice!r}: allowed values are {', '.join(VOICES)}")
+    if profile.sentiment(profile.fallback_sentiment) is None:
+        raise ConfigError(
+            f"profile {origin}: fallback_sentiment = {profile.fallback_sentiment!r}: "
+            f"allowed values are {', '.join(profile.sentiment_names)}"
+        )
