@@ -1,1 +1,58 @@
-def main(): pass
+"""The `botson` command: every sub-command lives in its own module under botson.cli.
+
+A module joins the CLI by defining `register(subparsers)`, which adds its
+sub-parser and sets `func=run` (run(args) -> int exit code). BotsonError is
+printed as one line and exits non-zero, with no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+import botson.cli
+from botson import __version__
+from botson.errors import BotsonError
+
+
+def _command_modules() -> list[str]:
+    """Modules of botson.cli that define register()."""
+    names = [m.name for m in pkgutil.iter_modules(botson.cli.__path__) if m.name not in ("main", "common")]
+    return sorted(names)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every registered sub-command."""
+    parser = argparse.ArgumentParser(prog="botson", description="Botson, a low-cost LLM-powered social robot.")
+    parser.add_argument("--version", action="version", version=f"botson {__version__}")
+    parser.add_argument("--config", help="path to botson.toml (default: $BOTSON_CONFIG or ./botson.toml)")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in _command_modules():
+        module = importlib.import_module(f"botson.cli.{name}")
+        register = getattr(module, "register", None)
+        if register:
+            register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: parse, dispatch, and turn BotsonError into a one-line message."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except BotsonError as exc:
+        print(f"botson: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("botson: stopped", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
