@@ -1,0 +1,1 @@
+"""The record organ: every turn's events, durably, in SQLite."""
