@@ -1,0 +1,62 @@
+"""Make a body from a URI: sim://, none://, serial:///dev/ttyACM0, serial://auto, firmware-sim://.
+
+The Pi, the simulator and the tests differ only in this string (Wyoming's
+from_uri idea). Serial and firmware-sim bodies are imported lazily.
+"""
+
+from __future__ import annotations
+
+from urllib.parse import parse_qs, urlsplit
+
+from botson.body.base import Body
+from botson.body.none import NoBody
+from botson.body.sim import SimBody
+from botson.errors import ConfigError
+from botson.events import EventBus
+
+SCHEMES = ("sim", "none", "serial", "firmware-sim")
+"""URI schemes make_body understands."""
+
+ALLOWED = "sim://, none://, serial:///dev/PORT, serial://auto, firmware-sim://"
+
+
+def _scheme(uri: str) -> str:
+    """The URI's scheme, or ConfigError naming the allowed ones."""
+    scheme = uri.split("://", 1)[0] if "://" in uri else uri.rstrip(":/")
+    if scheme not in SCHEMES:
+        raise ConfigError(f"body.uri = {uri!r}: allowed values are {ALLOWED}")
+    return scheme
+
+
+def serial_port(uri: str) -> str:
+    """The port a serial:// URI names ('auto' to search by USB id)."""
+    parts = urlsplit(uri)
+    port = parts.path if parts.path not in ("", "/") else parts.netloc
+    if not port:
+        raise ConfigError(f"body.uri = {uri!r}: name a port, e.g. serial:///dev/ttyACM0 or serial://auto")
+    return port
+
+
+def _baud(uri: str) -> int:
+    """Baud rate from ?baud=N (default 115200, the protocol's)."""
+    values = parse_qs(urlsplit(uri).query).get("baud", ["115200"])
+    try:
+        return int(values[0])
+    except ValueError:
+        raise ConfigError(f"body.uri = {uri!r}: baud must be a number") from None
+
+
+def make_body(uri: str, bus: EventBus, seed: int | None = None) -> Body:
+    """The body a URI names, not yet started (call start())."""
+    scheme = _scheme(uri.strip())
+    if scheme == "sim":
+        return SimBody(bus, seed=seed)
+    if scheme == "none":
+        return NoBody()
+    if scheme == "serial":
+        from botson.body.serial_body import SerialBody
+
+        return SerialBody(bus, port=serial_port(uri), baud=_baud(uri), seed=seed)
+    from botson.body.firmware_sim_body import FirmwareSimBody
+
+    return FirmwareSimBody(bus, seed=seed)
