@@ -1,0 +1,158 @@
+"""End of speech: a VAD state machine (quiet, starting, speaking, stopping) that cuts one utterance.
+
+QUIET waits for a voiced frame. STARTING collects voiced audio until there is
+min_speech_ms of it (a click or cough falls back to QUIET). SPEAKING and
+STOPPING follow the speech until end_silence_ms of silence ends the turn. The
+pre-roll keeps the first syllable; max_utterance_ms ends a turn even in steady
+noise; no_speech_timeout_ms gives up when nobody speaks.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.ears.base import FRAME_MS, AudioSource, Utterance
+from botson.ears.vad import VoiceDetector
+from botson.events import Event, NoSpeech, SpeechEnded, SpeechStarted, now_ms
+
+TAIL_MS = 200
+"""Silence kept after the last voiced frame, so the recogniser hears the word end."""
+START_GAP_MS = 160
+"""Silence that makes a burst in STARTING count as noise, not the start of speech."""
+
+
+class State(enum.Enum):
+    """Where the endpointer is in a turn."""
+
+    QUIET = "quiet"
+    STARTING = "starting"
+    SPEAKING = "speaking"
+    STOPPING = "stopping"
+
+
+@dataclass
+class _Turn:
+    """Bookkeeping for one listen() call."""
+
+    state: State = State.QUIET
+    position_ms: float = 0.0
+    start_ms: float = 0.0
+    last_voiced_end_ms: float = 0.0
+    last_voiced_at_ms: float = 0.0
+    voiced_ms: float = 0.0
+    silent_run_ms: float = 0.0
+
+
+class Endpointer:
+    """Cuts the next utterance out of an audio source and reports it through events."""
+
+    def __init__(
+        self,
+        vad: VoiceDetector,
+        end_silence_ms: int = 500,
+        min_speech_ms: int = 250,
+        max_utterance_ms: int = 15000,
+        no_speech_timeout_ms: int = 8000,
+        pre_roll_ms: int = 300,
+    ) -> None:
+        self.vad = vad
+        self.end_silence_ms = end_silence_ms
+        self.min_speech_ms = min_speech_ms
+        self.max_utterance_ms = max_utterance_ms
+        self.no_speech_timeout_ms = no_speech_timeout_ms
+        self.pre_roll_ms = pre_roll_ms
+        self.on_frame: Callable[[State, np.ndarray], None] | None = None
+        """Optional observer of every frame with the state after it (for streaming recognition)."""
+
+    async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
+        """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
+        base_ms = float(getattr(source, "position_ms", 0.0))
+        t = _Turn(position_ms=base_ms)
+        pre_roll: deque[np.ndarray] = deque(maxlen=max(1, self.pre_roll_ms // FRAME_MS))
+        kept: list[np.ndarray] = []
+        frames = source.frames()
+        try:
+            async for frame in frames:
+                done = self._step(t, frame, pre_roll, kept, emit, turn)
+                t.position_ms += FRAME_MS
+                if self.on_frame:
+                    self.on_frame(t.state, frame)
+                if done:
+                    return self._finish(t, kept, emit, turn)
+                if t.state is State.QUIET and t.position_ms - base_ms >= self.no_speech_timeout_ms:
+                    emit(NoSpeech(turn=turn, reason=f"no speech within {self.no_speech_timeout_ms} ms"))
+                    return None
+        finally:
+            await _aclose(frames)
+        if t.state in (State.SPEAKING, State.STOPPING):
+            return self._finish(t, kept, emit, turn)
+        emit(NoSpeech(turn=turn, reason="the audio source ended before any speech"))
+        return None
+
+    def _step(self, t: _Turn, frame: np.ndarray, pre_roll: deque[np.ndarray], kept: list[np.ndarray],
+              emit: Callable[[Event], object], turn: int) -> bool:
+        """Advance the state machine by one frame; True when the turn is over."""
+        voiced = self.vad.is_speech(frame)
+        frame_end_ms = t.position_ms + FRAME_MS
+        if t.state is State.QUIET:
+            if voiced:
+                t.state, t.start_ms, t.voiced_ms, t.silent_run_ms = State.STARTING, t.position_ms, 0.0, 0.0
+                kept[:] = list(pre_roll)
+            else:
+                pre_roll.append(frame)
+                return False
+        kept.append(frame)
+        if voiced:
+            t.voiced_ms += FRAME_MS
+            t.silent_run_ms = 0.0
+            t.last_voiced_end_ms, t.last_voiced_at_ms = frame_end_ms, now_ms()
+        else:
+            t.silent_run_ms += FRAME_MS
+        return self._transition(t, voiced, pre_roll, kept, emit, turn)
+
+    def _transition(self, t: _Turn, voiced: bool, pre_roll: deque[np.ndarray], kept: list[np.ndarray],
+                    emit: Callable[[Event], object], turn: int) -> bool:
+        """State changes after a frame was counted; True when the turn is over."""
+        if t.state is State.STARTING:
+            if t.voiced_ms >= self.min_speech_ms:
+                t.state = State.SPEAKING
+                emit(SpeechStarted(turn=turn, audio_ms=t.start_ms))
+            elif t.silent_run_ms >= START_GAP_MS:
+                t.state = State.QUIET
+                pre_roll.clear()
+                pre_roll.extend(kept)
+                kept.clear()
+            return False
+        if t.position_ms + FRAME_MS - t.start_ms >= self.max_utterance_ms:
+            return True
+        t.state = State.SPEAKING if voiced else State.STOPPING
+        return t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms
+
+    def _finish(self, t: _Turn, kept: list[np.ndarray], emit: Callable[[Event], object], turn: int) -> Utterance:
+        """Build the utterance (pre-roll, speech, a short tail) and announce the end of speech."""
+        detected = now_ms()
+        tail_frames = min(int(t.silent_run_ms), TAIL_MS) // FRAME_MS
+        drop = int(t.silent_run_ms) // FRAME_MS - tail_frames
+        frames = kept[: len(kept) - drop] if drop > 0 else kept
+        samples = np.concatenate(frames).astype(np.int16) if frames else np.zeros(0, np.int16)
+        emit(SpeechEnded(turn=turn, audio_ms=t.last_voiced_end_ms, speech_end_at_ms=t.last_voiced_at_ms))
+        return Utterance(
+            audio=Audio(samples, SPEECH_RATE_HZ),
+            start_audio_ms=t.start_ms,
+            end_audio_ms=t.last_voiced_end_ms,
+            speech_end_at_ms=t.last_voiced_at_ms,
+            detected_at_ms=detected,
+        )
+
+
+async def _aclose(frames: object) -> None:
+    """Finish a source's frame generator so it releases what it holds."""
+    aclose = getattr(frames, "aclose", None)
+    if aclose is not None:
+        await aclose()

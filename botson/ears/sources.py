@@ -1,0 +1,284 @@
+"""Audio sources: a WAV file played as a mic would, a fake mic for tests, and a real mic.
+
+Every source yields FRAME_MS frames of 16 kHz mono int16 and keeps `position_ms`,
+the amount of audio it has yielded, so the endpointer can say where speech was.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections import deque
+from collections.abc import AsyncIterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from botson.audio import SPEECH_RATE_HZ, Audio, read_wav
+from botson.ears.base import FRAME_MS
+from botson.errors import DeviceError
+
+FRAME_SAMPLES = SPEECH_RATE_HZ * FRAME_MS // 1000
+"""Samples in one frame at 16 kHz."""
+
+
+def _silence_frame() -> np.ndarray:
+    """One frame of digital silence."""
+    return np.zeros(FRAME_SAMPLES, np.int16)
+
+
+class _Pacer:
+    """Sleeps so that frame n is released at start + n * FRAME_MS (real-time pacing without drift)."""
+
+    def __init__(self, realtime: bool) -> None:
+        self.realtime = realtime
+        self._start_s: float | None = None
+        self._count = 0
+
+    async def wait(self) -> None:
+        """Wait until the next frame is due; without pacing, just let other tasks run."""
+        if not self.realtime:
+            await asyncio.sleep(0)
+            return
+        if self._start_s is None:
+            self._start_s = time.monotonic()
+        self._count += 1
+        due_s = self._start_s + self._count * FRAME_MS / 1000.0
+        await asyncio.sleep(max(0.0, due_s - time.monotonic()))
+
+
+class WavSource:
+    """Plays a WAV file as a microphone would: successive listens continue where the last one stopped."""
+
+    def __init__(self, path: str | Path, realtime: bool = True) -> None:
+        self.name = f"wav:{path}"
+        self.audio = read_wav(path)
+        self.realtime = realtime
+        self.position_ms = 0.0
+        self._cursor = 0
+        self._muted = False
+        self._closed = False
+        self._pacer = _Pacer(realtime)
+
+    async def frames(self) -> AsyncIterator[np.ndarray]:
+        """The file's frames from the cursor to the end (last one padded with silence)."""
+        samples = self.audio.samples
+        while not self._closed and self._cursor < len(samples):
+            await self._pacer.wait()
+            frame = samples[self._cursor : self._cursor + FRAME_SAMPLES]
+            if len(frame) < FRAME_SAMPLES:
+                frame = np.concatenate([frame, np.zeros(FRAME_SAMPLES - len(frame), np.int16)])
+            self._cursor += FRAME_SAMPLES
+            self.position_ms += FRAME_MS
+            yield _silence_frame() if self._muted else frame
+
+    def mute(self, muted: bool) -> None:
+        """While muted, frames are silence."""
+        self._muted = muted
+
+    def close(self) -> None:
+        """End the stream."""
+        self._closed = True
+
+
+class FakeMic:
+    """A microphone for tests: queue speech with play()/silence(); yields silence when idle; never ends until close()."""
+
+    def __init__(self, realtime: bool = False, name: str = "fake-mic") -> None:
+        self.name = name
+        self.realtime = realtime
+        self.position_ms = 0.0
+        self._queue: deque[np.ndarray] = deque()
+        self._pending = np.zeros(0, np.int16)
+        self._muted = False
+        self._closed = False
+        self._pacer = _Pacer(realtime)
+        self.heard_while_muted_ms = 0.0
+        """Audio that arrived while muted, milliseconds (tests check the robot did not hear itself)."""
+
+    def play(self, audio: Audio) -> None:
+        """Queue audio as if someone spoke it into the mic."""
+        self._queue.append(audio.resampled(SPEECH_RATE_HZ).samples.astype(np.int16))
+
+    def play_wav(self, path: str | Path) -> None:
+        """Queue a WAV file (any format read_wav accepts)."""
+        self.play(read_wav(path))
+
+    def silence(self, duration_ms: float) -> None:
+        """Queue explicit silence."""
+        self.play(Audio.silence(duration_ms))
+
+    @property
+    def queued_ms(self) -> float:
+        """Audio still waiting to be heard, milliseconds."""
+        samples = len(self._pending) + sum(len(q) for q in self._queue)
+        return 1000.0 * samples / SPEECH_RATE_HZ
+
+    def _next_frame(self) -> np.ndarray:
+        """The next frame of queued audio, or silence when nothing is queued."""
+        while len(self._pending) < FRAME_SAMPLES and self._queue:
+            self._pending = np.concatenate([self._pending, self._queue.popleft()])
+        if not len(self._pending):
+            return _silence_frame()
+        frame, self._pending = self._pending[:FRAME_SAMPLES], self._pending[FRAME_SAMPLES:]
+        if len(frame) < FRAME_SAMPLES:
+            frame = np.concatenate([frame, np.zeros(FRAME_SAMPLES - len(frame), np.int16)])
+        return frame
+
+    async def frames(self) -> AsyncIterator[np.ndarray]:
+        """Frames until close(); silence when nothing is queued, like a real mic in a quiet room."""
+        while not self._closed:
+            await self._pacer.wait()
+            frame = self._next_frame()
+            self.position_ms += FRAME_MS
+            if self._muted:
+                self.heard_while_muted_ms += FRAME_MS if frame.any() else 0.0
+                frame = _silence_frame()
+            yield frame
+
+    def mute(self, muted: bool) -> None:
+        """While muted, frames are silence."""
+        self._muted = muted
+
+    def close(self) -> None:
+        """End the stream."""
+        self._closed = True
+
+
+def list_input_devices() -> list[dict[str, Any]]:
+    """Input devices sounddevice can see: index, name, channels, default rate."""
+    import sounddevice as sd
+
+    found = []
+    for index, dev in enumerate(sd.query_devices()):
+        if dev["max_input_channels"] > 0:
+            found.append({"index": index, "name": dev["name"], "channels": dev["max_input_channels"],
+                          "default_rate_hz": int(dev["default_samplerate"])})
+    return found
+
+
+def resolve_device(device: str | int | None, kind: str) -> int | None:
+    """A sounddevice index from 'default', an index or a (part of a) name; DeviceError names what exists."""
+    import sounddevice as sd
+
+    if device in (None, "", "default"):
+        try:
+            sd.query_devices(kind=kind)
+        except (sd.PortAudioError, ValueError):
+            raise DeviceError(f"no default {kind} audio device: {_device_hint(kind)}") from None
+        return None
+    devices = list(sd.query_devices())
+    channels_key = "max_input_channels" if kind == "input" else "max_output_channels"
+    text = str(device).strip()
+    if text.isdigit():
+        index = int(text)
+        if index < len(devices) and devices[index][channels_key] > 0:
+            return index
+    else:
+        for index, dev in enumerate(devices):
+            if text.lower() in dev["name"].lower() and dev[channels_key] > 0:
+                return index
+    raise DeviceError(f"{kind} device {device!r} not found: {_device_hint(kind)}")
+
+
+def _device_hint(kind: str) -> str:
+    """The list of devices of a kind, for error messages."""
+    import sounddevice as sd
+
+    key = "max_input_channels" if kind == "input" else "max_output_channels"
+    names = [f"{i}: {d['name']}" for i, d in enumerate(sd.query_devices()) if d[key] > 0]
+    return f"available are {'; '.join(names)}" if names else "this machine has none (set it in botson.toml or use --wav)"
+
+
+def pick_rate(device: int | None, kind: str, wanted_hz: int, dtype: str = "int16") -> int:
+    """wanted_hz if the device takes it, else its default rate (we resample); DeviceError if neither works."""
+    import sounddevice as sd
+
+    check = sd.check_input_settings if kind == "input" else sd.check_output_settings
+    info = sd.query_devices(device, kind=kind)
+    for rate in (wanted_hz, int(info["default_samplerate"]), 48000, 44100):
+        try:
+            check(device=device, samplerate=rate, channels=1, dtype=dtype)
+            return rate
+        except (sd.PortAudioError, ValueError):
+            continue
+    raise DeviceError(f"{kind} device {info['name']!r} refuses {wanted_hz}, 48000 and 44100 Hz mono")
+
+
+class SoundDeviceMic:
+    """A real microphone through sounddevice: 16 kHz, or the device's rate resampled with soxr."""
+
+    QUEUE_FRAMES = 100
+    """At most this many frames (2 s) wait unread; older ones are dropped."""
+
+    def __init__(self, device: str | int = "default") -> None:
+        self._device = resolve_device(device, "input")
+        self.name = f"mic:{device}"
+        self.rate_hz = pick_rate(self._device, "input", SPEECH_RATE_HZ)
+        self.position_ms = 0.0
+        self._muted = False
+        self._closed = False
+        self._stream: Any = None
+        self._queue: asyncio.Queue[np.ndarray] | None = None
+        self._resampler: Any = None
+        self._pending = np.zeros(0, np.int16)
+
+    def _start(self) -> None:
+        """Open the input stream; the callback hands blocks to the event loop."""
+        import sounddevice as sd
+
+        loop = asyncio.get_running_loop()
+        self._queue = asyncio.Queue(self.QUEUE_FRAMES)
+        if self.rate_hz != SPEECH_RATE_HZ:
+            import soxr
+
+            self._resampler = soxr.ResampleStream(self.rate_hz, SPEECH_RATE_HZ, 1, dtype="int16")
+        block = self.rate_hz * FRAME_MS // 1000
+
+        def callback(indata: np.ndarray, _frames: int, _time: Any, _status: Any) -> None:
+            loop.call_soon_threadsafe(self._push, indata[:, 0].copy())
+
+        try:
+            self._stream = sd.InputStream(device=self._device, samplerate=self.rate_hz, channels=1,
+                                          dtype="int16", blocksize=block, callback=callback)
+            self._stream.start()
+        except sd.PortAudioError as exc:
+            raise DeviceError(f"{self.name}: cannot open the microphone ({exc})") from None
+
+    def _push(self, block: np.ndarray) -> None:
+        """Resample a device block to 16 kHz and queue whole frames (drop the oldest when full)."""
+        if self._resampler is not None:
+            block = self._resampler.resample_chunk(block)
+        self._pending = np.concatenate([self._pending, block.astype(np.int16)])
+        assert self._queue is not None
+        while len(self._pending) >= FRAME_SAMPLES:
+            frame, self._pending = self._pending[:FRAME_SAMPLES], self._pending[FRAME_SAMPLES:]
+            if self._queue.full():
+                self._queue.get_nowait()
+            self._queue.put_nowait(frame)
+
+    async def frames(self) -> AsyncIterator[np.ndarray]:
+        """Frames as the device delivers them; DeviceError when it stops delivering."""
+        if self._stream is None:
+            self._start()
+        assert self._queue is not None
+        while not self._closed:
+            try:
+                frame = await asyncio.wait_for(self._queue.get(), timeout=2.0)
+            except TimeoutError:
+                raise DeviceError(f"{self.name}: the microphone stopped delivering audio") from None
+            self.position_ms += FRAME_MS
+            yield _silence_frame() if self._muted else frame
+
+    def mute(self, muted: bool) -> None:
+        """While muted, frames are silence."""
+        self._muted = muted
+
+    def close(self) -> None:
+        """Stop and release the device."""
+        self._closed = True
+        if self._stream is not None:
+            self._stream.stop()
+            self._stream.close()
+            self._stream = None

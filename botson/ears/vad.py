@@ -1,0 +1,73 @@
+"""Voice activity detectors: is this 20 ms frame speech? (webrtcvad, or a simple energy gate)."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from botson.audio import SPEECH_RATE_HZ
+from botson.config import EarsConfig
+from botson.errors import ConfigError
+
+VADS = ("webrtc", "energy")
+
+
+class VoiceDetector(Protocol):
+    """Decides per frame whether it holds speech; the endpointer owns everything else."""
+
+    name: str
+
+    def is_speech(self, frame: np.ndarray) -> bool:
+        """True if this 16 kHz int16 frame (10, 20 or 30 ms) is voiced."""
+        ...
+
+
+class WebrtcVad:
+    """Google's WebRTC VAD (webrtcvad-wheels): fast, robust enough for a quiet room."""
+
+    name = "webrtc"
+
+    def __init__(self, aggressiveness: int = 2) -> None:
+        import webrtcvad
+
+        if aggressiveness not in (0, 1, 2, 3):
+            raise ConfigError(f"ears.vad_aggressiveness = {aggressiveness}: allowed values are 0, 1, 2, 3")
+        self._vad = webrtcvad.Vad(aggressiveness)
+
+    def is_speech(self, frame: np.ndarray) -> bool:
+        """WebRTC's verdict on one frame."""
+        return bool(self._vad.is_speech(frame.astype("<i2").tobytes(), SPEECH_RATE_HZ))
+
+
+def frame_level_db(frame: np.ndarray) -> float:
+    """RMS level of a frame in dB relative to full scale (-120 for digital silence)."""
+    rms = float(np.sqrt(np.mean(frame.astype(np.float64) ** 2))) if len(frame) else 0.0
+    return 20.0 * np.log10(max(rms, 1e-6) / 32768.0)
+
+
+class EnergyVad:
+    """Speech when the frame is well above a slowly tracked noise floor and above an absolute gate."""
+
+    name = "energy"
+
+    def __init__(self, threshold_db: float = -45.0, margin_db: float = 9.0) -> None:
+        self.threshold_db = threshold_db
+        self.margin_db = margin_db
+        self.noise_floor_db = -70.0
+
+    def is_speech(self, frame: np.ndarray) -> bool:
+        """Level test against the gate; the floor follows quiet frames fast and loud ones slowly."""
+        level = frame_level_db(frame)
+        rate = 0.2 if level < self.noise_floor_db else 0.005
+        self.noise_floor_db += rate * (level - self.noise_floor_db)
+        return level > max(self.threshold_db, self.noise_floor_db + self.margin_db)
+
+
+def make_vad(config: EarsConfig) -> VoiceDetector:
+    """The VAD named by ears.vad."""
+    if config.vad == "webrtc":
+        return WebrtcVad(config.vad_aggressiveness)
+    if config.vad == "energy":
+        return EnergyVad()
+    raise ConfigError(f"ears.vad = {config.vad!r}: allowed values are {', '.join(VADS)}")

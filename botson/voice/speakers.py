@@ -1,0 +1,166 @@
+"""Speakers: a recording one (tests, WAV output, honest timing) and a real one through sounddevice."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from botson.audio import Audio, write_wav
+from botson.config import VoiceConfig
+from botson.errors import DeviceError
+from botson.voice.base import Speaker
+
+STEP_MS = 20
+"""Granularity of playback pacing and of stop(), milliseconds."""
+
+
+class RecordingSpeaker:
+    """Captures what is played (up to a stop), paced in real time when realtime=True so timings are honest."""
+
+    name = "recording"
+
+    def __init__(self, realtime: bool = True) -> None:
+        self.realtime = realtime
+        self._played: list[Audio] = []
+        self._stop = asyncio.Event()
+        self.starts_ms: list[float] = []
+        """Monotonic time at which each playback's first sample went out."""
+
+    async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
+        """'Play' the audio: on_start at the first sample; True if it ran to the end."""
+        from botson.events import now_ms
+
+        self._stop.clear()
+        if not len(audio.samples):
+            return True
+        self.starts_ms.append(now_ms())
+        if on_start:
+            on_start()
+        step = max(1, audio.sample_rate_hz * STEP_MS // 1000)
+        played = 0
+        start_s = asyncio.get_running_loop().time()
+        while played < len(audio.samples) and not self._stop.is_set():
+            played = min(len(audio.samples), played + step)
+            if self.realtime:
+                due_s = start_s + played / audio.sample_rate_hz
+                await _sleep_until(due_s, self._stop)
+        self._played.append(Audio(audio.samples[:played], audio.sample_rate_hz))
+        return not self._stop.is_set()
+
+    def stop(self) -> None:
+        """Stop the current playback at the next step."""
+        self._stop.set()
+
+    def played(self) -> list[Audio]:
+        """Every playback so far, cut where it was stopped."""
+        return list(self._played)
+
+    def save(self, path: str | Path) -> Path:
+        """Write everything played, end to end, to one WAV file."""
+        if not self._played:
+            return write_wav(path, Audio.silence(0))
+        rate = self._played[0].sample_rate_hz
+        return write_wav(path, Audio.concat([a.resampled(rate) for a in self._played]))
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+async def _sleep_until(due_s: float, stop: asyncio.Event) -> None:
+    """Sleep until the loop time due_s or until stop is set."""
+    delay_s = due_s - asyncio.get_running_loop().time()
+    if delay_s > 0:
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(stop.wait(), timeout=delay_s)
+
+
+class SoundDeviceSpeaker:
+    """Plays through a sounddevice output stream; stop() ends playback within one block."""
+
+    def __init__(self, device: str | int = "default") -> None:
+        from botson.ears.sources import resolve_device
+
+        self._device = resolve_device(device, "output")
+        self.name = f"speaker:{device}"
+        self._stop = threading.Event()
+
+    async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
+        """Play to the end or until stop(); on_start fires when the first block is handed to the device."""
+        if not len(audio.samples):
+            return True
+        from botson.ears.sources import pick_rate
+
+        rate = pick_rate(self._device, "output", audio.sample_rate_hz)
+        samples = audio.resampled(rate).samples
+        self._stop.clear()
+        loop = asyncio.get_running_loop()
+        done = loop.create_future()
+        stream = self._open(samples, rate, loop, done, on_start)
+        try:
+            timeout_s = len(samples) / rate + 5.0
+            finished = await asyncio.wait_for(done, timeout=timeout_s)
+        except TimeoutError:
+            raise DeviceError(f"{self.name}: playback stalled (the device stopped taking audio)") from None
+        finally:
+            _close_quietly(stream)
+        return bool(finished) and not self._stop.is_set()
+
+    def _open(self, samples: np.ndarray, rate: int, loop: asyncio.AbstractEventLoop,
+              done: asyncio.Future[bool], on_start: Callable[[], None] | None) -> Any:
+        """Start an output stream whose callback feeds samples and resolves done at the end or on stop."""
+        import sounddevice as sd
+
+        cursor = {"at": 0}
+
+        def finish(ok: bool) -> None:
+            if not done.done():
+                done.set_result(ok)
+
+        def callback(outdata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
+            at = cursor["at"]
+            if at == 0 and on_start:
+                loop.call_soon_threadsafe(on_start)
+            chunk = samples[at : at + frames]
+            outdata[: len(chunk), 0] = chunk
+            outdata[len(chunk) :, 0] = 0
+            cursor["at"] = at + frames
+            if self._stop.is_set() or cursor["at"] >= len(samples):
+                loop.call_soon_threadsafe(finish, not self._stop.is_set())
+                raise sd.CallbackStop
+
+        try:
+            stream = sd.OutputStream(device=self._device, samplerate=rate, channels=1, dtype="int16",
+                                     blocksize=rate * STEP_MS // 1000, callback=callback,
+                                     finished_callback=lambda: loop.call_soon_threadsafe(finish, False))
+            stream.start()
+        except sd.PortAudioError as exc:
+            raise DeviceError(f"{self.name}: cannot play at {rate} Hz ({exc})") from None
+        return stream
+
+    def stop(self) -> None:
+        """Stop the current playback (barge-in)."""
+        self._stop.set()
+
+    def close(self) -> None:
+        """Stop anything playing."""
+        self._stop.set()
+
+
+def _close_quietly(stream: Any) -> None:
+    """Close a stream even if its device has vanished."""
+    with contextlib.suppress(Exception):
+        stream.stop()
+        stream.close()
+
+
+def make_speaker(config: VoiceConfig, out_wav: str | None = None) -> Speaker:
+    """The speaker named by voice.speaker; 'none' or a WAV path records instead of playing."""
+    if out_wav or config.speaker in ("none", "record"):
+        return RecordingSpeaker(realtime=True)
+    return SoundDeviceSpeaker(config.speaker)
