@@ -1,0 +1,73 @@
+"""`botson demo`: a whole recorded conversation through ears, brain, voice and the simulated body."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+from pathlib import Path
+from typing import Any
+
+from botson.cli.common import add_robot_options, config_from_args, describe_gesture, timing_table
+
+
+def register(subparsers: Any) -> None:
+    """Add `botson demo`."""
+    parser = subparsers.add_parser("demo", help="play recorded questions through the whole loop, offline")
+    add_robot_options(parser)
+    parser.add_argument("--out", help="folder for the reply WAV files (default: DATA_DIR/demo/replies)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo conversation and print (or --json) each turn."""
+    turns = asyncio.run(_demo(args))
+    if args.json:
+        print(json.dumps({"turns": turns}, indent=2))
+    return 0 if turns and all(t["reply"] for t in turns) else 1
+
+
+async def _demo(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """Play each utterance into a fake mic and let the robot answer."""
+    from botson.config import data_dir
+    from botson.demo import DEMO_UTTERANCES, ensure_utterances, utterance_audio
+    from botson.ears.sources import FakeMic
+    from botson.orchestrator import build_robot
+    from botson.record.sqlite import Recorder
+    from botson.voice.speakers import RecordingSpeaker
+
+    config, profile = config_from_args(args)
+    out = Path(args.out) if args.out else data_dir() / "demo" / "replies"
+    say = (lambda *_: None) if args.json else print
+    say(f"Botson demo: profile {profile.name}, body {config.body.uri}; preparing the person's recordings...")
+    wavs = ensure_utterances()
+    mic = FakeMic(realtime=True)
+    recorder = Recorder(config.record.sqlite_path())
+    robot = build_robot(config, profile, source=mic, speaker=RecordingSpeaker(realtime=True),
+                        recorder=recorder, out_dir=out)
+    await robot.start()
+    await robot.new_conversation({"mode": "demo"})
+    say(f"brain {robot.brain.backends[0].name}, voice {robot.tts.name}, body {robot.body.name}\n")
+    turns: list[dict[str, Any]] = []
+    try:
+        for wav, said in zip(wavs, DEMO_UTTERANCES, strict=True):
+            say(f"person (recorded): {said}")
+            mic.play(utterance_audio(wav))
+            result = await robot.hear_and_reply()
+            if result is None:
+                say("  Botson heard nothing.\n")
+                continue
+            turns.append(result.to_dict())
+            say(_describe(result.to_dict()))
+    finally:
+        await robot.close()
+        recorder.close()
+    say(f"Replies written to {out}/ ; turns logged in {config.record.sqlite_path()}")
+    return turns
+
+
+def _describe(turn: dict[str, Any]) -> str:
+    """One turn for the terminal."""
+    return (f"  transcript: {turn['transcript']}\n  Botson:     {turn['reply']}\n"
+            f"  sentiment:  {turn['sentiment']}  gesture: {turn['gesture']} ({describe_gesture(turn['gesture'])})\n"
+            f"  audio:      {turn['audio_path']}\n{timing_table(turn['timings_ms'])}\n")

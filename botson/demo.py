@@ -1,0 +1,49 @@
+"""The offline demo: a person's recorded questions played through the whole loop.
+
+The person's side is synthesised once with the project's own TTS (piper, a
+little slower than the robot) and cached, so a fresh machine needs nothing
+but the packages.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from botson.audio import Audio, read_wav, write_wav
+from botson.config import VoiceConfig, data_dir
+
+DEMO_UTTERANCES = (
+    "Hello Botson! My name is Sam.",
+    "I am stuck on my crossword. What is a five letter word for happy?",
+    "Thank you! Can you do a little dance for me?",
+    "Do you remember my name?",
+)
+"""One conversation: later turns lean on earlier ones, so the history matters."""
+
+LEAD_SILENCE_MS = 400
+
+
+def utterance_dir() -> Path:
+    """Where the demo's recorded questions are cached."""
+    return data_dir() / "demo" / "utterances"
+
+
+def ensure_utterances(folder: Path | None = None) -> list[Path]:
+    """The demo's WAV files, synthesised on first use."""
+    folder = folder or utterance_dir()
+    paths = [folder / f"person-{i + 1:02d}.wav" for i in range(len(DEMO_UTTERANCES))]
+    missing = [(p, t) for p, t in zip(paths, DEMO_UTTERANCES, strict=True) if not p.is_file()]
+    if missing:
+        from botson.profile import load_profile
+        from botson.voice.tts import make_tts
+
+        tts = make_tts(VoiceConfig(tts="piper"), load_profile("botson"))
+        for path, text in missing:
+            speech = tts.synthesize(text).resampled(16000)
+            write_wav(path, Audio.concat([Audio.silence(LEAD_SILENCE_MS), speech]))
+    return paths
+
+
+def utterance_audio(path: Path) -> Audio:
+    """One recorded question at the ears' rate."""
+    return read_wav(path)
