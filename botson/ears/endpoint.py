@@ -18,8 +18,10 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import FRAME_MS, AudioSource, Utterance
-from botson.ears.vad import VoiceDetector
+from botson.ears.vad import EnergyVad, VoiceDetector, WebrtcVad, make_vad
 from botson.events import Event, NoSpeech, SpeechEnded, SpeechStarted, now_ms
+
+__all__ = ["Endpointer", "EnergyVad", "State", "VoiceDetector", "WebrtcVad", "make_vad"]
 
 TAIL_MS = 200
 """Silence kept after the last voiced frame, so the recogniser hears the word end."""
