@@ -59,6 +59,7 @@ class EmbeddedBackend:
         params.model.path = str(path)
         params.n_ctx = context_tokens
         params.n_parallel = 1
+        params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
         params.cpuparams.n_threads = threads
         params.cpuparams_batch.n_threads = threads
         with _quiet_stderr():
