@@ -28,6 +28,10 @@ def _silence_frame() -> np.ndarray:
     return np.zeros(FRAME_SAMPLES, np.int16)
 
 
+MAX_BACKLOG_MS = 100
+"""A paced source that falls further behind than this restarts its clock, milliseconds."""
+
+
 class _Pacer:
     """Sleeps so that frame n is released at start + n * FRAME_MS (real-time pacing without drift)."""
 
@@ -41,8 +45,12 @@ class _Pacer:
         if not self.realtime:
             await asyncio.sleep(0)
             return
-        if self._start_s is None:
-            self._start_s = time.monotonic()
+        behind_s = 0.0 if self._start_s is None else time.monotonic() - (
+            self._start_s + self._count * FRAME_MS / 1000.0)
+        if self._start_s is None or behind_s > MAX_BACKLOG_MS / 1000.0:
+            # Nobody read for a while (the robot was talking): restart the clock instead of
+            # bursting the backlog, as a live mic whose unread frames were dropped would.
+            self._start_s, self._count = time.monotonic(), 0
         self._count += 1
         due_s = self._start_s + self._count * FRAME_MS / 1000.0
         await asyncio.sleep(max(0.0, due_s - time.monotonic()))
