@@ -1,0 +1,43 @@
+"""The real faster-whisper engine with the bundled tiny.en, on generated speech."""
+
+from __future__ import annotations
+
+import pytest
+
+from botson.audio import Audio
+from botson.config import EarsConfig
+from botson.ears.stt import WhisperSTT, make_stt
+from botson.errors import ConfigError
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def whisper() -> WhisperSTT:
+    """One loaded model for the module."""
+    stt = make_stt(EarsConfig())
+    assert isinstance(stt, WhisperSTT)
+    return stt
+
+
+def test_whisper_hears_key_words(whisper: WhisperSTT, speech: Audio) -> None:
+    text = whisper.transcribe(speech).lower()
+    assert "robot" in text and "time" in text
+
+
+def test_whisper_on_piper_speech(whisper: WhisperSTT) -> None:
+    from botson.voice.tts import PiperTTS
+
+    audio = PiperTTS().synthesize("What is the weather like in Michigan today?")
+    text = whisper.transcribe(audio).lower()
+    assert "weather" in text and "today" in text
+
+
+def test_silence_and_tiny_audio_give_no_words(whisper: WhisperSTT) -> None:
+    assert whisper.transcribe(Audio.silence(50)) == ""
+    assert len(whisper.transcribe(Audio.silence(1000)).split()) <= 2
+
+
+def test_unknown_model_names_allowed_values() -> None:
+    with pytest.raises(ConfigError, match="tiny.en"):
+        WhisperSTT(model="huge-v9")
