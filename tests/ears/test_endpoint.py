@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from botson.audio import Audio
+from botson.ears.base import Utterance
 from botson.ears.endpoint import Endpointer, EnergyVad, WebrtcVad
 from botson.ears.sources import FakeMic
 from botson.events import Event, NoSpeech, SpeechEnded, SpeechStarted
@@ -19,7 +20,7 @@ def _endpointer(**overrides: int) -> Endpointer:
     return Endpointer(WebrtcVad(2), **settings)
 
 
-async def _listen(mic: FakeMic, endpointer: Endpointer) -> tuple[object, list[Event]]:
+async def _listen(mic: FakeMic, endpointer: Endpointer) -> tuple[Utterance | None, list[Event]]:
     """One listen on the mic, with the events it emitted."""
     events: list[Event] = []
     utterance = await endpointer.listen(mic, events.append, turn=1)
