@@ -1,0 +1,27 @@
+/* Joint positions stepped toward their targets by millis(), within limits and speed.
+ *
+ *   motion_begin()              all joints at rest, pulses set
+ *   motion_move_to(deg, ms)     linear move from where the joints are (targets clamped)
+ *   motion_track(cdeg)          follow a moving target (oscillators), speed-limited
+ *   motion_hold()               stop where the joints are
+ *   motion_step(now_ms)         one step; true once the target is reached
+ *   motion_at_rest()            every joint at 90
+ *   motion_angle_deg(j)         a joint's current angle, rounded
+ *
+ * Positions are centi-degrees. Pulses: 500 + (angle + trim) * 2000 / 180 us.
+ */
+#ifndef BOTSON_MOTION_H
+#define BOTSON_MOTION_H
+
+#include <stdint.h>
+
+void motion_begin(uint32_t now_ms);
+void motion_move_to(const int16_t target_deg[], uint16_t duration_ms, uint32_t now_ms);
+void motion_track(const int16_t target_cdeg[]);
+void motion_hold();
+bool motion_step(uint32_t now_ms);
+bool motion_at_rest();
+uint8_t motion_angle_deg(uint8_t joint);
+void motion_refresh_pulses();
+
+#endif

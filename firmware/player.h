@@ -1,0 +1,16 @@
+/* Plays one built-in gesture with its seeded randomization (amplitude, timing, side).
+ *
+ *   player_start(g, seed, now)   begin (moves to rest first if needed); returns planned ms
+ *   player_tick(now, reached)    advance; true once the gesture is back at rest
+ *   player_name()                the playing gesture's name
+ */
+#ifndef BOTSON_PLAYER_H
+#define BOTSON_PLAYER_H
+
+#include <stdint.h>
+
+uint16_t player_start(uint8_t gesture, uint16_t seed, uint32_t now_ms);
+bool player_tick(uint32_t now_ms, bool reached);
+const char *player_name();
+
+#endif

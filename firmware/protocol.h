@@ -1,0 +1,16 @@
+/* The serial protocol v1 (docs/protocol.md): line reader, parser, replies.
+ *
+ *   protocol_begin()        open Serial and send the READY banner
+ *   protocol_poll(now)      read what has arrived (never waits), run each full line
+ *   reply(a, b)             send one line "a" + "b" + CRLF
+ */
+#ifndef BOTSON_PROTOCOL_H
+#define BOTSON_PROTOCOL_H
+
+#include <stdint.h>
+
+void protocol_begin();
+void protocol_poll(uint32_t now_ms);
+void reply(const char *text, const char *more = 0);
+
+#endif
