@@ -1,0 +1,86 @@
+"""botson.toml validation: a typo names itself and the allowed values."""
+
+import pytest
+
+from botson.config import load_config
+from botson.errors import ConfigError
+from botson.profile import load_profile
+
+
+def test_defaults_without_a_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    config = load_config()
+    assert config.profile == "botson"
+    assert config.body.uri == "sim://"
+    assert config.brain.model == "embedded"
+
+
+def test_file_values_are_read(tmp_path):
+    path = tmp_path / "botson.toml"
+    path.write_text('profile = "paper"\n[ears]\nend_silence_ms = 700\n[brain]\nfallback = ["embedded"]\n')
+    config = load_config(path)
+    assert config.profile == "paper"
+    assert config.ears.end_silence_ms == 700
+    assert config.brain.fallback == ("embedded",)
+
+
+def test_unknown_key_names_itself_and_the_allowed_keys(tmp_path):
+    path = tmp_path / "botson.toml"
+    path.write_text("[ears]\nsilence_ms = 700\n")
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    message = str(error.value)
+    assert "ears.silence_ms" in message and "end_silence_ms" in message
+    assert "\n" not in message
+
+
+def test_bad_choice_lists_the_allowed_values():
+    with pytest.raises(ConfigError, match="ears.stt = 'goggle': allowed values are whisper, google, openai"):
+        load_config(overrides={"ears.stt": "goggle"})
+
+
+def test_wrong_type_is_refused():
+    with pytest.raises(ConfigError, match="ears.end_silence_ms"):
+        load_config(overrides={"ears.end_silence_ms": "fast"})
+
+
+def test_invalid_toml_is_one_line(tmp_path):
+    path = tmp_path / "botson.toml"
+    path.write_text("profile = \n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(path)
+
+
+def test_missing_config_file_is_named(tmp_path):
+    with pytest.raises(ConfigError, match="not found"):
+        load_config(tmp_path / "nope.toml")
+
+
+def test_paper_profile_is_the_seed_preprompt_word_for_word():
+    paper = load_profile("paper")
+    assert paper.preprompt.startswith("Your name is Botson. You are the brains of a helpful assistant")
+    assert paper.preprompt.endswith('{ "Response": "x", "Sentiment": "y"}')
+    assert [(s.letter, s.name) for s in paper.sentiments] == [
+        ("a", "greeting"), ("b", "happy"), ("c", "sad"), ("d", "serious"), ("e", "dance")]
+    assert paper.end_silence_ms == 1000 and paper.voice == "espeak"
+
+
+def test_unknown_profile_lists_the_builtins():
+    with pytest.raises(ConfigError, match="allowed values are .*botson.*paper"):
+        load_profile("papr")
+
+
+def test_profile_file_with_bad_fallback_is_refused(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('name = "x"\npreprompt = "hi"\nfallback_sentiment = "angry"\n'
+                    '[[sentiments]]\nletter = "a"\nname = "greeting"\ngesture = "greeting"\n')
+    with pytest.raises(ConfigError, match="fallback_sentiment = 'angry': allowed values are greeting"):
+        load_profile(str(path))
+
+
+def test_sentiment_lookup_by_letter_or_name():
+    profile = load_profile("paper")
+    assert profile.sentiment("B").name == "happy"
+    assert profile.sentiment("dance").letter == "e"
+    assert profile.sentiment("angry") is None
+    assert profile.gesture_for("angry") == "serious"
