@@ -78,6 +78,16 @@ class EarsConfig:
     language: str = "en"
     openai_base_url: str = ""
     openai_model: str = "whisper-1"
+    openai_api_key_env: str = "OPENAI_API_KEY"
+    """Environment variable holding the transcription API key (never the key itself)."""
+    google_endpoint: str = ""
+    """Google speech API URL; empty means speech_recognition's default (needs the network)."""
+    google_key_env: str = "GOOGLE_SPEECH_KEY"
+    """Environment variable holding a Google speech key; unset uses speech_recognition's shared key."""
+    stt_timeout_s: float = 10.0
+    """Longest wait for a network recogniser, seconds."""
+    eager_transcribe: bool = True
+    """Transcribe during pauses while the person speaks, so the transcript is ready at the end of speech."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +104,10 @@ class VoiceConfig:
     openai_base_url: str = ""
     openai_model: str = "tts-1"
     openai_voice: str = "alloy"
+    openai_api_key_env: str = "OPENAI_API_KEY"
+    """Environment variable holding the speech API key (never the key itself)."""
+    tts_timeout_s: float = 20.0
+    """Longest wait for a network synthesizer, seconds."""
 
 
 @dataclass(frozen=True)
