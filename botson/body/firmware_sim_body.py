@@ -1,0 +1,47 @@
+"""firmware-sim://: the real firmware running in simavr, driven through the serial body over its pty."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from typing import Any
+
+from botson.body.serial_body import SerialBody
+from botson.events import EventBus, StageError
+
+
+class FirmwareSimBody(SerialBody):
+    """A SerialBody whose board is botson.firmware.sim.FirmwareSim, started with the body and stopped with it."""
+
+    def __init__(self, bus: EventBus, seed: int | None = None, **options: Any) -> None:
+        options.setdefault("banner_timeout_s", 10.0)
+        options.setdefault("reply_timeout_s", 2.0)
+        super().__init__(bus, port="", seed=seed, name="firmware-sim", **options)
+        self._sim: Any = None
+
+    async def start(self) -> None:
+        """Start the emulated board, then connect to its pty; never raises (voice-only if it can't start)."""
+        try:
+            self._sim = await asyncio.to_thread(_enter_sim)
+        except Exception as exc:  # noqa: BLE001 - any failure to build/run the sim means voice-only
+            self.bus.emit(StageError(stage="body", message=f"firmware-sim: cannot start the simulator ({exc}); going on voice-only"))
+            return
+        self.port = str(self._sim.port)
+        await super().start()
+
+    async def close(self) -> None:
+        """Disconnect, then stop the emulated board."""
+        await super().close()
+        sim, self._sim = self._sim, None
+        if sim is not None:
+            with contextlib.suppress(Exception):
+                await asyncio.to_thread(sim.__exit__, None, None, None)
+
+
+def _enter_sim() -> Any:
+    """A started FirmwareSim (imported lazily: it needs the firmware built and simavr)."""
+    from botson.firmware.sim import FirmwareSim  # type: ignore[import-not-found,unused-ignore]
+
+    sim = FirmwareSim()
+    sim.__enter__()
+    return sim

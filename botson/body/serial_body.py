@@ -1,0 +1,338 @@
+"""The body over USB serial: the real firmware (or the same firmware in simavr) via pyserial.
+
+Waits for the READY banner (a Nano resets when the port opens), puts a
+timeout on every exchange, plays built-in gestures with `PLAY name seed` and
+host-library gestures by streaming `KF` lines. When the board goes away it
+says so once (StageError), turns unavailable (the conversation goes on
+voice-only) and retries every retry_s until the board is back.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import re
+
+from serial import SerialException
+
+from botson.body.gesture import BUILT_IN, Gesture, GestureError, Keyframe, duration_ms
+from botson.body.joints import REST_ANGLES, as_dict
+from botson.body.library import bundled, resolve
+from botson.body.link import SerialLink
+from botson.body.ports import find_port
+from botson.body.sim import next_seed
+from botson.events import EventBus, GestureDone, GestureStarted, PoseSent, StageError
+
+BANNER = re.compile(r"^(READY|VERSION) botson-fw (\S+) proto=(\d+)")
+"""The ready banner (or the VERSION reply, for a board that didn't reset)."""
+
+ASYNC_PREFIXES = ("DONE", "READY", "ERR watchdog")
+"""Lines the board sends on its own, not as the reply to a command."""
+
+
+class SerialBody:
+    """A body on a serial port ('auto' finds an Arduino/CH340 by USB id)."""
+
+    def __init__(
+        self,
+        bus: EventBus,
+        port: str,
+        baud: int = 115200,
+        seed: int | None = None,
+        library: dict[str, Gesture] | None = None,
+        banner_timeout_s: float = 4.0,
+        reply_timeout_s: float = 1.0,
+        retry_s: float = 2.0,
+        stream_builtins: bool = False,
+        name: str = "serial",
+    ) -> None:
+        self.name = name
+        self.bus = bus
+        self.port = port
+        self.baud = baud
+        self.seed = seed
+        self.library = library if library is not None else bundled()
+        self.banner_timeout_s = banner_timeout_s
+        self.reply_timeout_s = reply_timeout_s
+        self.retry_s = retry_s
+        self.stream_builtins = stream_builtins
+        """Stream even the five built-in gestures from the host library instead of PLAY."""
+        self.firmware = ""
+        """Firmware version from the banner, once connected."""
+        self._link: SerialLink | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._replies: asyncio.Queue[str] = asyncio.Queue()
+        self._banner = asyncio.Event()
+        self._idle = asyncio.Event()
+        self._idle.set()
+        self._exchange_lock = asyncio.Lock()
+        self._current = ""
+        self._turn = 0
+        self._plays = 0
+        self._lost_reported = False
+        self._tasks: set[asyncio.Task[None]] = set()
+        self._retry_task: asyncio.Task[None] | None = None
+        self._echo_task: asyncio.Task[None] | None = None
+        self._stream_task: asyncio.Task[None] | None = None
+        self._closed = False
+
+    @property
+    def available(self) -> bool:
+        """True while connected to a board that sent its banner."""
+        return self._link is not None
+
+    async def start(self) -> None:
+        """Connect, or report the board missing once and keep retrying in the background."""
+        self._loop = asyncio.get_running_loop()
+        problem = await self._connect()
+        if problem:
+            self._report_lost(problem)
+            self._start_retrying()
+
+    async def _connect(self) -> str:
+        """Open the port and wait for the banner; '' on success, else what went wrong."""
+        port = find_port() if self.port == "auto" else self.port
+        if not port:
+            return "no Arduino or CH340 board found by USB id (serial://auto); plug it in or name the port"
+        self._banner.clear()
+        try:
+            link = await asyncio.to_thread(SerialLink, port, self.baud, self._line_from_thread, self._lost_from_thread)
+        except (OSError, ValueError, SerialException) as exc:
+            return f"cannot open {port}: {exc}"
+        self._drain()
+        self._link = link
+        if not await self._await_banner():
+            self._link = None
+            link.close()
+            return f"{port}: no 'READY botson-fw' banner within {self.banner_timeout_s:g} s (is the Botson firmware flashed?)"
+        self._lost_reported = False
+        return ""
+
+    async def _await_banner(self) -> bool:
+        """Wait for READY (the board resets on open); if none, ask VERSION of a board that didn't reset."""
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(self._banner.wait(), self.banner_timeout_s)
+            return True
+        reply = await self._exchange("VERSION")
+        return bool(reply and BANNER.match(reply) and self._remember_banner(reply))
+
+    def _remember_banner(self, line: str) -> bool:
+        """Keep the firmware version from a banner line."""
+        match = BANNER.match(line)
+        if match:
+            self.firmware = match.group(2)
+        return bool(match)
+
+    def _line_from_thread(self, line: str) -> None:
+        """Reader thread → event loop."""
+        if self._loop and not self._loop.is_closed():
+            self._loop.call_soon_threadsafe(self._on_line, line)
+
+    def _lost_from_thread(self, message: str) -> None:
+        """Reader thread → event loop: the port broke."""
+        if self._loop and not self._loop.is_closed():
+            self._loop.call_soon_threadsafe(self._on_lost, message)
+
+    def _on_line(self, line: str) -> None:
+        """Route a line: the board's own news (DONE, READY, watchdog) or the reply to a command."""
+        if not line.startswith(ASYNC_PREFIXES):
+            self._replies.put_nowait(line)
+        elif line.startswith("READY"):
+            self._remember_banner(line)
+            self._banner.set()
+            self._motion_ended("")
+        elif line.startswith("ERR watchdog"):
+            self.bus.emit(StageError(stage="body", message="board watchdog: the stream stalled; back to rest", turn=self._turn))
+        else:
+            self._on_done(line.split(" ", 1)[1] if " " in line else "")
+
+    def _on_done(self, what: str) -> None:
+        """DONE <gesture|stream|pose|rest>: the motion we were waiting for is over."""
+        if self._current and what in (self._current, "stream", "rest"):
+            self._motion_ended(self._current)
+        elif not self._current:
+            self._idle.set()
+
+    def _motion_ended(self, gesture: str) -> None:
+        """Back at rest: stop echoing poses, say GestureDone for a gesture."""
+        self._cancel_task(self._echo_task)
+        self._current = ""
+        if gesture:
+            self.bus.emit(PoseSent(angles_deg=as_dict(REST_ANGLES), turn=self._turn))
+            self.bus.emit(GestureDone(gesture=gesture, turn=self._turn))
+        self._idle.set()
+
+    def _on_lost(self, message: str) -> None:
+        """The port went away: voice-only until it's back."""
+        link, self._link = self._link, None
+        if link:
+            link.close()
+        self._cancel_task(self._stream_task)
+        self._motion_ended("")
+        if not self._closed:
+            self._report_lost(f"{self.port}: board lost ({message})")
+            self._start_retrying()
+
+    def _report_lost(self, message: str) -> None:
+        """One StageError per outage, however many retries fail."""
+        if not self._lost_reported:
+            self._lost_reported = True
+            self.bus.emit(StageError(stage="body", message=f"{message}; going on voice-only", turn=self._turn))
+
+    def _start_retrying(self) -> None:
+        """Retry opening the port every retry_s in the background."""
+        if self._retry_task is None or self._retry_task.done():
+            self._retry_task = asyncio.get_running_loop().create_task(self._retry())
+
+    async def _retry(self) -> None:
+        """Reconnect loop: ends when the board is back or the body is closed."""
+        while not self._closed and self._link is None:
+            await asyncio.sleep(self.retry_s)
+            if not self._closed and not await self._connect():
+                return
+
+    def _drain(self) -> None:
+        """Forget replies nobody waited for."""
+        while not self._replies.empty():
+            self._replies.get_nowait()
+
+    async def _exchange(self, line: str) -> str | None:
+        """Send a line, return the board's reply; None on timeout or a lost port."""
+        async with self._exchange_lock:
+            link = self._link
+            if link is None:
+                return None
+            self._drain()
+            try:
+                link.send(line)
+            except (OSError, SerialException) as exc:
+                self._on_lost(str(exc))
+                return None
+            try:
+                return await asyncio.wait_for(self._replies.get(), self.reply_timeout_s)
+            except TimeoutError:
+                self.bus.emit(StageError(stage="body", message=f"{self.port}: no reply to '{line}' within {self.reply_timeout_s:g} s", turn=self._turn))
+                return None
+
+    async def command(self, line: str) -> str | None:
+        """Send any protocol line (STATUS, TRIMS, TRIM 6 -4, ...) and return the reply; None on timeout."""
+        return await self._exchange(line)
+
+    @property
+    def busy(self) -> bool:
+        """True while a gesture we started hasn't reported DONE."""
+        return not self._idle.is_set()
+
+    async def play(self, gesture: str, seed: int | None = None, turn: int = 0) -> bool:
+        """Start a gesture; True once the board accepted it, False if unavailable, busy or refused."""
+        if not self.available or self.busy:
+            return False
+        try:
+            found = resolve(gesture, self.library)
+        except GestureError as exc:
+            self.bus.emit(StageError(stage="body", message=str(exc), turn=turn))
+            return False
+        chosen = seed if seed is not None else next_seed(self.seed, self._plays)
+        frames = found.keyframes(chosen)
+        self._turn, self._current = turn, found.name
+        self._idle.clear()
+        if found.name in BUILT_IN and not self.stream_builtins:
+            accepted = await self._play_builtin(found.name, chosen)
+        else:
+            accepted = await self._start_stream(frames)
+        if not accepted:
+            self._current = ""
+            self._idle.set()
+            return False
+        self._plays += 1
+        self.bus.emit(GestureStarted(gesture=found.name, body=self.name, turn=turn))
+        self._echo_task = self._spawn(self._echo(frames))
+        return True
+
+    async def _play_builtin(self, name: str, seed: int) -> bool:
+        """PLAY name seed: the firmware's own table, randomized by the same seed."""
+        reply = await self._exchange(f"PLAY {name} {seed}")
+        return self._accepted(reply, "OK play")
+
+    def _accepted(self, reply: str | None, ok_prefix: str) -> bool:
+        """True for the OK reply; an ERR is reported, BUSY and timeouts just refuse."""
+        if reply and reply.startswith(ok_prefix):
+            return True
+        if reply and reply.startswith("ERR"):
+            self.bus.emit(StageError(stage="body", message=f"{self.port}: board said '{reply}'", turn=self._turn))
+        return False
+
+    async def _start_stream(self, frames: list[Keyframe]) -> bool:
+        """Send the first keyframe (the stream starts when it's accepted); the rest streams in the background."""
+        if not self._accepted(await self._send_frame(frames[0]), "OK kf"):
+            return False
+        self._stream_task = self._spawn(self._stream(frames[1:]))
+        return True
+
+    async def _send_frame(self, frame: Keyframe) -> str | None:
+        """One KF line."""
+        return await self._exchange(f"KF {frame.ms} " + " ".join(str(a) for a in frame.angles))
+
+    async def _stream(self, frames: list[Keyframe]) -> None:
+        """Keep the board's queue topped up: on BUSY wait a little and resend (that feeds its watchdog too)."""
+        for frame in frames:
+            while True:
+                reply = await self._send_frame(frame)
+                if reply == "BUSY":
+                    await asyncio.sleep(min(max(frame.ms / 4000, 0.02), 0.2))
+                    continue
+                if not self._accepted(reply, "OK kf"):
+                    await self._exchange("REST")
+                    return
+                break
+        await self._exchange("KF END")
+
+    async def _echo(self, frames: list[Keyframe]) -> None:
+        """PoseSent for each keyframe target when the board starts moving toward it (the host's copy)."""
+        for frame in frames:
+            self.bus.emit(PoseSent(angles_deg=as_dict(frame.angles), turn=self._turn))
+            await asyncio.sleep(frame.ms / 1000)
+
+    def _spawn(self, coro: object) -> asyncio.Task[None]:
+        """A background task we keep a reference to (and cancel on close)."""
+        task: asyncio.Task[None] = asyncio.get_running_loop().create_task(coro)  # type: ignore[arg-type]
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
+        return task
+
+    def _cancel_task(self, task: asyncio.Task[None] | None) -> None:
+        """Cancel a background task unless it's the one running now."""
+        if task and not task.done() and task is not asyncio.current_task():
+            task.cancel()
+
+    async def wait_idle(self, timeout_s: float) -> bool:
+        """Wait for the board's DONE (or for the board to vanish); False on timeout."""
+        try:
+            await asyncio.wait_for(self._idle.wait(), timeout_s)
+        except TimeoutError:
+            return False
+        return True
+
+    async def rest(self) -> None:
+        """REST: cancels any gesture or stream; waits (bounded) for DONE rest."""
+        self._cancel_task(self._stream_task)
+        if not self.available:
+            return
+        self._idle.clear()
+        if await self._exchange("REST") == "OK rest":
+            await self.wait_idle(self.reply_timeout_s + 1.0)
+        self._motion_ended(self._current)
+
+    async def close(self) -> None:
+        """Stop retrying and streaming, and close the port."""
+        self._closed = True
+        for task in [*self._tasks, self._retry_task]:
+            self._cancel_task(task)
+        link, self._link = self._link, None
+        if link:
+            await asyncio.to_thread(link.close)
+
+
+def table_duration_ms(gesture: Gesture, seed: int) -> int:
+    """How long a play takes by the host's table (for comparing with measured durations)."""
+    return duration_ms(gesture.keyframes(seed))
