@@ -1,0 +1,1 @@
+"""Benchmarks: turn latency, a reference cloud model, and the paper's sequential pipeline."""
