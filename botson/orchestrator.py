@@ -12,6 +12,7 @@ import asyncio
 import contextlib
 import random
 import uuid
+from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -224,13 +225,14 @@ class Robot:
                                audio_path=result.audio_path))
         return result
 
-    async def _think(self, text: str | None, turn: int, fixed_reply: str) -> Any:
+    async def _think(self, text: str | None, turn: int, fixed_reply: str) -> AsyncIterator[Event]:
         """The brain's events, or a fixed reply with the fallback sentiment."""
         if text is None:
             sentiment = self.profile.fallback_sentiment
-            for event in (SentimentKnown(turn=turn, sentiment=sentiment),
-                          ReplySentence(turn=turn, text=fixed_reply),
-                          ReplyDone(turn=turn, text=fixed_reply, sentiment=sentiment)):
+            fixed: list[Event] = [SentimentKnown(turn=turn, sentiment=sentiment),
+                                  ReplySentence(turn=turn, text=fixed_reply),
+                                  ReplyDone(turn=turn, text=fixed_reply, sentiment=sentiment)]
+            for event in fixed:
                 yield event
             return
         async for event in self.brain.respond(text, turn):
@@ -327,9 +329,12 @@ class VoicePipeline:
         while (item := await self._audio.get()) is not None:
             text, audio = item
             self._mute(True)
+
+            def started(sentence: str = text) -> None:
+                self.bus.emit(AudioStarted(turn=self.turn, text=sentence))
+
             try:
-                completed = await self.speaker.play(
-                    audio, on_start=lambda t=text: self.bus.emit(AudioStarted(turn=self.turn, text=t)))
+                completed = await self.speaker.play(audio, on_start=started)
             except Exception as exc:  # noqa: BLE001 - a vanished speaker must not end the conversation
                 self.bus.emit(StageError(turn=self.turn, stage="speaker", message=str(exc)))
                 completed = False

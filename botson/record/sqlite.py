@@ -122,7 +122,8 @@ class Recorder:
 
     def turns(self, conversation_id: str | None = None) -> list[dict[str, Any]]:
         """Logged turns, oldest first, with JSON columns decoded."""
-        query, args = "SELECT * FROM turns", ()
+        query = "SELECT * FROM turns"
+        args: tuple[str, ...] = ()
         if conversation_id:
             query, args = query + " WHERE conversation_id = ?", (conversation_id,)
         with self._lock:
