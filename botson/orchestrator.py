@@ -121,6 +121,8 @@ class Robot:
         self.out_dir = out_dir
         self.conversation_id = ""
         self.turn = 0
+        self.trigger: Any = None
+        """The trigger run() waits on (the web page's push-to-talk presses it)."""
         self._clock: TurnClock | None = None
         self._random = random.Random()
         bus.listen(self._see)
@@ -266,6 +268,7 @@ class Robot:
 
     async def run(self, trigger: Any, max_silent_turns: int = 1) -> None:
         """The live loop: a press starts a conversation; it lasts until nobody speaks."""
+        self.trigger = trigger
         while await trigger.wait():
             await self.new_conversation()
             while True:
