@@ -266,15 +266,13 @@ class Robot:
         name = f"{self.conversation_id}-turn{turn:02d}.wav"
         return str(write_wav(self.out_dir / name, audio))
 
-    async def run(self, trigger: Any, max_silent_turns: int = 1) -> None:
+    async def run(self, trigger: Any) -> None:
         """The live loop: a press starts a conversation; it lasts until nobody speaks."""
         self.trigger = trigger
         while await trigger.wait():
             await self.new_conversation()
-            while True:
-                result = await self.hear_and_reply()
-                if result is None:
-                    break
+            while await self.hear_and_reply() is not None:
+                pass
 
     async def close(self) -> None:
         """Stop everything and release devices."""
