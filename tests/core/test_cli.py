@@ -1,0 +1,84 @@
+"""The CLI as a user meets it: real processes, real output, one-line errors."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+def botson(*args: str, stdin: str = "", cwd=None, env_extra=None, timeout=240):
+    env = {**os.environ, **(env_extra or {})}
+    return subprocess.run([sys.executable, "-m", "botson.cli.main", *args], input=stdin, text=True,
+                          capture_output=True, timeout=timeout, cwd=cwd, env=env)
+
+
+def test_help_lists_the_commands():
+    out = botson("--help").stdout
+    for command in ("demo", "chat", "run", "doctor"):
+        assert command in out
+
+
+@pytest.mark.slow
+def test_piped_chat_prints_one_json_object_per_turn(tmp_path):
+    done = botson("chat", "--json", stdin="Hello\nHow are you?\n", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    turns = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    assert [t["transcript"] for t in turns] == ["Hello", "How are you?"]
+    for turn in turns:
+        assert turn["reply"] and turn["sentiment"] in ("greeting", "happy", "sad", "serious", "dance")
+        assert "first_token" in turn["timings_ms"]
+
+
+def test_config_typo_is_one_line_and_non_zero(tmp_path):
+    (tmp_path / "botson.toml").write_text("[voice]\ntts = \"espek\"\n")
+    done = botson("chat", cwd=tmp_path, stdin="hi\n")
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0
+    assert "voice.tts = 'espek'" in done.stderr and "espeak" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_unknown_profile_is_one_line(tmp_path):
+    done = botson("chat", "--profile", "papr", cwd=tmp_path, stdin="hi\n")
+    assert done.returncode == 2 and "papr" in done.stderr and "paper" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_run_without_audio_devices_says_which_is_missing(tmp_path):
+    done = botson("run", cwd=tmp_path)
+    assert done.returncode != 0
+    assert "microphone" in done.stderr and "speaker" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_unwritable_log_path_is_one_line(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    (tmp_path / "botson.toml").write_text(f'[record]\npath = "{blocker}/log.sqlite"\n')
+    done = botson("chat", cwd=tmp_path, stdin="hi\n")
+    assert done.returncode == 2 and "record.path" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_doctor_reports_models_and_keys_without_values(tmp_path):
+    done = botson("doctor", "--json", cwd=tmp_path, env_extra={"OPENAI_API_KEY": "sk-secret-value-123"})
+    findings = json.loads(done.stdout)
+    by_what = {f["what"]: f for f in findings}
+    assert by_what["model LLM SmolLM2-135M-Instruct"]["status"] == "ok"
+    assert by_what["env OPENAI_API_KEY"]["detail"] == "set"
+    assert "sk-secret-value-123" not in done.stdout + done.stderr
+
+
+@pytest.mark.slow
+def test_demo_json_has_every_turn(tmp_path):
+    done = botson("demo", "--json", "--out", str(tmp_path / "replies"), cwd=tmp_path, timeout=400)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert len(report["turns"]) >= 3
+    for turn in report["turns"]:
+        assert set(turn) >= {"transcript", "reply", "sentiment", "gesture", "audio_path", "timings_ms"}
+        assert os.path.getsize(turn["audio_path"]) > 8000
+        assert set(turn["timings_ms"]) >= {"speech_end_detected", "transcript_ready", "first_token",
+                                          "sentiment_known", "first_audio", "turn_done"}
