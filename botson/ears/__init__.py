@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from botson.config import EarsConfig
-from botson.ears.base import AudioSource
+from botson.ears.base import AudioSource, SpeechToText
+from botson.ears.endpoint import Endpointer
 
 
 def make_source(config: EarsConfig, wav: str | None = None, realtime: bool = True) -> AudioSource:
@@ -13,3 +16,36 @@ def make_source(config: EarsConfig, wav: str | None = None, realtime: bool = Tru
     if wav:
         return WavSource(wav, realtime=realtime)
     return SoundDeviceMic(config.mic)
+
+
+def make_endpointer(config: EarsConfig, end_silence_ms: int) -> Endpointer:
+    """The endpointer from the ears section; end_silence_ms is used when ears.end_silence_ms is 0."""
+    from botson.ears.vad import make_vad
+
+    return Endpointer(
+        make_vad(config), end_silence_ms=config.end_silence_ms or end_silence_ms,
+        min_speech_ms=config.min_speech_ms, max_utterance_ms=config.max_utterance_ms,
+        no_speech_timeout_ms=config.no_speech_timeout_ms, pre_roll_ms=config.pre_roll_ms,
+    )
+
+
+@dataclass
+class Hearing:
+    """A source, an endpointer and a recogniser wired together (eager transcription linked in)."""
+
+    source: AudioSource
+    endpointer: Endpointer
+    stt: SpeechToText
+
+
+def make_hearing(config: EarsConfig, end_silence_ms: int, source: AudioSource | None = None,
+                 wav: str | None = None, stt: SpeechToText | None = None) -> Hearing:
+    """Everything the ears need, from config: the endpointer feeds pauses to the eager transcriber."""
+    from botson.ears.eager import EagerTranscriber
+    from botson.ears.stt import make_stt
+
+    endpointer = make_endpointer(config, end_silence_ms)
+    recogniser = stt or make_stt(config)
+    if config.eager_transcribe:
+        recogniser = EagerTranscriber(recogniser).attach(endpointer)
+    return Hearing(source or make_source(config, wav), endpointer, recogniser)

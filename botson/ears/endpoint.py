@@ -69,8 +69,10 @@ class Endpointer:
         self.max_utterance_ms = max_utterance_ms
         self.no_speech_timeout_ms = no_speech_timeout_ms
         self.pre_roll_ms = pre_roll_ms
-        self.on_frame: Callable[[State, np.ndarray], None] | None = None
-        """Optional observer of every frame with the state after it (for streaming recognition)."""
+        self.on_pause: Callable[[Audio], None] | None = None
+        """Called with the utterance so far when a pause reaches TAIL_MS (eager transcription).
+
+        The audio is exactly what listen() returns if the person says nothing more."""
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
@@ -83,8 +85,6 @@ class Endpointer:
             async for frame in frames:
                 done = self._step(t, frame, pre_roll, kept, emit, turn)
                 t.position_ms += FRAME_MS
-                if self.on_frame:
-                    self.on_frame(t.state, frame)
                 if done:
                     return self._finish(t, kept, emit, turn)
                 if t.state is State.QUIET and t.position_ms - base_ms >= self.no_speech_timeout_ms:
@@ -134,7 +134,11 @@ class Endpointer:
         if t.position_ms + FRAME_MS - t.start_ms >= self.max_utterance_ms:
             return True
         t.state = State.SPEAKING if voiced else State.STOPPING
-        return t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms
+        if t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms:
+            return True
+        if self.on_pause and t.silent_run_ms == TAIL_MS:
+            self.on_pause(Audio(np.concatenate(kept).astype(np.int16), SPEECH_RATE_HZ))
+        return False
 
     def _finish(self, t: _Turn, kept: list[np.ndarray], emit: Callable[[Event], object], turn: int) -> Utterance:
         """Build the utterance (pre-roll, speech, a short tail) and announce the end of speech."""

@@ -214,11 +214,36 @@ def pick_rate(device: int | None, kind: str, wanted_hz: int, dtype: str = "int16
     raise DeviceError(f"{kind} device {info['name']!r} refuses {wanted_hz}, 48000 and 44100 Hz mono")
 
 
+class FrameAssembler:
+    """Turns device blocks at any rate into whole 16 kHz frames (soxr streaming resampler when needed)."""
+
+    def __init__(self, device_rate_hz: int) -> None:
+        self.device_rate_hz = device_rate_hz
+        self._resampler: Any = None
+        if device_rate_hz != SPEECH_RATE_HZ:
+            import soxr
+
+            self._resampler = soxr.ResampleStream(device_rate_hz, SPEECH_RATE_HZ, 1, dtype="int16")
+        self._pending = np.zeros(0, np.int16)
+
+    def push(self, block: np.ndarray) -> list[np.ndarray]:
+        """Add one device block (mono int16); return the frames it completes."""
+        if self._resampler is not None:
+            block = self._resampler.resample_chunk(block.astype(np.int16))
+        self._pending = np.concatenate([self._pending, block.astype(np.int16)])
+        count = len(self._pending) // FRAME_SAMPLES
+        frames = [self._pending[i * FRAME_SAMPLES : (i + 1) * FRAME_SAMPLES] for i in range(count)]
+        self._pending = self._pending[count * FRAME_SAMPLES :]
+        return frames
+
+
 class SoundDeviceMic:
     """A real microphone through sounddevice: 16 kHz, or the device's rate resampled with soxr."""
 
     QUEUE_FRAMES = 100
     """At most this many frames (2 s) wait unread; older ones are dropped."""
+    UNMUTE_TAIL_MS = 150
+    """After unmuting, frames stay silent this long (the speaker's buffer and the room's echo)."""
 
     def __init__(self, device: str | int = "default") -> None:
         self._device = resolve_device(device, "input")
@@ -229,8 +254,8 @@ class SoundDeviceMic:
         self._closed = False
         self._stream: Any = None
         self._queue: asyncio.Queue[np.ndarray] | None = None
-        self._resampler: Any = None
-        self._pending = np.zeros(0, np.int16)
+        self._assembler = FrameAssembler(self.rate_hz)
+        self._silent_until_s = 0.0
 
     def _start(self) -> None:
         """Open the input stream; the callback hands blocks to the event loop."""
@@ -238,10 +263,6 @@ class SoundDeviceMic:
 
         loop = asyncio.get_running_loop()
         self._queue = asyncio.Queue(self.QUEUE_FRAMES)
-        if self.rate_hz != SPEECH_RATE_HZ:
-            import soxr
-
-            self._resampler = soxr.ResampleStream(self.rate_hz, SPEECH_RATE_HZ, 1, dtype="int16")
         block = self.rate_hz * FRAME_MS // 1000
 
         def callback(indata: np.ndarray, _frames: int, _time: Any, _status: Any) -> None:
@@ -256,15 +277,12 @@ class SoundDeviceMic:
 
     def _push(self, block: np.ndarray) -> None:
         """Resample a device block to 16 kHz and queue whole frames (drop the oldest when full)."""
-        if self._resampler is not None:
-            block = self._resampler.resample_chunk(block)
-        self._pending = np.concatenate([self._pending, block.astype(np.int16)])
         assert self._queue is not None
-        while len(self._pending) >= FRAME_SAMPLES:
-            frame, self._pending = self._pending[:FRAME_SAMPLES], self._pending[FRAME_SAMPLES:]
+        deaf = self._muted or time.monotonic() < self._silent_until_s
+        for frame in self._assembler.push(block):
             if self._queue.full():
                 self._queue.get_nowait()
-            self._queue.put_nowait(frame)
+            self._queue.put_nowait(_silence_frame() if deaf else frame)
 
     async def frames(self) -> AsyncIterator[np.ndarray]:
         """Frames as the device delivers them; DeviceError when it stops delivering."""
@@ -280,7 +298,9 @@ class SoundDeviceMic:
             yield _silence_frame() if self._muted else frame
 
     def mute(self, muted: bool) -> None:
-        """While muted, frames are silence."""
+        """While muted, and UNMUTE_TAIL_MS after, captured frames are silence."""
+        if self._muted and not muted:
+            self._silent_until_s = time.monotonic() + self.UNMUTE_TAIL_MS / 1000
         self._muted = muted
 
     def close(self) -> None:

@@ -72,7 +72,7 @@ def make_stt(config: EarsConfig) -> SpeechToText:
     if config.stt == "google":
         from botson.ears.google import GoogleSTT
 
-        return GoogleSTT(language=config.language)
+        return GoogleSTT(config.language, config.google_endpoint, config.google_key_env, config.stt_timeout_s)
     if config.stt == "openai":
         from botson.ears.openai_stt import OpenAISTT
 

@@ -1,0 +1,96 @@
+"""Eager transcription: recognise the utterance so far during each pause, so the text is ready at the end.
+
+The endpointer calls on_pause(audio) when a pause reaches TAIL_MS; that audio is
+exactly the utterance it will return if the person stops there. A worker thread
+transcribes it at once. When the end of speech is confirmed (end_silence_ms
+later) transcribe() finds the same audio and returns the result that was
+computed (or is finishing) during the silence. If the person spoke again, the
+snapshot is a prefix of the final audio: with reuse_prefix only the rest is
+transcribed and the texts joined; otherwise the whole utterance is.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.ears.base import SpeechToText
+from botson.ears.endpoint import Endpointer
+
+MIN_REST_MS = 300
+"""A remainder shorter than this after a reused prefix holds no words: skip it."""
+
+
+@dataclass
+class _Snapshot:
+    """One pause's audio and the transcription running on it."""
+
+    samples: np.ndarray
+    future: concurrent.futures.Future[str]
+
+
+class EagerTranscriber:
+    """Wraps a recogniser; transcribes during pauses and reuses the work when the turn ends."""
+
+    def __init__(self, stt: SpeechToText, reuse_prefix: bool = False) -> None:
+        self.stt = stt
+        self.name = f"eager-{stt.name}"
+        self.reuse_prefix = reuse_prefix
+        self._pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="eager-stt")
+        self._snapshots: list[_Snapshot] = []
+        self._lock = threading.Lock()
+        self.last_reuse = "none"
+        """How the last transcribe() was served: 'exact', 'prefix' or 'none' (for measurement)."""
+
+    def attach(self, endpointer: Endpointer) -> EagerTranscriber:
+        """Have the endpointer report pauses to this transcriber."""
+        endpointer.on_pause = self.on_pause
+        return self
+
+    def on_pause(self, audio: Audio) -> None:
+        """Start transcribing the utterance so far; drop older snapshots not started yet."""
+        samples = audio.samples
+        with self._lock:
+            if self._snapshots and not _is_prefix(self._snapshots[-1].samples, samples):
+                self._snapshots.clear()
+            for old in self._snapshots:
+                old.future.cancel()
+            self._snapshots = [s for s in self._snapshots if not s.future.cancelled()]
+            future = self._pool.submit(self.stt.transcribe, audio)
+            self._snapshots.append(_Snapshot(samples, future))
+
+    def transcribe(self, audio: Audio) -> str:
+        """The transcript, reusing pause-time work when the audio matches it."""
+        samples = audio.resampled(SPEECH_RATE_HZ).samples
+        snapshot = self._best_snapshot(samples)
+        self.last_reuse = "none"
+        if snapshot is not None and len(snapshot.samples) == len(samples):
+            self.last_reuse = "exact"
+            return snapshot.future.result()
+        if snapshot is not None and self.reuse_prefix:
+            self.last_reuse = "prefix"
+            rest = Audio(samples[len(snapshot.samples):], SPEECH_RATE_HZ)
+            head = snapshot.future.result()
+            tail = self.stt.transcribe(rest) if rest.duration_ms >= MIN_REST_MS else ""
+            return " ".join(part for part in (head, tail) if part)
+        return self.stt.transcribe(audio)
+
+    def _best_snapshot(self, samples: np.ndarray) -> _Snapshot | None:
+        """The longest usable snapshot that is a prefix of these samples."""
+        with self._lock:
+            usable = [s for s in self._snapshots if not s.future.cancelled() and _is_prefix(s.samples, samples)]
+            self._snapshots = []
+        return max(usable, key=lambda s: len(s.samples)) if usable else None
+
+    def close(self) -> None:
+        """Stop the worker thread."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:
+    """True if head is the beginning of whole."""
+    return len(head) <= len(whole) and bool(np.array_equal(head, whole[: len(head)]))
