@@ -9,7 +9,7 @@ static const uint16_t TICKS_PER_US = 2;          /* 16 MHz / prescaler 8 */
 static const uint16_t FRAME_TICKS = FRAME_US * TICKS_PER_US;
 /* The pin rises a few cycles after TCNT1 is read and falls after the ISR
  * prologue; this many ticks come off each width to make up for it. */
-static const uint16_t LATENCY_TICKS = 4;
+static const uint16_t LATENCY_TICKS = 8;
 
 static volatile uint16_t pulse_ticks[JOINT_COUNT];
 static volatile uint8_t *pin_ports[JOINT_COUNT];
