@@ -1,0 +1,77 @@
+"""`botson sim`: the whole robot with a simulated body, watched and driven from the web page."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add `botson sim`."""
+    parser = subparsers.add_parser("sim", help="simulated robot on a local web page (no hardware needed)")
+    parser.add_argument("--profile", help="profile name (botson, paper) or path to a profile .toml")
+    parser.add_argument("--model", help="brain model: embedded, openai:gpt-4o, ...")
+    parser.add_argument("--host", help="address to serve on (default web.host, 127.0.0.1); others need a token")
+    parser.add_argument("--port", type=int, help="port to serve on (default web.port, 8765; 0 picks a free one)")
+    parser.add_argument("--no-open", action="store_true", help="don't open a browser")
+    parser.add_argument("--out", help="folder for the reply WAV files (default: DATA_DIR/sim/replies)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the simulated robot, serve its page, and run until Ctrl-C."""
+    from botson.cli.common import config_from_args
+
+    config, profile = config_from_args(args, **{"body.uri": "sim://"})
+    asyncio.run(_sim(args, config, profile))
+    return 0
+
+
+def has_microphone(spec: str) -> bool:
+    """True when an input device matching ears.mic is present."""
+    from botson.devices import find_audio_device
+
+    return find_audio_device(spec, "input") is not None
+
+
+async def _sim(args: argparse.Namespace, config: Any, profile: Any) -> None:
+    """The robot (sim body, voice to files, the mic if there is one) and its page."""
+    from botson.config import data_dir
+    from botson.orchestrator import build_robot
+    from botson.record.sqlite import Recorder
+    from botson.voice.speakers import RecordingSpeaker
+    from botson.web.server import WebServer
+
+    out = Path(args.out) if args.out else data_dir() / "sim" / "replies"
+    recorder = Recorder(config.record.sqlite_path())
+    mic = has_microphone(config.ears.mic)
+    robot = build_robot(config, profile, speaker=RecordingSpeaker(realtime=True), recorder=recorder,
+                        out_dir=out, with_ears=mic)
+    host = args.host or config.web.host
+    port = config.web.port if args.port is None else args.port
+    server = WebServer(robot, host, port)
+    await robot.start()
+    await server.start()
+    print(f"Botson sim: profile {profile.name}, brain {robot.brain.backends[0].name}, voice {robot.tts.name}, "
+          f"body {robot.body.name}, mic {'yes' if mic else 'none (type on the page)'}; replies in {out}")
+    print(f"botson: the page is at {server.url}", flush=True)
+    if not args.no_open:
+        _open_browser(server.url)
+    try:
+        await server.wait()
+    finally:
+        await server.stop()
+        await robot.close()
+        recorder.close()
+
+
+def _open_browser(url: str) -> None:
+    """Open the page in the default browser, if there is one (never fails the command)."""
+    import webbrowser
+
+    try:
+        webbrowser.open(url)
+    except webbrowser.Error:
+        print("botson: no browser found; open the address above yourself")
