@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.errors import BotsonError, ModelMissingError
@@ -22,7 +23,9 @@ class GoogleSTT:
     def __init__(self, language: str = "en-US", endpoint: str = "", key_env: str = "GOOGLE_SPEECH_KEY",
                  timeout_s: float = 10.0) -> None:
         try:
-            import speech_recognition
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)  # its aifc/audioop imports
+                import speech_recognition
         except ImportError:
             raise ModelMissingError("ears.stt = 'google' needs SpeechRecognition: pip install SpeechRecognition") from None
         self._sr = speech_recognition

@@ -27,3 +27,25 @@ def speech() -> Audio:
 def speech_second() -> Audio:
     """A second sentence, for pauses between phrases."""
     return _espeak_speech("And then play some music for me.")
+
+
+@pytest.fixture(scope="session")
+def whisper():  # type: ignore[no-untyped-def]
+    """The real faster-whisper engine (bundled tiny.en), loaded once for the session."""
+    from botson.config import EarsConfig
+    from botson.ears.stt import WhisperSTT, make_stt
+
+    stt = make_stt(EarsConfig())
+    assert isinstance(stt, WhisperSTT)
+    return stt
+
+
+@pytest.fixture
+def fake_server():  # type: ignore[no-untyped-def]
+    """A local stand-in for a cloud speech API."""
+    from .fake_http import FakeSpeechServer
+
+    server = FakeSpeechServer()
+    server.url = server.start()  # type: ignore[attr-defined]
+    yield server
+    server.stop()

@@ -105,3 +105,34 @@ def test_make_source_picks_the_wav(tmp_path: Path) -> None:
 def test_missing_mic_names_the_device() -> None:
     with pytest.raises(DeviceError, match="no-such-mic-here"):
         SoundDeviceMic("no-such-mic-here")
+
+
+def _tone(rate_hz: int, duration_ms: float, freq_hz: float = 440.0) -> np.ndarray:
+    """A sine tone as int16."""
+    t = np.arange(int(rate_hz * duration_ms / 1000)) / rate_hz
+    return (10000 * np.sin(2 * np.pi * freq_hz * t)).astype(np.int16)
+
+
+@pytest.mark.parametrize("rate_hz", [16000, 44100, 48000])
+def test_frame_assembler_resamples_device_blocks_to_16k(rate_hz: int) -> None:
+    from botson.ears.sources import FrameAssembler
+
+    assembler = FrameAssembler(rate_hz)
+    tone = _tone(rate_hz, 1000)
+    block = rate_hz * 20 // 1000
+    frames = [f for i in range(0, len(tone), block) for f in assembler.push(tone[i : i + block])]
+    assert 47 <= len(frames) <= 50
+    assert all(len(f) == FRAME_SAMPLES for f in frames)
+    joined = np.concatenate(frames[5:45]).astype(np.float64)
+    peak_hz = np.argmax(np.abs(np.fft.rfft(joined))) * 16000 / len(joined)
+    assert abs(peak_hz - 440) < 10
+
+
+def test_list_input_devices_is_a_list() -> None:
+    from botson.ears.sources import list_input_devices
+
+    devices = list_input_devices()
+    assert isinstance(devices, list)
+    if not devices:
+        pytest.skip("no input audio device on this machine (a real mic is needed for the rest)")
+    assert {"index", "name", "channels", "default_rate_hz"} <= set(devices[0])

@@ -5,19 +5,10 @@ from __future__ import annotations
 import pytest
 
 from botson.audio import Audio
-from botson.config import EarsConfig
-from botson.ears.stt import WhisperSTT, make_stt
+from botson.ears.stt import WhisperSTT
 from botson.errors import ConfigError
 
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture(scope="module")
-def whisper() -> WhisperSTT:
-    """One loaded model for the module."""
-    stt = make_stt(EarsConfig())
-    assert isinstance(stt, WhisperSTT)
-    return stt
 
 
 def test_whisper_hears_key_words(whisper: WhisperSTT, speech: Audio) -> None:
