@@ -10,11 +10,13 @@ Message = dict[str, str]
 
 
 class BackendError(Exception):
-    """A backend failed; `transient` says whether retrying may help."""
+    """A backend failed; `transient` says whether retrying may help. The message never holds a key."""
 
-    def __init__(self, message: str, transient: bool = False) -> None:
+    def __init__(self, message: str, transient: bool = False, retry_after_s: float | None = None) -> None:
         super().__init__(message)
         self.transient = transient
+        self.retry_after_s = retry_after_s
+        """Wait the server asked for (429 Retry-After), seconds."""
 
 
 class ChatBackend(Protocol):

@@ -1,19 +1,36 @@
-"""The brain: the paper's single inference (reply + sentiment) with the whole dialogue as history."""
+"""The brain: the paper's single inference (reply + sentiment) with the whole dialogue as history.
+
+Each reply streams: the sentiment event as soon as its value is complete (the
+schema puts it first), then the text sentence by sentence, held to the
+profile's word budget (see budget.py). Backends are tried in order; one that
+fails before saying anything hands over to the next, one that fails mid-reply
+has what it said finished. When every backend fails the robot apologises with
+the fallback (serious) gesture. respond() never raises.
+"""
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import json
 from collections.abc import AsyncIterator
+from dataclasses import dataclass, field
 from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
-from botson.brain.parse import ParsedReply, parse_reply
+from botson.brain.budget import OFFER_MORE, WordBudget, asks_for_more, word_count
+from botson.brain.history import History
+from botson.brain.parse import parse_reply
+from botson.brain.prompt import prompt_messages
+from botson.brain.redact import redact
 from botson.brain.sentences import split_sentences
 from botson.brain.stream import ReplyStream, StreamedSentiment
 from botson.events import Event, FirstToken, ReplyDone, ReplySentence, SentimentKnown, StageError
 from botson.profile import Profile
 
 APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in a moment."
-MAX_REPLY_TOKENS = 160
+REPLY_TIMEOUT_S = 30.0
+"""Default longest wait for one backend's whole reply, seconds."""
 
 
 def reply_schema(profile: Profile) -> dict[str, Any]:
@@ -29,87 +46,187 @@ def reply_schema(profile: Profile) -> dict[str, Any]:
     }
 
 
+def reply_tokens(profile: Profile) -> int:
+    """Tokens a reply may use: room for about three budgets of words, so an overrun can be held."""
+    return 40 + 3 * profile.word_budget
+
+
+@dataclass
+class _Held:
+    """Text kept from an over-long reply, and its sentiment."""
+
+    text: str
+    sentiment: str
+
+
+@dataclass
+class _Reply:
+    """What one respond() call has already sent out."""
+
+    budget: WordBudget
+    sentiment: str | None = None
+    first_token: bool = False
+    errors: list[str] = field(default_factory=list)
+
+    @property
+    def started(self) -> bool:
+        """True once a sentence went to the voice: the reply can't start over."""
+        return bool(self.budget.spoken)
+
+
 class Brain:
     """Holds the conversation and asks the backends, in order, for each reply."""
 
-    def __init__(self, profile: Profile, backends: list[ChatBackend]) -> None:
+    def __init__(self, profile: Profile, backends: list[ChatBackend],
+                 reply_timeout_s: float = REPLY_TIMEOUT_S) -> None:
         self.profile = profile
         self.backends = backends
-        self.history: list[Message] = []
+        self.reply_timeout_s = reply_timeout_s
+        self.history = History()
+        self.prompt = prompt_messages(profile.preprompt)
+        self._held: _Held | None = None
 
     def new_conversation(self) -> None:
         """Start again from the pre-prompt (a button press)."""
-        self.history = []
+        self.history.clear()
+        self._held = None
 
-    def messages_for(self, text: str) -> list[Message]:
-        """Pre-prompt, the dialogue so far, then the new utterance."""
-        system: Message = {"role": "system", "content": self.profile.preprompt}
-        return [system, *self.history, {"role": "user", "content": text}]
+    def messages_for(self, text: str, context_tokens: int = 2048) -> list[Message]:
+        """Pre-prompt, as much of the dialogue as fits the context window, then the new utterance."""
+        user: Message = {"role": "user", "content": text}
+        return self.history.fit(self.prompt, user, context_tokens, reply_tokens(self.profile))
 
     async def respond(self, text: str, turn: int = 0) -> AsyncIterator[Event]:
         """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises."""
-        messages = self.messages_for(text)
+        held, self._held = self._held, None
+        reply = _Reply(WordBudget(self.profile.word_budget))
+        if held and asks_for_more(text):
+            for event in self._continue(text, held, reply, turn):
+                yield event
+            return
         for backend in self.backends:
             reader = ReplyStream(self.profile)
-            events: list[Event] = []
             try:
-                async for event in self._stream_one(backend, messages, reader, turn):
-                    events.append(event)
+                async for event in self._stream_one(backend, text, reader, reply, turn):
                     yield event
-            except BackendError as exc:
-                yield StageError(turn=turn, stage="brain", message=f"{backend.name}: {exc}")
-                if events:  # part of a reply already went out: finish it rather than start over
-                    break
-                continue
-            parsed = parse_reply(reader.raw, self.profile)
-            for event in self._finish(parsed, reader, events, backend.name, turn):
+            except Exception as exc:  # noqa: BLE001 - any backend failure hands over, never breaks the turn
+                message = redact(f"{backend.name}: {_describe(exc)}")
+                reply.errors.append(message)
+                yield StageError(turn=turn, stage="brain", message=message)
+                if not reply.started:
+                    continue
+            for event in self._finish(text, reader, reply, backend.name, turn):
                 yield event
-            self._remember(text, parsed)
             return
-        for event in self._apology(turn):
+        for event in self._apology(reply, turn):
             yield event
 
-    async def _stream_one(self, backend: ChatBackend, messages: list[Message], reader: ReplyStream,
+    async def _deltas(self, backend: ChatBackend, messages: list[Message]) -> AsyncIterator[str]:
+        """The backend's deltas, cut off with a BackendError when the reply takes too long."""
+        stream = backend.stream(messages, reply_schema(self.profile), reply_tokens(self.profile))
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + self.reply_timeout_s
+        try:
+            while True:
+                try:
+                    delta = await asyncio.wait_for(anext(stream), max(deadline - loop.time(), 0.001))
+                except StopAsyncIteration:
+                    return
+                except TimeoutError:
+                    raise BackendError(f"no complete reply within {self.reply_timeout_s:g} s",
+                                       transient=True) from None
+                yield delta
+        finally:
+            with contextlib.suppress(Exception):
+                await stream.aclose()  # type: ignore[attr-defined]
+
+    async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: _Reply,
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
-        first = True
-        async for delta in backend.stream(messages, reply_schema(self.profile), MAX_REPLY_TOKENS):
-            if first:
-                first = False
+        messages = self.messages_for(text, backend.context_tokens)
+        async for delta in self._deltas(backend, messages):
+            if not reply.first_token:
+                reply.first_token = True
                 yield FirstToken(turn=turn)
             for item in reader.feed(delta):
-                if isinstance(item, StreamedSentiment):
-                    yield SentimentKnown(turn=turn, sentiment=item.name)
-                else:
-                    yield ReplySentence(turn=turn, text=item.text)
+                for event in self._emit(item, reply, turn):
+                    yield event
+            if word_count(reply.budget.held_text) >= self.profile.word_budget:
+                return  # enough held for the next turn: stop the model rather than wait
 
-    def _finish(self, parsed: ParsedReply, reader: ReplyStream, sent: list[Event], model: str,
-                turn: int) -> list[Event]:
-        """Whatever the stream did not already say, then ReplyDone."""
+    def _emit(self, item: Any, reply: _Reply, turn: int) -> list[Event]:
+        """Events for one streamed item: the sentiment once, sentences within the budget."""
+        if isinstance(item, StreamedSentiment):
+            if reply.sentiment is not None:
+                return []
+            reply.sentiment = item.name
+            return [SentimentKnown(turn=turn, sentiment=item.name)]
+        if reply.budget.take(item.text):
+            return [ReplySentence(turn=turn, text=item.text)]
+        return []
+
+    def _finish(self, text: str, reader: ReplyStream, reply: _Reply, model: str, turn: int) -> list[Event]:
+        """Whatever the stream did not already say, then ReplyDone; remember the exchange."""
         out: list[Event] = []
-        if not any(isinstance(e, SentimentKnown) for e in sent):
-            out.append(SentimentKnown(turn=turn, sentiment=parsed.sentiment))
-        if not any(isinstance(e, ReplySentence) for e in sent):
-            out.extend(ReplySentence(turn=turn, text=s) for s in split_sentences(parsed.response))
-        sentiment = next((e.sentiment for e in sent if isinstance(e, SentimentKnown)), parsed.sentiment)
-        out.append(ReplyDone(turn=turn, text=parsed.response, sentiment=sentiment,
-                             repaired=parsed.repaired, raw=reader.raw, model=model))
+        for item in reader.finish():
+            out += self._emit(item, reply, turn)
+        parsed = parse_reply(reader.raw, self.profile)
+        if reply.sentiment is None:
+            out += self._emit(StreamedSentiment(reader.sentiment or parsed.sentiment), reply, turn)
+        if not reply.started:
+            for sentence in split_sentences(parsed.response):
+                out += self._emit_sentence(sentence, reply, turn)
+        repaired = [*parsed.repaired, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
+        return [*out, *self._close(text, reply, repaired, reader.raw, model, turn)]
+
+    def _emit_sentence(self, sentence: str, reply: _Reply, turn: int) -> list[Event]:
+        """A sentence through the budget."""
+        return [ReplySentence(turn=turn, text=sentence)] if reply.budget.take(sentence) else []
+
+    def _hold(self, reply: _Reply) -> list[str]:
+        """Keep what the budget held for the next turn; the note for ReplyDone.repaired."""
+        if not reply.budget.held:
+            return []
+        self._held = _Held(reply.budget.held_text, reply.sentiment or self.profile.fallback_sentiment)
+        return [f"held {word_count(self._held.text)} words for the next turn"]
+
+    def _close(self, text: str, reply: _Reply, repaired: list[str], raw: str, model: str,
+               turn: int) -> list[Event]:
+        """The offer to go on (when text is held) and ReplyDone; the exchange goes into the history."""
+        spoken = " ".join(reply.budget.spoken)
+        sentiment = reply.sentiment or self.profile.fallback_sentiment
+        self.history.add(text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
+        out: list[Event] = []
+        said = spoken
+        if self._held:
+            out.append(ReplySentence(turn=turn, text=OFFER_MORE))
+            said = f"{spoken} {OFFER_MORE}"
+        out.append(ReplyDone(turn=turn, text=said, sentiment=sentiment, repaired=repaired, raw=raw, model=model))
         return out
 
-    def _apology(self, turn: int) -> list[Event]:
+    def _continue(self, text: str, held: _Held, reply: _Reply, turn: int) -> list[Event]:
+        """The person asked for more: the held text is this reply, with no model call."""
+        out: list[Event] = [FirstToken(turn=turn)]
+        out += self._emit(StreamedSentiment(held.sentiment), reply, turn)
+        for sentence in split_sentences(held.text):
+            out += self._emit_sentence(sentence, reply, turn)
+        repaired = ["continued the held reply", *self._hold(reply)]
+        return out + self._close(text, reply, repaired, held.text, "held", turn)
+
+    def _apology(self, reply: _Reply, turn: int) -> list[Event]:
         """Last resort when every backend failed: a spoken apology with the serious gesture."""
         sentiment = self.profile.fallback_sentiment
-        return [SentimentKnown(turn=turn, sentiment=sentiment), ReplySentence(turn=turn, text=APOLOGY_TEXT),
-                ReplyDone(turn=turn, text=APOLOGY_TEXT, sentiment=sentiment, repaired=["all backends failed"])]
+        out: list[Event] = []
+        if reply.sentiment is None:
+            out.append(SentimentKnown(turn=turn, sentiment=sentiment))
+        sentiment = reply.sentiment or sentiment
+        return [*out, ReplySentence(turn=turn, text=APOLOGY_TEXT),
+                ReplyDone(turn=turn, text=APOLOGY_TEXT, sentiment=sentiment, model="apology",
+                          repaired=["all backends failed", *reply.errors])]
 
-    def _remember(self, text: str, parsed: ParsedReply) -> None:
-        """Append the exchange to the history in the paper's JSON form."""
-        reply = '{"Sentiment": "%s", "Response": %s}' % (parsed.sentiment, _json_str(parsed.response))
-        self.history += [{"role": "user", "content": text}, {"role": "assistant", "content": reply}]
 
-
-def _json_str(text: str) -> str:
-    """A JSON string literal."""
-    import json
-
-    return json.dumps(text)
+def _describe(exc: BaseException) -> str:
+    """One line for a failure: the BackendError's message, or the exception's type and text."""
+    if isinstance(exc, BackendError):
+        return str(exc)
+    return f"{type(exc).__name__}: {exc}".splitlines()[0]

@@ -62,6 +62,7 @@ class EmbeddedBackend:
         params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
         params.cpuparams.n_threads = threads
         params.cpuparams_batch.n_threads = threads
+        params.verbosity = -1  # llama.cpp logs only errors
         with _quiet_stderr():
             self._server = xllamacpp.Server(params)
         self._lock = threading.Lock()
@@ -78,32 +79,44 @@ class EmbeddedBackend:
 
     async def stream(self, messages: list[Message], schema: dict[str, Any] | None,
                      max_tokens: int) -> AsyncIterator[str]:
-        """Run the blocking llama.cpp call in a thread and yield its deltas."""
+        """Run the blocking llama.cpp call in a thread and yield its deltas; closing stops generation."""
+        if self._server is None:
+            raise BackendError("embedded model is closed")
         loop = asyncio.get_running_loop()
         queue: asyncio.Queue[tuple[str, Any]] = asyncio.Queue()
         request = self._request(messages, schema, max_tokens)
+        stop = threading.Event()
 
-        def on_chunk(chunk: Any) -> None:
-            loop.call_soon_threadsafe(queue.put_nowait, ("chunk", chunk))
+        def post(kind: str, item: Any) -> None:
+            with contextlib.suppress(RuntimeError):  # the loop may be gone if the caller left
+                loop.call_soon_threadsafe(queue.put_nowait, (kind, item))
+
+        def on_chunk(chunk: Any) -> bool:
+            post("chunk", chunk)
+            return stop.is_set()  # True tells llama.cpp to stop generating
 
         def work() -> None:
             try:
                 with self._lock:
-                    self._server.handle_chat_completions(request, on_chunk)
-                loop.call_soon_threadsafe(queue.put_nowait, ("end", None))
+                    if not stop.is_set():
+                        self._server.handle_chat_completions(request, on_chunk)
+                post("end", None)
             except Exception as exc:  # noqa: BLE001 - reported to the consumer
-                loop.call_soon_threadsafe(queue.put_nowait, ("error", exc))
+                post("error", exc)
 
         threading.Thread(target=work, name="llama", daemon=True).start()
-        while True:
-            kind, item = await queue.get()
-            if kind == "end":
-                return
-            if kind == "error":
-                raise BackendError(f"embedded model failed: {item}")
-            text = _delta_text(item)
-            if text:
-                yield text
+        try:
+            while True:
+                kind, item = await queue.get()
+                if kind == "end":
+                    return
+                if kind == "error":
+                    raise BackendError(f"embedded model failed: {item}")
+                text = _delta_text(item)
+                if text:
+                    yield text
+        finally:
+            stop.set()
 
     def close(self) -> None:
         """Free the model."""

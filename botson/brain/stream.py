@@ -1,4 +1,11 @@
-"""Read a reply while it streams: the sentiment the moment it is known, the text sentence by sentence."""
+"""Read a JSON reply while it streams: the sentiment the moment its value closes, the text sentence by sentence.
+
+Works whichever field comes first. Sentences are cleaned for speech as they
+come; a reply whose Response holds nested JSON is left to the final parse.
+The paper's sentiment letter glued to the end of the text is cut off the last
+sentence. The final parse (parse_reply) still has the last word on the sentiment
+when the stream never showed one.
+"""
 
 from __future__ import annotations
 
@@ -7,10 +14,13 @@ import re
 from dataclasses import dataclass
 
 from botson.brain.sentences import SentenceSplitter
+from botson.brain.sentiment import glued_letter, read_sentiment
+from botson.brain.speakable import has_words, speakable
 from botson.profile import Profile
 
-_RESPONSE_OPEN = re.compile(r'["\']?response["\']?\s*:\s*"', re.IGNORECASE)
-_SENTIMENT_DONE = re.compile(r'["\']?sentiment["\']?\s*:\s*"([^"]*)"', re.IGNORECASE)
+_RESPONSE_OPEN = re.compile(r"[\"']?\bresponse\b[\"']?\s*:\s*([\"'])", re.IGNORECASE)
+_SENTIMENT_DONE = re.compile(r"[\"']?\bsentiment\b[\"']?\s*:\s*([\"'])((?:(?!\1).)*)\1", re.IGNORECASE)
+_ESCAPES = {"n": " ", "t": " ", "r": " ", "b": "", "f": ""}
 
 
 @dataclass(frozen=True)
@@ -22,80 +32,123 @@ class StreamedSentiment:
 
 @dataclass(frozen=True)
 class StreamedSentence:
-    """One complete sentence of the Response field."""
+    """One complete, speakable sentence of the Response field."""
 
     text: str
 
 
-def _decode_partial(body: str) -> tuple[str, bool]:
+def decode_partial(body: str, quote: str = '"') -> tuple[str, bool]:
     """Decode a JSON string body up to its closing quote; say whether it closed."""
     out: list[str] = []
     i = 0
     while i < len(body):
         ch = body[i]
-        if ch == '"':
+        if ch == quote:
             return "".join(out), True
-        if ch == "\\":
-            if i + 1 >= len(body):
-                break
-            nxt = body[i + 1]
-            if nxt == "u":
-                if i + 6 > len(body):
-                    break
-                try:
-                    out.append(json.loads(f'"{body[i:i + 6]}"'))
-                except json.JSONDecodeError:
-                    out.append(body[i:i + 6])
-                i += 6
-                continue
-            out.append({"n": " ", "t": " ", "r": " "}.get(nxt, nxt))
-            i += 2
+        if ch != "\\":
+            out.append(ch)
+            i += 1
             continue
-        out.append(ch)
-        i += 1
+        if i + 1 >= len(body):
+            break
+        nxt = body[i + 1]
+        if nxt == "u":
+            if i + 6 > len(body):
+                break
+            try:
+                out.append(json.loads(f'"{body[i:i + 6]}"'))
+            except ValueError:
+                out.append(" ")
+            i += 6
+            continue
+        out.append(_ESCAPES.get(nxt, nxt))
+        i += 2
     return "".join(out), False
 
 
 class ReplyStream:
-    """Incremental reader of a JSON reply; the final parse (parse_reply) has the last word."""
+    """Incremental reader of a JSON reply."""
 
     def __init__(self, profile: Profile) -> None:
         self.profile = profile
         self.raw = ""
         self.sentiment: str | None = None
+        self.response_closed = False
         self._spoken_chars = 0
         self._splitter = SentenceSplitter()
-        self.response_closed = False
+        self._nested = False
 
     def feed(self, delta: str) -> list[StreamedSentiment | StreamedSentence]:
         """Add a delta; return what became known."""
         self.raw += delta
         found: list[StreamedSentiment | StreamedSentence] = []
         if self.sentiment is None:
-            match = _SENTIMENT_DONE.search(self.raw)
-            if match:
-                named = self.profile.sentiment(match.group(1).strip("() "))
-                if named is None:
-                    words = re.findall(r"[a-zA-Z]+", match.group(1))
-                    named = next((self.profile.sentiment(w) for w in words if self.profile.sentiment(w)), None)
-                if named is not None:
-                    self.sentiment = named.name
-                    found.append(StreamedSentiment(named.name))
+            found.extend(self._sentiment())
+        known = self.sentiment
         found.extend(StreamedSentence(s) for s in self._new_sentences())
+        if known is None and self.sentiment is not None:  # the paper's letter at the end of the text
+            found.append(StreamedSentiment(self.sentiment))
         return found
+
+    def finish(self) -> list[StreamedSentiment | StreamedSentence]:
+        """The stream ended: whatever sentence was still open (a cut-off reply) comes out."""
+        if self.response_closed or self._nested or not _RESPONSE_OPEN.search(self.raw):
+            return []
+        self.response_closed = True
+        known = self.sentiment
+        found: list[StreamedSentiment | StreamedSentence] = [
+            StreamedSentence(s) for s in self._clean(self._splitter.flush(), last=True)]
+        if known is None and self.sentiment is not None:
+            found.append(StreamedSentiment(self.sentiment))
+        return found
+
+    def _sentiment(self) -> list[StreamedSentiment]:
+        """The sentiment, once its value's closing quote has arrived."""
+        match = _SENTIMENT_DONE.search(self.raw)
+        if not match:
+            return []
+        name, _ = read_sentiment(match.group(2), self.profile)
+        if name is None:
+            return []
+        self.sentiment = name
+        return [StreamedSentiment(name)]
 
     def _new_sentences(self) -> list[str]:
         """Sentences of the Response field completed since the last call."""
-        if self.response_closed:
+        if self.response_closed or self._nested:
             return []
         opened = _RESPONSE_OPEN.search(self.raw)
         if not opened:
             return []
-        text, closed = _decode_partial(self.raw[opened.end():])
+        text, closed = decode_partial(self.raw[opened.end():], opened.group(1))
+        if text.lstrip().startswith("{"):
+            self._nested = True  # JSON inside the Response string: the final parse unwraps it
+            return []
         fresh = text[self._spoken_chars:]
         self._spoken_chars = len(text)
-        sentences = self._splitter.feed(fresh)
+        sentences = self._clean(self._splitter.feed(fresh), last=False)
         if closed:
             self.response_closed = True
-            sentences += self._splitter.flush()
+            sentences += self._clean(self._splitter.flush(), last=True)
         return sentences
+
+    def _clean(self, sentences: list[str], last: bool) -> list[str]:
+        """Speakable sentences; the last one loses a glued sentiment letter."""
+        out: list[str] = []
+        for sentence in sentences:
+            letter = None
+            if last and sentence is sentences[-1]:
+                sentence, letter = glued_letter(sentence, self.profile)
+                letter = letter or self._lone_letter(sentence)
+                if letter:
+                    self.sentiment = self.sentiment or letter
+            text, _ = speakable(sentence)
+            if has_words(text) and not self._lone_letter(text):
+                out.append(text)
+        return out
+
+    def _lone_letter(self, text: str) -> str | None:
+        """The sentiment of a sentence that is only its letter ('a'), as the paper's format ends."""
+        bare = text.strip(" .!()[]").lower()
+        found = self.profile.sentiment(bare) if len(bare) == 1 else None
+        return found.name if found else None

@@ -1,0 +1,59 @@
+"""Hold a reply to the profile's word budget: speak whole sentences up to it, keep the rest for later.
+
+The paper asks the model to keep to about 30 words and to "share it over
+multiple responses". Models overrun anyway; the brain speaks sentences while
+they fit (the first one always, so the robot never goes silent), holds the rest,
+and ends the spoken part with an offer to go on. If the person's next words ask
+for more ("yes", "go on", "tell me more"), the held text is the next reply, with
+no model call; anything else means they moved on and the held text is dropped.
+"""
+
+from __future__ import annotations
+
+import re
+
+BUDGET_SLACK = 1.2
+"""'About 30 words': a sentence that ends within 20% over the budget is still spoken."""
+OFFER_MORE = "Shall I go on?"
+"""Said after the spoken part when text is held, so the person knows there is more."""
+_CUES = {"yes", "yeah", "yep", "yes please", "sure", "ok", "okay", "go on", "go ahead", "continue",
+         "please continue", "keep going", "tell me more", "more", "and", "and then", "what else",
+         "then what", "uh huh", "mhm", "please", "please do", "do go on", "yes go on", "sure go on"}
+
+
+def word_count(text: str) -> int:
+    """Words as the voice will say them."""
+    return len(text.split())
+
+
+class WordBudget:
+    """Decides, sentence by sentence, what is spoken now and what is held for the next turn."""
+
+    def __init__(self, budget_words: int) -> None:
+        self.budget_words = budget_words
+        self.spoken: list[str] = []
+        self.held: list[str] = []
+
+    def take(self, sentence: str) -> bool:
+        """True if the sentence is spoken now; False if it is held."""
+        spoken_words = sum(word_count(s) for s in self.spoken)
+        fits = spoken_words + word_count(sentence) <= self.budget_words * BUDGET_SLACK
+        if not self.held and (not self.spoken or fits):
+            self.spoken.append(sentence)
+            return True
+        self.held.append(sentence)
+        return False
+
+    @property
+    def held_text(self) -> str:
+        """The sentences kept for the next turn, as one text."""
+        return " ".join(self.held)
+
+
+def asks_for_more(text: str) -> bool:
+    """True when the person's words ask the robot to go on ('yes', 'go on', 'tell me more please')."""
+    words = re.sub(r"[^a-z ]", " ", text.lower()).split()
+    while words and words[-1] in ("please", "botson", "then"):
+        words.pop()
+    phrase = " ".join(words)
+    return phrase in _CUES or (phrase.startswith(("yes ", "sure ", "okay ", "ok ")) and len(words) <= 3)

@@ -1,0 +1,45 @@
+"""The messages a conversation starts from: the profile's pre-prompt, and its example turns if any.
+
+A profile may end its pre-prompt with an `Example turns:` section of
+`User: ...` / `Botson: ...` lines. Those become prior user/assistant messages
+(few-shot), which small models follow far better than a description of the
+format. The `paper` profile has none, so it is sent word for word.
+"""
+
+from __future__ import annotations
+
+import re
+
+from botson.brain.base import Message
+
+EXAMPLES_MARKER = "Example turns:"
+_LINE = re.compile(r"^\s*(User|Botson)\s*:\s*(.+?)\s*$")
+
+
+def split_preprompt(preprompt: str) -> tuple[str, list[tuple[str, str]]]:
+    """(system text, [(user, assistant), ...]) from a pre-prompt with an optional examples section."""
+    head, marker, tail = preprompt.partition(EXAMPLES_MARKER)
+    if not marker:
+        return preprompt, []
+    pairs: list[tuple[str, str]] = []
+    user: str | None = None
+    for line in tail.splitlines():
+        match = _LINE.match(line)
+        if not match:
+            continue
+        role, text = match.groups()
+        if role == "User":
+            user = text
+        elif user is not None:
+            pairs.append((user, text))
+            user = None
+    return head.strip(), pairs
+
+
+def prompt_messages(preprompt: str) -> list[Message]:
+    """System message then example exchanges: the fixed start of every conversation."""
+    system, pairs = split_preprompt(preprompt)
+    messages: list[Message] = [{"role": "system", "content": system}]
+    for user, assistant in pairs:
+        messages += [{"role": "user", "content": user}, {"role": "assistant", "content": assistant}]
+    return messages

@@ -1,0 +1,48 @@
+"""A backend that replies from a script: deterministic replies for tests and demos, no model needed."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+from typing import Any
+
+from botson.brain.base import BackendError, Message
+
+
+class ScriptedBackend:
+    """Streams the replies it was told to say, in order, a few characters at a time."""
+
+    def __init__(self, name: str = "scripted", context_tokens: int = 2048, chunk_chars: int = 4) -> None:
+        self.name = name
+        self.context_tokens = context_tokens
+        self.chunk_chars = chunk_chars
+        self.requests: list[list[Message]] = []
+        """The messages of every request, for tests to inspect."""
+        self._script: list[tuple[str, BackendError | None, float]] = []
+
+    def say(self, raw: str, delay_s: float = 0.0) -> ScriptedBackend:
+        """Queue a raw reply (streamed in chunks, delay_s between them)."""
+        self._script.append((raw, None, delay_s))
+        return self
+
+    def fail(self, message: str = "scripted failure", after: str = "", transient: bool = False) -> ScriptedBackend:
+        """Queue a failure, after streaming `after` first."""
+        self._script.append((after, BackendError(message, transient=transient), 0.0))
+        return self
+
+    async def stream(self, messages: list[Message], schema: dict[str, Any] | None,
+                     max_tokens: int) -> AsyncIterator[str]:
+        """The next scripted reply, chunk by chunk."""
+        self.requests.append(list(messages))
+        if not self._script:
+            raise BackendError(f"{self.name}: nothing left to say")
+        raw, error, delay_s = self._script.pop(0)
+        for start in range(0, len(raw), self.chunk_chars):
+            if delay_s:
+                await asyncio.sleep(delay_s)
+            yield raw[start:start + self.chunk_chars]
+        if error:
+            raise error
+
+    def close(self) -> None:
+        """Nothing to free."""

@@ -1,0 +1,70 @@
+"""The word budget and the history window."""
+
+from __future__ import annotations
+
+import pytest
+
+from botson.brain.budget import WordBudget, asks_for_more
+from botson.brain.history import History, approx_tokens
+from botson.brain.prompt import prompt_messages, split_preprompt
+from botson.profile import load_profile
+
+
+def test_budget_speaks_whole_sentences_and_holds_the_rest():
+    """Sentences are spoken while they fit; the first overrun and everything after it is held."""
+    budget = WordBudget(10)
+    assert budget.take("One two three four five six seven.")
+    assert not budget.take("Eight nine ten eleven twelve thirteen.")
+    assert not budget.take("Short.")
+    assert budget.held_text == "Eight nine ten eleven twelve thirteen. Short."
+
+
+def test_budget_always_speaks_the_first_sentence():
+    """A long first sentence is still spoken: the robot never goes silent."""
+    budget = WordBudget(5)
+    assert budget.take("This first sentence is a good deal longer than five words.")
+
+
+@pytest.mark.parametrize("text", ["yes", "Yes please.", "go on", "Tell me more!", "okay, Botson", "sure thing"])
+def test_asks_for_more(text):
+    """Words that ask the robot to go on."""
+    assert asks_for_more(text)
+
+
+@pytest.mark.parametrize("text", ["What is the capital of France?", "no", "let's talk about dogs", ""])
+def test_does_not_ask_for_more(text):
+    """A new question moves on."""
+    assert not asks_for_more(text)
+
+
+def test_history_drops_oldest_turns_never_the_prompt():
+    """A long dialogue is cut to the window from the oldest end; the pre-prompt stays."""
+    history = History()
+    for i in range(50):
+        history.add(f"question number {i} " + "word " * 40, f"answer number {i} " + "word " * 40)
+    prompt = [{"role": "system", "content": "You are Botson."}]
+    messages = history.fit(prompt, {"role": "user", "content": "last"}, context_tokens=1024, reply_tokens=100)
+    assert messages[0] == prompt[0] and messages[-1]["content"] == "last"
+    assert sum(approx_tokens(m) for m in messages) <= 1024 - 100
+    assert "answer number 49" in messages[-2]["content"]
+    assert not any("number 0 " in m["content"] for m in messages)
+    assert [m["role"] for m in messages[1:-1]] == ["user", "assistant"] * ((len(messages) - 2) // 2)
+
+
+def test_history_clips_a_huge_utterance():
+    """An utterance longer than the window is cut rather than sent whole."""
+    messages = History().fit([{"role": "system", "content": "x"}], {"role": "user", "content": "a " * 5000},
+                             context_tokens=512, reply_tokens=100)
+    assert len(messages[-1]["content"]) < 10000
+
+
+def test_paper_prompt_is_sent_word_for_word():
+    """The paper profile is one system message holding its pre-prompt exactly."""
+    paper = load_profile("paper")
+    assert prompt_messages(paper.preprompt) == [{"role": "system", "content": paper.preprompt}]
+
+
+def test_example_turns_become_prior_messages():
+    """An 'Example turns:' section becomes user/assistant messages after the system text."""
+    system, pairs = split_preprompt("Be nice.\nExample turns:\nUser: hi\nBotson: {\"Response\": \"Hello!\"}\n")
+    assert system == "Be nice." and pairs == [("hi", '{"Response": "Hello!"}')]

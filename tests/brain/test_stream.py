@@ -1,0 +1,86 @@
+"""Reading a reply while it streams: sentiment as soon as known, sentences as they complete."""
+
+from __future__ import annotations
+
+import pytest
+
+from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment, decode_partial
+from botson.profile import load_profile
+
+PAPER = load_profile("paper")
+
+
+def _feed(raw: str, chunk: int = 3) -> list[tuple[int, object]]:
+    """(characters fed so far, item) for every item the stream gave, plus the end-of-stream items."""
+    reader = ReplyStream(PAPER)
+    items: list[tuple[int, object]] = []
+    for start in range(0, len(raw), chunk):
+        items += [(start + chunk, item) for item in reader.feed(raw[start:start + chunk])]
+    items += [(len(raw), item) for item in reader.finish()]
+    return items
+
+
+def test_sentiment_first_is_known_before_the_text():
+    """With Sentiment first, the gesture can start before any text arrives."""
+    raw = '{"Sentiment": "happy", "Response": "That is wonderful news. Tell me more about it!"}'
+    items = _feed(raw)
+    assert isinstance(items[0][1], StreamedSentiment) and items[0][1].name == "happy"
+    assert items[0][0] < raw.index("That")
+    assert [i.text for _, i in items if isinstance(i, StreamedSentence)] == [
+        "That is wonderful news.", "Tell me more about it!"]
+
+
+def test_first_sentence_comes_before_the_reply_ends():
+    """The voice can start on sentence one while the model is still writing sentence two."""
+    raw = '{"Sentiment": "d", "Response": "Four across is apple. Seven down could be river, I think."}'
+    sentences = [(at, i) for at, i in _feed(raw) if isinstance(i, StreamedSentence)]
+    assert sentences[0][1].text == "Four across is apple."
+    assert sentences[0][0] < raw.index("could")
+
+
+def test_sentiment_last_still_found():
+    """The paper's order (Response first) streams sentences, then the sentiment."""
+    items = _feed('{"Response": "Hello there, my friend! Nice to see you.", "Sentiment": "a"}')
+    kinds = [type(i).__name__ for _, i in items]
+    assert kinds == ["StreamedSentence", "StreamedSentence", "StreamedSentiment"]
+    assert items[-1][1] == StreamedSentiment("greeting")
+
+
+def test_glued_letter_is_not_spoken():
+    """'... see you! a' speaks 'see you!' and gives the letter as the sentiment."""
+    reader = ReplyStream(PAPER)
+    out = reader.feed('{"Response": "It was lovely talking with you, see you! a"}')
+    assert [i.text for i in out if isinstance(i, StreamedSentence)] == ["It was lovely talking with you, see you!"]
+    assert reader.sentiment == "greeting"
+
+
+def test_escapes_and_markup_are_cleaned():
+    """Escaped quotes, newlines and bold markers come out speakable."""
+    out = ReplyStream(PAPER).feed('{"Response": "He said \\"hi\\" to **you**.\\nNice!", "Sentiment": "b"}')
+    assert [i.text for i in out if isinstance(i, StreamedSentence)] == ['He said "hi" to you.', "Nice!"]
+
+
+def test_nested_json_is_left_to_the_final_parse():
+    """A Response holding JSON is not read aloud piece by piece."""
+    out = ReplyStream(PAPER).feed('{"Response": "{\\"Response\\": \\"Hi!\\"}", "Sentiment": "a"}')
+    assert not [i for i in out if isinstance(i, StreamedSentence)]
+
+
+def test_cut_off_reply_flushes_its_last_words():
+    """A reply cut off mid-string still gives its text at the end of the stream."""
+    items = _feed('{"Sentiment": "serious", "Response": "The capital of Peru is Lima')
+    assert items[-1][1] == StreamedSentence("The capital of Peru is Lima")
+
+
+def test_single_quoted_reply_streams():
+    """Single-quoted JSON from a sloppy model still streams."""
+    out = ReplyStream(PAPER).feed("{'Sentiment': 'sad', 'Response': 'I am sorry to hear that.'}")
+    assert StreamedSentiment("sad") in out and StreamedSentence("I am sorry to hear that.") in out
+
+
+@pytest.mark.parametrize(("body", "expected"), [
+    ('abc"', ("abc", True)), ("ab\\", ("ab", False)), ('a\\u00e9b"', ("aéb", True)), ("a\\u00", ("a", False)),
+])
+def test_decode_partial(body, expected):
+    """Partial JSON strings decode up to what has arrived."""
+    assert decode_partial(body) == expected
