@@ -126,6 +126,10 @@ static uint64_t wall_us(void) {
   return (uint64_t)ts.tv_sec * 1000000u + ts.tv_nsec / 1000u;
 }
 
+/* simavr would usleep() through every idle stretch and drift behind the wall
+ * clock under load; run() paces against the wall clock instead. */
+static void skip_sleep(avr_t *avr, avr_cycle_count_t how_long) { (void)avr, (void)how_long; }
+
 static avr_t *make_avr(const char *elf) {
   elf_firmware_t fw;
   memset(&fw, 0, sizeof(fw));
@@ -135,6 +139,7 @@ static avr_t *make_avr(const char *elf) {
   avr_init(avr);
   avr_load_firmware(avr, &fw);
   avr->frequency = MCU_HZ;
+  avr->sleep = skip_sleep;
   return avr;
 }
 
@@ -163,6 +168,8 @@ static int run(avr_t *avr, const options_t *o) {
     pulses_flush_stale(avr);
     if (++checks % 200 == 0) eeprom_save_if_changed(avr, o->eeprom);
   }
+  fprintf(stderr, "botson-simavr: simulated %llu ms in %llu ms\n",
+          (unsigned long long)((avr->cycle - c0) / (MCU_HZ / 1000)), (unsigned long long)((wall_us() - t0_us) / 1000));
   return 0;
 }
 
