@@ -353,10 +353,9 @@ class VoicePipeline:
 def build_robot(config: Config, profile: Profile, *, source: AudioSource | None = None,
                 speaker: Speaker | None = None, body: Body | None = None, bus: EventBus | None = None,
                 recorder: Recorder | None = None, gesture_mode: str = "sentiment",
-                out_dir: Path | None = None, with_ears: bool = True) -> Robot:
+                out_dir: Path | None = None, with_ears: bool = True, brain: Brain | None = None) -> Robot:
     """Build every organ from config (models load here, once); pass an organ to override it."""
     from botson.body.factory import make_body
-    from botson.brain.factory import make_brain
     from botson.voice.speakers import make_speaker
     from botson.voice.tts import make_tts
 
@@ -366,8 +365,12 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
     if recorder:
         recorder.attach(bus)
     ears = _build_ears(config, profile, source) if with_ears else None
+    if brain is None:
+        from botson.brain.factory import make_brain
+
+        brain = make_brain(config, profile)
     return Robot(
-        config=config, profile=profile, brain=make_brain(config, profile), tts=make_tts(config.voice, profile),
+        config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
         speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
         out_dir=out_dir,
