@@ -53,6 +53,14 @@ class BrainConfig:
     temperature: float = 0.7
     seed: int = -1
     """Sampling seed for the embedded model (-1: random each turn)."""
+    azure_api_key_env: str = "AZURE_OPENAI_API_KEY"
+    """Name of the environment variable holding the Azure OpenAI key (never the key itself)."""
+    connect_timeout_s: float = 5.0
+    """Longest wait to connect to a remote model, seconds."""
+    stall_timeout_s: float = 10.0
+    """Longest silence from a remote model before its reply counts as stalled, seconds."""
+    remote_context_tokens: int = 16384
+    """Context window assumed for remote models (context_tokens is the embedded model's)."""
 
 
 @dataclass(frozen=True)

@@ -24,11 +24,12 @@ from botson.brain.parse import parse_reply
 from botson.brain.prompt import prompt_messages
 from botson.brain.redact import redact
 from botson.brain.sentences import split_sentences
-from botson.brain.stream import ReplyStream, StreamedSentiment
+from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment
 from botson.events import Event, FirstToken, ReplyDone, ReplySentence, SentimentKnown, StageError
 from botson.profile import Profile
 
 APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in a moment."
+SENTENCE_ENDS = (".", "!", "?", "…", '"', "'", ")")
 REPLY_TIMEOUT_S = 30.0
 """Default longest wait for one backend's whole reply, seconds."""
 
@@ -168,7 +169,11 @@ class Brain:
     def _finish(self, text: str, reader: ReplyStream, reply: _Reply, model: str, turn: int) -> list[Event]:
         """Whatever the stream did not already say, then ReplyDone; remember the exchange."""
         out: list[Event] = []
-        for item in reader.finish():
+        dropped: list[str] = []
+        for item in reader.finish():  # the stream stopped inside the Response text
+            if reply.started and isinstance(item, StreamedSentence) and not item.text.endswith(SENTENCE_ENDS):
+                dropped = ["unfinished sentence dropped"]
+                continue
             out += self._emit(item, reply, turn)
         parsed = parse_reply(reader.raw, self.profile)
         if reply.sentiment is None:
@@ -176,7 +181,7 @@ class Brain:
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self._emit_sentence(sentence, reply, turn)
-        repaired = [*parsed.repaired, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
+        repaired = [*parsed.repaired, *dropped, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
         return [*out, *self._close(text, reply, repaired, reader.raw, model, turn)]
 
     def _emit_sentence(self, sentence: str, reply: _Reply, turn: int) -> list[Event]:

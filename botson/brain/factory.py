@@ -1,0 +1,86 @@
+"""Build the Brain from botson.toml's [brain]: the model, then its fallbacks, each one line of config.
+
+Model forms: `embedded` (in-process llama.cpp, offline), `openai:MODEL`
+(api.openai.com, or the OpenAI-compatible server at brain.base_url),
+`azure:DEPLOYMENT` (brain.azure_endpoint and brain.azure_api_version),
+`ollama:MODEL` (Ollama on this machine), `http://HOST:PORT/v1|MODEL` (any
+OpenAI-compatible server: vLLM, LM Studio, llama.cpp server).
+"""
+
+from __future__ import annotations
+
+import os
+from urllib.parse import urlsplit
+
+from botson.brain.base import ChatBackend
+from botson.brain.brain import Brain
+from botson.brain.remote import RemoteBackend, RemoteSettings
+from botson.config import BrainConfig, Config
+from botson.errors import ConfigError
+from botson.profile import Profile
+
+OLLAMA_URL = "http://localhost:11434/v1"
+MODEL_FORMS = "embedded, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL"
+
+
+def _remote(brain: BrainConfig, model: str, base_url: str, key_env: str, required: bool) -> RemoteSettings:
+    """Settings of an OpenAI-compatible model from [brain]."""
+    return RemoteSettings(model=model, key_env=key_env, base_url=base_url, key_required=required,
+                          context_tokens=brain.remote_context_tokens, temperature=brain.temperature,
+                          connect_timeout_s=brain.connect_timeout_s, stall_timeout_s=brain.stall_timeout_s,
+                          max_retries=brain.max_retries)
+
+
+def _is_openai(base_url: str) -> bool:
+    """True for OpenAI's own API (which always needs a key)."""
+    return not base_url or (urlsplit(base_url).hostname or "").endswith("openai.com")
+
+
+def remote_settings(brain: BrainConfig, spec: str, where: str = "brain.model") -> RemoteSettings:
+    """The RemoteSettings a model spec names; ConfigError naming the key and the forms otherwise."""
+    kind, _, rest = spec.partition(":")
+    if kind == "openai" and rest:
+        return _remote(brain, rest, brain.base_url, brain.api_key_env, _is_openai(brain.base_url))
+    if kind == "ollama" and rest:
+        return _remote(brain, rest, brain.base_url or OLLAMA_URL, brain.api_key_env, False)
+    if kind == "azure" and rest:
+        endpoint = brain.azure_endpoint or os.environ.get("AZURE_OPENAI_ENDPOINT", "")
+        if not endpoint:
+            raise ConfigError(f"{where} = {spec!r} needs brain.azure_endpoint (or $AZURE_OPENAI_ENDPOINT), "
+                              "e.g. https://NAME.openai.azure.com")
+        settings = _remote(brain, rest, "", brain.azure_api_key_env, True)
+        return RemoteSettings(**{**settings.__dict__, "azure_endpoint": endpoint,
+                                 "azure_api_version": brain.azure_api_version})
+    if kind in ("http", "https") and "|" in spec:
+        url, _, model = spec.partition("|")
+        if model:
+            return _remote(brain, model, url, brain.api_key_env, _is_openai(url))
+    raise ConfigError(f"{where} = {spec!r}: allowed values are {MODEL_FORMS}")
+
+
+def make_backend(brain: BrainConfig, spec: str, where: str = "brain.model") -> ChatBackend:
+    """One backend from a model spec."""
+    if spec == "embedded":
+        from botson.brain.embedded import EmbeddedBackend
+
+        return EmbeddedBackend(context_tokens=brain.context_tokens, threads=brain.threads,
+                               temperature=brain.temperature, seed=brain.seed)
+    return RemoteBackend(remote_settings(brain, spec, where))
+
+
+def make_backends(brain: BrainConfig) -> list[ChatBackend]:
+    """The model then its fallbacks, each built once, in order."""
+    specs: list[tuple[str, str]] = [(brain.model, "brain.model")]
+    specs += [(spec, f"brain.fallback[{i}]") for i, spec in enumerate(brain.fallback)]
+    seen: set[str] = set()
+    backends: list[ChatBackend] = []
+    for spec, where in specs:
+        if spec not in seen:
+            seen.add(spec)
+            backends.append(make_backend(brain, spec.strip(), where))
+    return backends
+
+
+def make_brain(config: Config, profile: Profile) -> Brain:
+    """The Brain for this config and profile, with its chain of backends."""
+    return Brain(profile, make_backends(config.brain), reply_timeout_s=config.brain.timeout_s)

@@ -1,0 +1,64 @@
+"""The OpenAI-compatible backend against a real llama.cpp HTTP server on loopback, through the openai SDK."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from botson.brain.brain import Brain, reply_schema
+from botson.brain.embedded import _quiet_stderr, bundled_gguf
+from botson.brain.remote import RemoteBackend, RemoteSettings
+from botson.events import FirstToken, ReplyDone, ReplySentence, SentimentKnown
+from botson.profile import load_profile
+
+PROFILE = load_profile("botson")
+
+
+@pytest.fixture(scope="module")
+def llama_url():
+    """xllamacpp's server listening on 127.0.0.1 (a free port), serving SmolLM2-135M."""
+    import xllamacpp
+
+    params = xllamacpp.CommonParams()
+    params.model.path = str(bundled_gguf())
+    params.n_ctx = 2048
+    params.n_parallel = 1
+    params.verbosity = -1
+    params.hostnames = ["127.0.0.1"]
+    params.sampling.seed = 11
+    params.cpuparams.n_threads = 2
+    params.cpuparams_batch.n_threads = 2
+    with _quiet_stderr():
+        server = xllamacpp.Server(params)
+    address = server.listening_address
+    assert address.startswith("http://127.0.0.1:")
+    yield f"{address}/v1"
+    del server
+
+
+def _backend(url: str) -> RemoteBackend:
+    """A keyless backend for the local server (as for Ollama, LM Studio, vLLM)."""
+    return RemoteBackend(RemoteSettings(model="smollm2", key_env="BOTSON_NO_SUCH_KEY", base_url=url,
+                                        key_required=False, context_tokens=2048, temperature=0.2,
+                                        stall_timeout_s=60.0))
+
+
+async def test_streams_schema_valid_json(llama_url):
+    """The SDK streams the reply in several deltas; json_schema constrains it, Sentiment first."""
+    backend = _backend(llama_url)
+    deltas = [d async for d in backend.stream([{"role": "user", "content": "Hello!"}], reply_schema(PROFILE), 60)]
+    assert len(deltas) > 3
+    data = json.loads("".join(deltas))
+    assert list(data) == ["Sentiment", "Response"] and data["Sentiment"] in PROFILE.sentiment_names
+    assert backend.format == "json_schema"
+
+
+async def test_brain_turn_through_the_server(llama_url):
+    """A whole turn over HTTP gives the brain's event sequence."""
+    brain = Brain(PROFILE, [_backend(llama_url)], reply_timeout_s=120)
+    events = [e async for e in brain.respond("Can you help me with my crossword?", 1)]
+    kinds = [type(e) for e in events]
+    assert kinds[0] is FirstToken and kinds[-1] is ReplyDone
+    assert SentimentKnown in kinds and ReplySentence in kinds
+    assert events[-1].model.startswith("openai:smollm2@127.0.0.1:")
