@@ -61,4 +61,5 @@ async def test_brain_turn_through_the_server(llama_url):
     kinds = [type(e) for e in events]
     assert kinds[0] is FirstToken and kinds[-1] is ReplyDone
     assert SentimentKnown in kinds and ReplySentence in kinds
-    assert events[-1].model.startswith("openai:smollm2@127.0.0.1:")
+    done = events[-1]
+    assert isinstance(done, ReplyDone) and done.model.startswith("openai:smollm2@127.0.0.1:")
