@@ -118,6 +118,11 @@ class FakeMic:
         self.play(Audio.silence(duration_ms))
 
     @property
+    def muted(self) -> bool:
+        """True while mute(True) is in force."""
+        return self._muted
+
+    @property
     def queued_ms(self) -> float:
         """Audio still waiting to be heard, milliseconds."""
         samples = len(self._pending) + sum(len(q) for q in self._queue)
@@ -154,10 +159,18 @@ class FakeMic:
         self._closed = True
 
 
-def list_input_devices() -> list[dict[str, Any]]:
-    """Input devices sounddevice can see: index, name, channels, default rate."""
-    import sounddevice as sd
+def sounddevice_backend(backend: Any = None) -> Any:
+    """The sounddevice module, or the stand-in given (see ears.fake_sounddevice)."""
+    if backend is not None:
+        return backend
+    import sounddevice
 
+    return sounddevice
+
+
+def list_input_devices(backend: Any = None) -> list[dict[str, Any]]:
+    """Input devices sounddevice can see: index, name, channels, default rate."""
+    sd = sounddevice_backend(backend)
     found = []
     for index, dev in enumerate(sd.query_devices()):
         if dev["max_input_channels"] > 0:
@@ -166,15 +179,15 @@ def list_input_devices() -> list[dict[str, Any]]:
     return found
 
 
-def resolve_device(device: str | int | None, kind: str) -> int | None:
+def resolve_device(device: str | int | None, kind: str, backend: Any = None) -> int | None:
     """A sounddevice index from 'default', an index or a (part of a) name; DeviceError names what exists."""
-    import sounddevice as sd
+    sd = sounddevice_backend(backend)
 
     if device in (None, "", "default"):
         try:
             sd.query_devices(kind=kind)
         except (sd.PortAudioError, ValueError):
-            raise DeviceError(f"no default {kind} audio device: {_device_hint(kind)}") from None
+            raise DeviceError(f"no default {kind} audio device: {_device_hint(sd, kind)}") from None
         return None
     devices = list(sd.query_devices())
     channels_key = "max_input_channels" if kind == "input" else "max_output_channels"
@@ -187,27 +200,26 @@ def resolve_device(device: str | int | None, kind: str) -> int | None:
         for index, dev in enumerate(devices):
             if text.lower() in dev["name"].lower() and dev[channels_key] > 0:
                 return index
-    raise DeviceError(f"{kind} device {device!r} not found: {_device_hint(kind)}")
+    raise DeviceError(f"{kind} device {device!r} not found: {_device_hint(sd, kind)}")
 
 
-def _device_hint(kind: str) -> str:
+def _device_hint(sd: Any, kind: str) -> str:
     """The list of devices of a kind, for error messages."""
-    import sounddevice as sd
-
+    fix = "use --wav FILE" if kind == "input" else "use --out FILE.wav"
     key = "max_input_channels" if kind == "input" else "max_output_channels"
     names = [f"{i}: {d['name']}" for i, d in enumerate(sd.query_devices()) if d[key] > 0]
-    return f"available are {'; '.join(names)}" if names else "this machine has none (set it in botson.toml or use --wav)"
+    return f"available are {'; '.join(names)}" if names else f"this machine has none (set it in botson.toml or {fix})"
 
 
-def pick_rate(device: int | None, kind: str, wanted_hz: int, dtype: str = "int16") -> int:
+def pick_rate(device: int | None, kind: str, wanted_hz: int, backend: Any = None) -> int:
     """wanted_hz if the device takes it, else its default rate (we resample); DeviceError if neither works."""
-    import sounddevice as sd
+    sd = sounddevice_backend(backend)
 
     check = sd.check_input_settings if kind == "input" else sd.check_output_settings
     info = sd.query_devices(device, kind=kind)
     for rate in (wanted_hz, int(info["default_samplerate"]), 48000, 44100):
         try:
-            check(device=device, samplerate=rate, channels=1, dtype=dtype)
+            check(device=device, samplerate=rate, channels=1, dtype="int16")
             return rate
         except (sd.PortAudioError, ValueError):
             continue
@@ -245,10 +257,11 @@ class SoundDeviceMic:
     UNMUTE_TAIL_MS = 150
     """After unmuting, frames stay silent this long (the speaker's buffer and the room's echo)."""
 
-    def __init__(self, device: str | int = "default") -> None:
-        self._device = resolve_device(device, "input")
+    def __init__(self, device: str | int = "default", backend: Any = None) -> None:
+        self._sd = sounddevice_backend(backend)
+        self._device = resolve_device(device, "input", self._sd)
         self.name = f"mic:{device}"
-        self.rate_hz = pick_rate(self._device, "input", SPEECH_RATE_HZ)
+        self.rate_hz = pick_rate(self._device, "input", SPEECH_RATE_HZ, self._sd)
         self.position_ms = 0.0
         self._muted = False
         self._closed = False
@@ -259,8 +272,7 @@ class SoundDeviceMic:
 
     def _start(self) -> None:
         """Open the input stream; the callback hands blocks to the event loop."""
-        import sounddevice as sd
-
+        sd = self._sd
         loop = asyncio.get_running_loop()
         self._queue = asyncio.Queue(self.QUEUE_FRAMES)
         block = self.rate_hz * FRAME_MS // 1000

@@ -83,44 +83,47 @@ async def _sleep_until(due_s: float, stop: asyncio.Event) -> None:
 class SoundDeviceSpeaker:
     """Plays through a sounddevice output stream; stop() ends playback within one block."""
 
-    def __init__(self, device: str | int = "default") -> None:
-        from botson.ears.sources import resolve_device
+    def __init__(self, device: str | int = "default", backend: Any = None) -> None:
+        from botson.ears.sources import resolve_device, sounddevice_backend
 
-        self._device = resolve_device(device, "output")
+        self._sd = sounddevice_backend(backend)
+        self._device = resolve_device(device, "output", self._sd)
         self.name = f"speaker:{device}"
         self._stop = threading.Event()
 
     async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
-        """Play to the end or until stop(); on_start fires when the first block is handed to the device."""
+        """Play to the end or until stop(); on_start fires when the first block goes to the device.
+
+        A device that vanishes mid-playback raises DeviceError (the caller reports it and goes on)."""
         if not len(audio.samples):
             return True
         from botson.ears.sources import pick_rate
 
-        rate = pick_rate(self._device, "output", audio.sample_rate_hz)
+        rate = pick_rate(self._device, "output", audio.sample_rate_hz, self._sd)
         samples = audio.resampled(rate).samples
         self._stop.clear()
         loop = asyncio.get_running_loop()
-        done = loop.create_future()
+        done: asyncio.Future[str] = loop.create_future()
         stream = self._open(samples, rate, loop, done, on_start)
         try:
-            timeout_s = len(samples) / rate + 5.0
-            finished = await asyncio.wait_for(done, timeout=timeout_s)
+            outcome = await asyncio.wait_for(done, timeout=len(samples) / rate + 5.0)
         except TimeoutError:
-            raise DeviceError(f"{self.name}: playback stalled (the device stopped taking audio)") from None
+            outcome = "lost"
         finally:
-            _close_quietly(stream)
-        return bool(finished) and not self._stop.is_set()
+            await asyncio.to_thread(_close_quietly, stream)
+        if outcome == "lost":
+            raise DeviceError(f"{self.name}: the device went away mid-playback")
+        return outcome == "done"
 
     def _open(self, samples: np.ndarray, rate: int, loop: asyncio.AbstractEventLoop,
-              done: asyncio.Future[bool], on_start: Callable[[], None] | None) -> Any:
-        """Start an output stream whose callback feeds samples and resolves done at the end or on stop."""
-        import sounddevice as sd
-
+              done: asyncio.Future[str], on_start: Callable[[], None] | None) -> Any:
+        """Start an output stream whose callback feeds samples; done gets 'done', 'stopped' or 'lost'."""
+        sd = self._sd
         cursor = {"at": 0}
 
-        def finish(ok: bool) -> None:
+        def finish(outcome: str) -> None:
             if not done.done():
-                done.set_result(ok)
+                done.set_result(outcome)
 
         def callback(outdata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
             at = cursor["at"]
@@ -131,13 +134,13 @@ class SoundDeviceSpeaker:
             outdata[len(chunk) :, 0] = 0
             cursor["at"] = at + frames
             if self._stop.is_set() or cursor["at"] >= len(samples):
-                loop.call_soon_threadsafe(finish, not self._stop.is_set())
+                loop.call_soon_threadsafe(finish, "stopped" if self._stop.is_set() else "done")
                 raise sd.CallbackStop
 
         try:
             stream = sd.OutputStream(device=self._device, samplerate=rate, channels=1, dtype="int16",
                                      blocksize=rate * STEP_MS // 1000, callback=callback,
-                                     finished_callback=lambda: loop.call_soon_threadsafe(finish, False))
+                                     finished_callback=lambda: loop.call_soon_threadsafe(finish, "lost"))
             stream.start()
         except sd.PortAudioError as exc:
             raise DeviceError(f"{self.name}: cannot play at {rate} Hz ({exc})") from None

@@ -16,7 +16,7 @@ from botson.config import VoiceConfig
 from botson.errors import ConfigError, ModelMissingError
 from botson.profile import Profile
 from botson.voice.base import TextToSpeech
-from botson.voice.text import clean_text
+from botson.voice.text import clean_text, speakable_chunks
 
 TTS_ENGINES = ("piper", "espeak", "openai")
 ESPEAK_TIMEOUT_S = 30.0
@@ -51,12 +51,11 @@ class PiperTTS:
         self._lock = threading.Lock()
 
     def synthesize(self, text: str) -> Audio:
-        """Speech for the cleaned text; empty audio when nothing speakable is left."""
-        text = clean_text(text)
-        if not text:
-            return Audio(np.zeros(0, np.int16), self.sample_rate_hz)
+        """Speech for the cleaned text, in bounded pieces; empty audio when nothing speakable is left."""
+        chunks: list[np.ndarray] = []
         with self._lock:
-            chunks = [c.audio_float_array for c in self._voice.synthesize(text, syn_config=self._config)]
+            for piece in speakable_chunks(text):
+                chunks.extend(c.audio_float_array for c in self._voice.synthesize(piece, syn_config=self._config))
         if not chunks:
             return Audio(np.zeros(0, np.int16), self.sample_rate_hz)
         return Audio(float_to_int16(np.concatenate(chunks)), self.sample_rate_hz)
