@@ -138,13 +138,20 @@ class SerialBody:
         if not line.startswith(ASYNC_PREFIXES):
             self._replies.put_nowait(line)
         elif line.startswith("READY"):
-            self._remember_banner(line)
-            self._banner.set()
-            self._motion_ended("")
+            self._on_ready(line)
         elif line.startswith("ERR watchdog"):
             self.bus.emit(StageError(stage="body", message="board watchdog: the stream stalled; back to rest", turn=self._turn))
         else:
             self._on_done(line.split(" ", 1)[1] if " " in line else "")
+
+    def _on_ready(self, line: str) -> None:
+        """The banner: at connect, or the board reset by itself (brown-out) and dropped what it played."""
+        self._remember_banner(line)
+        self._banner.set()
+        if self._current:
+            message = f"{self.port}: the board reset during '{self._current}'"
+            self.bus.emit(StageError(stage="body", message=message, turn=self._turn))
+        self._motion_ended(self._current)
 
     def _on_done(self, what: str) -> None:
         """DONE <gesture|stream|pose|rest>: the motion we were waiting for is over."""
