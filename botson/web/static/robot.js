@@ -71,7 +71,8 @@ class RobotView {
   }
 
   advance(nowMs) {
-    const f = this.glideMs > 0 ? Math.min((nowMs - this.startMs) / this.glideMs, 1) : 1;
+    // rAF's time is the frame's start, which may come before the pose arrived: clamp to [0, 1]
+    const f = this.glideMs > 0 ? Math.min(Math.max((nowMs - this.startMs) / this.glideMs, 0), 1) : 1;
     for (const joint of JOINTS) {
       this.shown[joint] = this.from[joint] + (this.to[joint] - this.from[joint]) * f;
     }
