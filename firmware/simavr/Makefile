@@ -5,9 +5,9 @@ CFLAGS  += -O2 -Wall -Wextra -std=gnu11 -I/usr/include/simavr -I/usr/include/sim
 LDLIBS  += -lsimavr -lsimavrparts -lpthread -lutil -lelf
 OUT     := ../build-sim/botson-simavr
 
-$(OUT): harness.c pulses.c pulses.h ../servo_pins.h
+$(OUT): harness.c pulses.c pty_bridge.c pulses.h pty_bridge.h ../servo_pins.h
 	mkdir -p ../build-sim
-	$(CC) $(CFLAGS) -o $@ harness.c pulses.c $(LDLIBS)
+	$(CC) $(CFLAGS) -o $@ harness.c pulses.c pty_bridge.c $(LDLIBS)
 
 clean:
 	rm -f $(OUT)

@@ -1,6 +1,6 @@
 /* botson-simavr: the Botson firmware ELF on a simulated ATmega328P @ 16 MHz.
  *
- * UART0 is bridged to a pty (uart_pty); the pty path is printed on stdout as
+ * UART0 is bridged to a pty (pty_bridge.c); the pty path is printed on stdout as
  * "PTY /dev/pts/N" and linked from --link. The chip is held in reset until
  * the pty is first opened (pyserial flushes input on open, so a banner sent
  * earlier would be lost), like a Nano that resets on DTR. The servo pins'
@@ -24,7 +24,7 @@
 #include "avr_eeprom.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
-#include "uart_pty.h"
+#include "pty_bridge.h"
 #include "pulses.h"
 
 #define MCU_HZ 16000000UL
@@ -38,7 +38,6 @@ typedef struct {
 } options_t;
 
 static volatile sig_atomic_t stop_requested;
-static uart_pty_t uart;
 static uint8_t saved_eeprom[EEPROM_BYTES];
 
 static void on_signal(int sig) { (void)sig; stop_requested = 1; }
@@ -60,11 +59,12 @@ static int parse_args(int argc, char **argv, options_t *o) {
   return 0;
 }
 
-static int eeprom_io(avr_t *avr, uint8_t *bytes, int set) {
+/* Copy the chip's EEPROM from or to `bytes`. (Debian's libsimavr answers -1
+ * to these ioctls even when they worked, so the result is not checked.) */
+static void eeprom_io(avr_t *avr, uint8_t *bytes, int set) {
   avr_eeprom_desc_t d = {.ee = bytes, .offset = 0, .size = EEPROM_BYTES};
-  int rc = avr_ioctl(avr, set ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
-  if (!set && d.ee != bytes) memcpy(bytes, d.ee, EEPROM_BYTES);
-  return rc;
+  avr_ioctl(avr, set ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
+  if (!set && d.ee && d.ee != bytes) memcpy(bytes, d.ee, EEPROM_BYTES);
 }
 
 static void eeprom_load(avr_t *avr, const char *path) {
@@ -81,7 +81,9 @@ static void eeprom_load(avr_t *avr, const char *path) {
 /* Write the EEPROM file (atomically) when the chip's EEPROM changed. */
 static void eeprom_save_if_changed(avr_t *avr, const char *path) {
   uint8_t now[EEPROM_BYTES];
-  if (!path || eeprom_io(avr, now, 0) < 0 || !memcmp(now, saved_eeprom, sizeof(now))) return;
+  if (!path) return;
+  eeprom_io(avr, now, 0);
+  if (!memcmp(now, saved_eeprom, sizeof(now))) return;
   char tmp[4096];
   snprintf(tmp, sizeof(tmp), "%s.tmp", path);
   FILE *f = fopen(tmp, "wb");
@@ -89,17 +91,6 @@ static void eeprom_save_if_changed(avr_t *avr, const char *path) {
   size_t n = fwrite(now, 1, sizeof(now), f);
   fclose(f);
   if (n == sizeof(now) && rename(tmp, path) == 0) memcpy(saved_eeprom, now, sizeof(now));
-}
-
-static void make_pty_raw(const char *slave) {
-  int fd = open(slave, O_RDWR | O_NOCTTY);
-  if (fd < 0) return;
-  struct termios tio;
-  if (tcgetattr(fd, &tio) == 0) {
-    cfmakeraw(&tio);
-    tcsetattr(fd, TCSANOW, &tio);
-  }
-  close(fd);
 }
 
 /* Start watching the pty slave for opens; -1 if it can't be watched. */
@@ -165,6 +156,7 @@ static int run(avr_t *avr, const options_t *o) {
     uint64_t sim_us = (avr->cycle - c0) / (MCU_HZ / 1000000);
     uint64_t real_us = wall_us() - t0_us;
     if (sim_us > real_us + 1000) usleep((useconds_t)(sim_us - real_us));
+    pty_bridge_poll();
     pulses_flush_stale(avr);
     if (++checks % 200 == 0) eeprom_save_if_changed(avr, o->eeprom);
   }
@@ -185,12 +177,11 @@ int main(int argc, char **argv) {
   FILE *pulses = o.pulses ? fopen(o.pulses, "w") : NULL;
   if (o.pulses && !pulses) return fprintf(stderr, "botson-simavr: cannot write %s\n", o.pulses), 1;
   pulses_watch(avr, pulses);
-  uart_pty_init(avr, &uart);
-  uart_pty_connect(&uart, '0');
-  make_pty_raw(uart.port[0].slavename);
-  link_pty(o.link, uart.port[0].slavename);
-  int watch = o.wait_open ? watch_opens(uart.port[0].slavename) : -1;
-  printf("PTY %s\n", uart.port[0].slavename);
+  const char *slave = pty_bridge_open(avr);
+  if (!slave) return fprintf(stderr, "botson-simavr: cannot open a pty: %s\n", strerror(errno)), 1;
+  link_pty(o.link, slave);
+  int watch = o.wait_open ? watch_opens(slave) : -1;
+  printf("PTY %s\n", slave);
   fflush(stdout);
   wait_for_open(watch);
   printf("BOOT\n");
@@ -199,5 +190,5 @@ int main(int argc, char **argv) {
   eeprom_save_if_changed(avr, o.eeprom);
   if (pulses) fclose(pulses);
   fflush(stdout);
-  _exit(rc); /* uart_pty_stop() can hang: just leave */
+  _exit(rc); /* nothing to join: the bridge runs in this thread */
 }

@@ -1,0 +1,62 @@
+"""Helpers for the firmware tests: start the real firmware in simavr and talk to it."""
+
+from __future__ import annotations
+
+import pytest
+
+from botson.firmware.build import missing_sim_tools
+from botson.firmware.link import LineLink
+from botson.firmware.sim import FirmwareSim, PulseFrame
+
+REST_WAIT_S = 10.0
+"""Generous: the simulation runs at real time at best, slower on a loaded machine."""
+
+
+def require_sim() -> None:
+    """Skip when the AVR toolchain or simavr is not installed."""
+    missing = missing_sim_tools()
+    if missing:
+        pytest.skip(f"firmware simulator needs: apt-get install {' '.join(missing)}")
+
+
+class Board:
+    """The simulated board with its link: verbs the tests use."""
+
+    def __init__(self, sim: FirmwareSim, link: LineLink, banner: str) -> None:
+        self.sim = sim
+        self.link = link
+        self.banner = banner
+
+    def settle(self) -> None:
+        """Back to idle at rest, with no stale events."""
+        assert self.link.command("STOP") == "OK stop"
+        assert self.link.command("REST") == "OK rest"
+        self.link.wait_for("DONE rest", REST_WAIT_S)
+        self.link.events.clear()
+
+    def frames_after_now(self, count: int = 3, timeout_s: float = 10.0) -> list[PulseFrame]:
+        """The next `count` frames measured from now on (sim time only moves forward)."""
+        import time
+
+        seen = len(self.sim.pulses())
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            frames = self.sim.pulses()
+            if len(frames) >= seen + count + 1:
+                return frames[seen + 1 : seen + 1 + count]
+            time.sleep(0.05)
+        raise AssertionError(f"fewer than {count} new pulse frames in {timeout_s} s (servos detached?)")
+
+
+def start_board(eeprom_path: object = None) -> tuple[FirmwareSim, LineLink, str]:
+    """Build and start the firmware in simavr; open its pty and read the banner."""
+    sim = FirmwareSim(eeprom_path=eeprom_path)  # type: ignore[arg-type]
+    sim.start()
+    link = LineLink(sim.port)
+    try:
+        banner = link.wait_banner(15.0)
+    except Exception:
+        link.close()
+        sim.stop()
+        raise
+    return sim, link, banner

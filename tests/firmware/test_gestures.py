@@ -1,0 +1,46 @@
+"""The five built-in gestures in the real firmware: each plays, reports DONE, ends at rest, seeded."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from .helpers import Board
+
+GESTURE_WAIT_S = 20.0
+"""Tables last 1.4..2.5 s (+15 % timing); the simulation may run slower than real time."""
+GESTURES = [("a", "greeting"), ("b", "happy"), ("c", "sad"), ("d", "serious"), ("e", "dance")]
+
+
+@pytest.mark.parametrize(("letter", "name"), GESTURES)
+def test_each_letter_plays_its_gesture_and_returns_to_rest(idle_board: Board, letter: str, name: str) -> None:
+    link = idle_board.link
+    ok = link.command(letter)
+    match = re.fullmatch(rf"OK play {name} (\d+) ms=(\d+)", ok)
+    assert match, ok
+    moved = idle_board.frames_after_now(count=10)
+    assert any(abs(us - 1500) > 20 for f in moved for us in f.us if us is not None), "no joint moved"
+    assert link.wait_for("DONE ", GESTURE_WAIT_S) == f"DONE {name}"
+    assert link.command("STATUS") == "STATUS state=idle angles=90,90,90,90,90,90,90 attached=1"
+
+
+def test_same_seed_same_plan_and_seeds_vary_it(idle_board: Board) -> None:
+    link = idle_board.link
+    plans = []
+    for seed in (42, 42, 7, 1000, 65535):
+        plans.append(link.command(f"PLAY greeting {seed}"))
+        assert link.command("STOP") == "OK stop"
+        idle_board.settle()
+    assert plans[0] == plans[1] == "OK play greeting 42 ms=" + plans[0].split("ms=")[1]
+    durations = {p.split("ms=")[1] for p in plans}
+    assert len(durations) >= 2, plans
+
+
+def test_gesture_started_away_from_rest_still_ends_at_rest(idle_board: Board) -> None:
+    link = idle_board.link
+    assert link.command("POSE 0 70 110 60 120 30 150 60") == "OK pose"
+    link.wait_for("DONE pose", GESTURE_WAIT_S)
+    assert link.command("PLAY serious 9").startswith("OK play serious 9")
+    assert link.wait_for("DONE ", GESTURE_WAIT_S) == "DONE serious"
+    assert "angles=90,90,90,90,90,90,90" in link.command("STATUS")
