@@ -29,6 +29,10 @@ class FirmwareSimBody(SerialBody):
         self.port = str(self._sim.port)
         await super().start()
 
+    def pulses(self) -> list[Any]:
+        """Servo pulse frames measured by the simulator so far (botson.firmware.sim.PulseFrame)."""
+        return list(self._sim.pulses()) if self._sim is not None else []
+
     async def close(self) -> None:
         """Disconnect, then stop the emulated board."""
         await super().close()

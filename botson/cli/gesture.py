@@ -1,0 +1,137 @@
+"""`botson gesture list|play|time`: the host gesture library, played on any body by URI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from botson.errors import DeviceError
+
+
+def register(subparsers: Any) -> None:
+    """Add `botson gesture` and its sub-commands."""
+    parser = subparsers.add_parser("gesture", help="list, play and time the body's gestures")
+    verbs = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
+    verbs.add_parser("list", help="the gesture library, validated against the joint limits").set_defaults(func=run_list)
+    play = verbs.add_parser("play", help="play one gesture on a body")
+    play.add_argument("name", help="greeting, happy, sad, serious, dance, a letter a..e, or a gesture .json file")
+    _body_options(play)
+    play.set_defaults(func=run_play)
+    timing = verbs.add_parser("time", help="play every gesture and compare its duration with its table")
+    _body_options(timing)
+    timing.add_argument("--plays", type=int, default=1, help="plays per gesture (seeds seed, seed+1, ...)")
+    timing.set_defaults(func=run_time)
+
+
+def _body_options(parser: argparse.ArgumentParser) -> None:
+    """--body, --seed, --stream, --json."""
+    parser.add_argument("--body", help="body URI (default: botson.toml's body.uri): sim://, serial:///dev/ttyACM0, serial://auto, firmware-sim://")
+    parser.add_argument("--seed", type=int, default=None, help="randomization seed 0..65535 (default: random)")
+    parser.add_argument("--stream", action="store_true", help="stream the host's keyframes even for built-in gestures")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def run_list(args: argparse.Namespace) -> int:
+    """Print each gesture: letter, name, duration range over seeds, what it does."""
+    from botson.body.gesture import duration_ms
+    from botson.body.library import bundled
+
+    for gesture in sorted(bundled().values(), key=lambda g: g.letter or g.name):
+        seconds = [duration_ms(gesture.keyframes(seed)) / 1000 for seed in range(50)]
+        print(f"{gesture.letter or '-'}  {gesture.name:<9} {min(seconds):.1f}-{max(seconds):.1f} s  {gesture.about}")
+    return 0
+
+
+def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
+    """The body, its bus and a gesture name, from --body/--config and NAME (which may be a file)."""
+    from botson.body.factory import make_body
+    from botson.body.library import bundled, load_gesture
+    from botson.config import load_config
+    from botson.events import EventBus
+
+    overrides = {"body.uri": args.body} if args.body else {}
+    uri = load_config(getattr(args, "config", None), overrides).body.uri
+    bus = EventBus()
+    body = make_body(uri, bus)
+    name = getattr(args, "name", "")
+    library = dict(bundled())
+    if name.endswith(".json"):
+        gesture = load_gesture(name)
+        library[gesture.name] = gesture
+        name, args.stream = gesture.name, True
+    if hasattr(body, "library"):
+        body.library = library
+    if args.stream and hasattr(body, "stream_builtins"):
+        body.stream_builtins = True
+    return body, bus, name
+
+
+async def _started(body: Any, bus: Any) -> None:
+    """Start the body or raise DeviceError with the reason it gave."""
+    from botson.events import StageError
+
+    problems: list[str] = []
+    bus.listen(lambda e: problems.append(e.message) if isinstance(e, StageError) else None)
+    await body.start()
+    if not body.available:
+        await body.close()
+        reason = problems[0] if problems else "voice only, it plays nothing; use --body sim:// or serial://auto"
+        raise DeviceError(f"body {body.name}: {reason}")
+
+
+def run_play(args: argparse.Namespace) -> int:
+    """Play one gesture and report its timing."""
+    import asyncio
+
+    return asyncio.run(_play(args))
+
+
+async def _play(args: argparse.Namespace) -> int:
+    """Start, play, wait, print, close."""
+    from botson.body.sim import next_seed
+    from botson.body.timing import time_play
+
+    body, bus, name = _open_body(args)
+    await _started(body, bus)
+    try:
+        seed = args.seed if args.seed is not None else next_seed(None, 0)
+        timing = await time_play(body, bus, name, seed)
+    finally:
+        await body.close()
+    _print([timing], args.json, body.name)
+    return 0 if timing.wall_ms is not None else 1
+
+
+def run_time(args: argparse.Namespace) -> int:
+    """Play every built-in gesture and print table vs measured durations."""
+    import asyncio
+
+    return asyncio.run(_time(args))
+
+
+async def _time(args: argparse.Namespace) -> int:
+    """Time args.plays plays of each of the five gestures."""
+    from botson.body.gesture import BUILT_IN
+    from botson.body.timing import time_play
+
+    body, bus, _ = _open_body(args)
+    await _started(body, bus)
+    base = args.seed if args.seed is not None else 1
+    try:
+        timings = [await time_play(body, bus, name, base + k) for name in BUILT_IN for k in range(args.plays)]
+    finally:
+        await body.close()
+    _print(timings, args.json, body.name)
+    return 0 if all(t.wall_ms is not None for t in timings) else 1
+
+
+def _print(timings: list[Any], as_json: bool, body_name: str) -> None:
+    """One line per play: table, wall and (firmware-sim) simulated durations."""
+    if as_json:
+        print(json.dumps([{**t.__dict__, "body": body_name} for t in timings]))
+        return
+    for t in timings:
+        wall = f"{t.wall_ms:.0f} ms" if t.wall_ms is not None else "did not finish"
+        simulated = f", simulated {t.simulated_ms:.0f} ms" if t.simulated_ms is not None else ""
+        print(f"{t.gesture:<9} seed {t.seed:<5} on {body_name}: table {t.table_ms:.0f} ms, measured {wall}{simulated}")
