@@ -1,4 +1,6 @@
 /* The body's state machine: who may interrupt whom, the stream queue, watchdog, detach. */
+#include <Arduino.h>
+
 #include "config.h"
 #include "engine.h"
 #include "motion.h"
@@ -96,7 +98,7 @@ void engine_stop() {
 
 static void finish_stream_step(uint32_t now_ms, bool reached) {
   if (!stream_ended && now_ms - last_kf_ms > STREAM_WATCHDOG_MS) {
-    reply("ERR watchdog");
+    reply(F("ERR watchdog"));
     engine_rest(now_ms);
     return;
   }
@@ -105,7 +107,7 @@ static void finish_stream_step(uint32_t now_ms, bool reached) {
     start_next_frame(now_ms);
   } else if (stream_ended) {
     state = ST_IDLE;
-    reply("DONE stream");
+    reply(F("DONE stream"));
   }
 }
 
@@ -114,14 +116,14 @@ static void advance(uint32_t now_ms, bool reached) {
     case ST_GESTURE:
       if (player_tick(now_ms, reached)) {
         state = ST_IDLE;
-        reply("DONE ", player_name());
+        reply(F("DONE "), player_name());
       }
       break;
     case ST_POSE:
-      if (reached) state = ST_IDLE, reply("DONE pose");
+      if (reached) state = ST_IDLE, reply(F("DONE pose"));
       break;
     case ST_RESTING:
-      if (reached) state = ST_IDLE, reply("DONE rest");
+      if (reached) state = ST_IDLE, reply(F("DONE rest"));
       break;
     case ST_STREAM:
       finish_stream_step(now_ms, reached);

@@ -1,5 +1,6 @@
 /* Gesture playback from the tables in gestures.h; see player.h. */
 #include <math.h>
+#include <string.h>
 
 #include "config.h"
 #include "gestures.h"
@@ -136,3 +137,11 @@ bool player_tick(uint32_t now_ms, bool reached) {
 }
 
 const char *player_name() { return gesture ? gesture->name : ""; }
+
+int8_t player_find(const char *name) {
+  for (uint8_t g = 0; g < GESTURE_COUNT; g++)
+    if (!strcmp(name, GESTURES[g].name)) return (int8_t)g;
+  return -1;
+}
+
+const char *player_gesture_name(uint8_t g) { return g < GESTURE_COUNT ? GESTURES[g].name : ""; }

@@ -4,8 +4,8 @@
 
 #include "config.h"
 #include "engine.h"
-#include "gestures.h"
 #include "motion.h"
+#include "player.h"
 #include "protocol.h"
 #include "servo_driver.h"
 #include "servo_pins.h"
@@ -19,19 +19,19 @@ static uint8_t line_len;
 static bool line_overflow, line_garbage;
 static uint16_t entropy;
 
-void reply(const char *text, const char *more) {
+void reply(const __FlashStringHelper *text, const char *more) {
   Serial.print(text);
   if (more) Serial.print(more);
-  Serial.print("\r\n");
+  Serial.print(F("\r\n"));
 }
 
 void protocol_begin() {
   Serial.begin(SERIAL_BAUD);
-  Serial.print("READY botson-fw " FW_VERSION " proto=");
+  Serial.print(F("READY botson-fw " FW_VERSION " proto="));
   Serial.print(PROTO_VERSION);
-  Serial.print(" joints=");
+  Serial.print(F(" joints="));
   Serial.print(JOINT_COUNT);
-  Serial.print("\r\n");
+  Serial.print(F("\r\n"));
 }
 
 /* A plain decimal integer: optional '-', 1..6 digits. */
@@ -62,40 +62,39 @@ static bool parse_all(char *tokens[], uint8_t count, long values[]) {
 }
 
 static void send_ok_play(uint8_t g, uint16_t seed, uint16_t planned_ms) {
-  Serial.print("OK play ");
-  Serial.print(GESTURES[g].name);
+  Serial.print(F("OK play "));
+  Serial.print(player_gesture_name(g));
   Serial.print(' ');
   Serial.print(seed);
-  Serial.print(" ms=");
+  Serial.print(F(" ms="));
   Serial.print(planned_ms);
-  Serial.print("\r\n");
+  Serial.print(F("\r\n"));
 }
 
 static void play(uint8_t g, uint16_t seed, uint32_t now_ms) {
   uint16_t planned_ms;
   if (engine_play(g, seed, now_ms, &planned_ms)) send_ok_play(g, seed, planned_ms);
-  else reply("BUSY");
+  else reply(F("BUSY"));
 }
 
 static void cmd_play(char *tokens[], uint8_t n, uint32_t now_ms) {
-  if (n < 2 || n > 3) return reply("ERR unknown gesture");
-  uint8_t g = 0;
-  while (g < GESTURE_COUNT && strcmp(tokens[1], GESTURES[g].name) != 0) g++;
-  if (g == GESTURE_COUNT) return reply("ERR unknown gesture");
+  if (n < 2 || n > 3) return reply(F("ERR unknown gesture"));
+  int8_t g = player_find(tokens[1]);
+  if (g < 0) return reply(F("ERR unknown gesture"));
   long seed = entropy;
-  if (n == 3 && !parse_int(tokens[2], &seed)) return reply("ERR bad number");
-  if (seed < 0 || seed > 65535) return reply("ERR bad seed");
+  if (n == 3 && !parse_int(tokens[2], &seed)) return reply(F("ERR bad number"));
+  if (seed < 0 || seed > 65535) return reply(F("ERR bad seed"));
   play(g, (uint16_t)seed, now_ms);
 }
 
 /* POSE and KF: <ms> and 7 angles, checked before anything moves. */
 static bool parse_pose(char *tokens[], uint8_t n, uint16_t *ms, int16_t deg[]) {
   long values[1 + JOINT_COUNT];
-  if (n != 2 + JOINT_COUNT) return reply("ERR need 8 numbers"), false;
-  if (!parse_all(tokens + 1, 1 + JOINT_COUNT, values)) return reply("ERR bad number"), false;
-  if (values[0] < 0 || values[0] > POSE_MAX_MS) return reply("ERR bad ms"), false;
+  if (n != 2 + JOINT_COUNT) return reply(F("ERR need 8 numbers")), false;
+  if (!parse_all(tokens + 1, 1 + JOINT_COUNT, values)) return reply(F("ERR bad number")), false;
+  if (values[0] < 0 || values[0] > POSE_MAX_MS) return reply(F("ERR bad ms")), false;
   for (uint8_t j = 0; j < JOINT_COUNT; j++) {
-    if (values[1 + j] < 0 || values[1 + j] > 180) return reply("ERR bad angle"), false;
+    if (values[1 + j] < 0 || values[1 + j] > 180) return reply(F("ERR bad angle")), false;
     deg[j] = (int16_t)values[1 + j];
   }
   *ms = (uint16_t)values[0];
@@ -106,30 +105,30 @@ static void cmd_pose(char *tokens[], uint8_t n, uint32_t now_ms) {
   uint16_t ms;
   int16_t deg[JOINT_COUNT];
   if (!parse_pose(tokens, n, &ms, deg)) return;
-  reply(engine_pose(ms, deg, now_ms) ? "OK pose" : "BUSY");
+  reply(engine_pose(ms, deg, now_ms) ? F("OK pose") : F("BUSY"));
 }
 
 static void cmd_kf(char *tokens[], uint8_t n, uint32_t now_ms) {
   if (n == 2 && strcmp(tokens[1], "END") == 0)
-    return reply(engine_kf_end(now_ms) ? "OK kf end" : "ERR not streaming");
+    return reply(engine_kf_end(now_ms) ? F("OK kf end") : F("ERR not streaming"));
   uint16_t ms;
   int16_t deg[JOINT_COUNT];
   if (!parse_pose(tokens, n, &ms, deg)) return;
-  reply(engine_kf(ms, deg, now_ms) ? "OK kf" : "BUSY");
+  reply(engine_kf(ms, deg, now_ms) ? F("OK kf") : F("BUSY"));
 }
 
 static void cmd_trim(char *tokens[], uint8_t n) {
   long values[2];
-  if (n != 3) return reply("ERR need 2 numbers");
-  if (!parse_all(tokens + 1, 2, values)) return reply("ERR bad number");
-  if (values[0] < 0 || values[0] >= JOINT_COUNT) return reply("ERR bad joint");
-  if (values[1] < -TRIM_MAX_DEG || values[1] > TRIM_MAX_DEG) return reply("ERR bad trim");
+  if (n != 3) return reply(F("ERR need 2 numbers"));
+  if (!parse_all(tokens + 1, 2, values)) return reply(F("ERR bad number"));
+  if (values[0] < 0 || values[0] >= JOINT_COUNT) return reply(F("ERR bad joint"));
+  if (values[1] < -TRIM_MAX_DEG || values[1] > TRIM_MAX_DEG) return reply(F("ERR bad trim"));
   trims_set((uint8_t)values[0], (int8_t)values[1]);
   motion_refresh_pulses();
-  reply("OK trim");
+  reply(F("OK trim"));
 }
 
-static void send_list(const char *head, bool trims) {
+static void send_list(const __FlashStringHelper *head, bool trims) {
   Serial.print(head);
   for (uint8_t j = 0; j < JOINT_COUNT; j++) {
     if (j) Serial.print(',');
@@ -139,20 +138,20 @@ static void send_list(const char *head, bool trims) {
 }
 
 static void send_status() {
-  Serial.print("STATUS state=");
+  Serial.print(F("STATUS state="));
   Serial.print(engine_state_name());
-  send_list(" angles=", false);
-  Serial.print(" attached=");
+  send_list(F(" angles="), false);
+  Serial.print(F(" attached="));
   Serial.print(servo_attached() ? 1 : 0);
-  Serial.print("\r\n");
+  Serial.print(F("\r\n"));
 }
 
 static bool cmd_simple(const char *verb, uint32_t now_ms) {
-  if (!strcmp(verb, "REST")) engine_rest(now_ms), reply("OK rest");
-  else if (!strcmp(verb, "STOP")) engine_stop(), reply("OK stop");
-  else if (!strcmp(verb, "SAVE")) trims_save(), reply("OK save");
-  else if (!strcmp(verb, "TRIMS")) send_list("TRIMS ", true), reply("");
-  else if (!strcmp(verb, "VERSION")) reply("VERSION botson-fw " FW_VERSION " proto=1");
+  if (!strcmp(verb, "REST")) engine_rest(now_ms), reply(F("OK rest"));
+  else if (!strcmp(verb, "STOP")) engine_stop(), reply(F("OK stop"));
+  else if (!strcmp(verb, "SAVE")) trims_save(), reply(F("OK save"));
+  else if (!strcmp(verb, "TRIMS")) send_list(F("TRIMS "), true), reply(F(""));
+  else if (!strcmp(verb, "VERSION")) reply(F("VERSION botson-fw " FW_VERSION " proto=1"));
   else if (!strcmp(verb, "STATUS")) send_status();
   else return false;
   return true;
@@ -167,13 +166,13 @@ static void run_line(char *text, uint32_t now_ms) {
   else if (!strcmp(tokens[0], "POSE")) cmd_pose(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "KF")) cmd_kf(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "TRIM")) cmd_trim(tokens, n);
-  else if (!cmd_simple(tokens[0], now_ms)) reply("ERR unknown command");
+  else if (!cmd_simple(tokens[0], now_ms)) reply(F("ERR unknown command"));
 }
 
 static void end_line(uint32_t now_ms) {
   line[line_len] = 0;
-  if (line_overflow) reply("ERR line too long");
-  else if (line_garbage) reply("ERR garbage");
+  if (line_overflow) reply(F("ERR line too long"));
+  else if (line_garbage) reply(F("ERR garbage"));
   else if (line_len > 0) run_line(line, now_ms);
   line_len = 0;
   line_overflow = line_garbage = false;
