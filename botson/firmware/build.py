@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import shutil
 import subprocess
@@ -78,9 +80,23 @@ def _require(missing: list[str]) -> None:
         raise FirmwareToolsMissing(f"firmware tools missing: apt-get install {' '.join(missing)}")
 
 
+@contextlib.contextmanager
+def _build_lock(root: Path):  # type: ignore[no-untyped-def]
+    """Hold an exclusive lock on the firmware's build folders (tests and bodies may build at once)."""
+    lock_dir = root / "build-sim"
+    lock_dir.mkdir(exist_ok=True)
+    with open(lock_dir / ".build.lock", "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def _make(directory: Path, *targets: str) -> str:
-    """Run make in `directory`; its output, or FirmwareBuildError with the tail of it."""
-    proc = subprocess.run(["make", *targets], cwd=directory, capture_output=True, text=True, timeout=300)
+    """Run make in `directory` under the build lock; its output, or FirmwareBuildError with its tail."""
+    with _build_lock(firmware_dir()):
+        proc = subprocess.run(["make", *targets], cwd=directory, capture_output=True, text=True, timeout=300)
     if proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
         raise FirmwareBuildError(f"make failed in {directory}: {tail}")
