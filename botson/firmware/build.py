@@ -7,6 +7,7 @@ import fcntl
 import os
 import shutil
 import subprocess
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -81,7 +82,7 @@ def _require(missing: list[str]) -> None:
 
 
 @contextlib.contextmanager
-def _build_lock(root: Path):  # type: ignore[no-untyped-def]
+def _build_lock(root: Path) -> Iterator[None]:
     """Hold an exclusive lock on the firmware's build folders (tests and bodies may build at once)."""
     lock_dir = root / "build-sim"
     lock_dir.mkdir(exist_ok=True)
