@@ -13,16 +13,18 @@ from botson.events import EventBus, StageError
 class FirmwareSimBody(SerialBody):
     """A SerialBody whose board is botson.firmware.sim.FirmwareSim, started with the body and stopped with it."""
 
-    def __init__(self, bus: EventBus, seed: int | None = None, **options: Any) -> None:
+    def __init__(self, bus: EventBus, seed: int | None = None, build: bool = True, **options: Any) -> None:
         options.setdefault("banner_timeout_s", 10.0)
         options.setdefault("reply_timeout_s", 2.0)
         super().__init__(bus, port="", seed=seed, name="firmware-sim", **options)
         self._sim: Any = None
+        self._build = build
+        """Rebuild the firmware and harness (make, incremental) before starting."""
 
     async def start(self) -> None:
         """Start the emulated board, then connect to its pty; never raises (voice-only if it can't start)."""
         try:
-            self._sim = await asyncio.to_thread(_enter_sim)
+            self._sim = await asyncio.to_thread(_enter_sim, self._build)
         except Exception as exc:  # noqa: BLE001 - any failure to build/run the sim means voice-only
             self.bus.emit(StageError(stage="body", message=f"firmware-sim: cannot start the simulator ({exc}); going on voice-only"))
             return
@@ -42,10 +44,10 @@ class FirmwareSimBody(SerialBody):
                 await asyncio.to_thread(sim.__exit__, None, None, None)
 
 
-def _enter_sim() -> Any:
+def _enter_sim(build: bool) -> Any:
     """A started FirmwareSim (imported lazily: it needs the firmware built and simavr)."""
     from botson.firmware.sim import FirmwareSim  # type: ignore[import-not-found,unused-ignore]
 
-    sim = FirmwareSim()
+    sim = FirmwareSim(build=build)
     sim.__enter__()
     return sim
