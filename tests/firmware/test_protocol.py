@@ -5,6 +5,9 @@ from __future__ import annotations
 import random
 import re
 
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from .helpers import REST_WAIT_S, Board
 
 STATUS_RE = re.compile(r"STATUS state=(idle|gesture|pose|stream) angles=(\d+(?:,\d+){6}) attached=([01])$")
@@ -96,3 +99,22 @@ def test_binary_garbage_never_resets_the_board(idle_board: Board) -> None:
 def test_status_round_trips_stay_answered(idle_board: Board) -> None:
     replies = [idle_board.link.command("STATUS") for _ in range(50)]
     assert all(STATUS_RE.match(r) for r in replies)
+
+
+VERBS = ["", "PLAY ", "POSE ", "KF ", "TRIM ", "a", "STATUS", "REST", "STOP", "TRIMS", "VERSION", "e"]
+REPLY_PREFIXES = ("OK ", "BUSY", "ERR ", "STATUS ", "TRIMS ", "VERSION ")
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(verb=st.sampled_from(VERBS), rest=st.text(st.characters(min_codepoint=0, max_codepoint=127, blacklist_characters="\n\r"), max_size=80))
+def test_any_line_gets_one_known_reply_and_the_board_keeps_answering(idle_board: Board, verb: str, rest: str) -> None:
+    link = idle_board.link
+    line = (verb + rest).encode("ascii")
+    link.send(line + b"\n")
+    if line.strip(b" ") == b"":
+        assert STATUS_RE.match(link.command("STATUS"))  # an empty line gets no reply
+    else:
+        assert link.reply(REST_WAIT_S).startswith(REPLY_PREFIXES), line
+    assert link.command("STOP") == "OK stop"
+    for joint in range(7):
+        assert link.command(f"TRIM {joint} 0") == "OK trim"
