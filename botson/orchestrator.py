@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import importlib
 import random
 import uuid
 from collections.abc import AsyncIterator
@@ -45,6 +46,9 @@ GestureMode = Literal["sentiment", "off", "random"]
 GESTURE_MODES = ("sentiment", "off", "random")
 NOTHING_HEARD_TEXT = "I didn't hear anything. Press the button when you want to talk."
 NOT_UNDERSTOOD_TEXT = "Sorry, I didn't catch that. Could you say it again?"
+WARM_UP_TEXT = "Hello."
+WARM_UP_AUDIO_MS = 500
+"""Audio run through the recogniser at start (first inferences allocate and are slow)."""
 GESTURE_WAIT_S = 12.0
 """Longest wait for a gesture to finish at the end of a turn, seconds."""
 
@@ -133,8 +137,20 @@ class Robot:
             self._clock.see(event)
 
     async def start(self) -> None:
-        """Connect the body (models are loaded when the Robot is built)."""
+        """Connect the body and warm the engines (models are loaded when the Robot is built)."""
         await self.body.start()
+        await asyncio.to_thread(self._warm_up)
+
+    def _warm_up(self) -> None:
+        """Run the recogniser and the voice once, so the first turn is not the slow, cold one."""
+        with contextlib.suppress(Exception):  # a warm-up failure shows up again in the turn
+            self.tts.synthesize(WARM_UP_TEXT)
+        if self.ears is not None:
+            with contextlib.suppress(Exception):
+                self.ears.stt.transcribe(Audio.silence(WARM_UP_AUDIO_MS))
+        if any(not backend.name.startswith("embedded") for backend in self.brain.backends):
+            with contextlib.suppress(ImportError):
+                importlib.import_module("openai")  # 1-2 s on a Pi: not on the first turn
 
     async def new_conversation(self, tags: dict[str, str] | None = None) -> str:
         """A new conversation from the pre-prompt (the paper's button press)."""
@@ -378,15 +394,12 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
 
 
 def _build_ears(config: Config, profile: Profile, source: AudioSource | None) -> Ears:
-    """Mic (or the given source), endpointer with the profile's end silence, and recogniser."""
-    from botson.ears import make_source
-    from botson.ears.endpoint import Endpointer, make_vad
-    from botson.ears.stt import make_stt
+    """Mic (or the given source), endpointer with the profile's end silence, and recogniser.
 
-    ears = config.ears
-    endpointer = Endpointer(
-        make_vad(ears), end_silence_ms=ears.end_silence_ms or profile.end_silence_ms,
-        min_speech_ms=ears.min_speech_ms, max_utterance_ms=ears.max_utterance_ms,
-        no_speech_timeout_ms=ears.no_speech_timeout_ms, pre_roll_ms=ears.pre_roll_ms,
-    )
-    return Ears(source=source or make_source(ears), endpointer=endpointer, stt=make_stt(ears))
+    The ears' own factory links eager transcription in (ears.eager_transcribe): the
+    utterance is transcribed during the end silence, so the text is ready when it ends.
+    """
+    from botson.ears import make_hearing
+
+    hearing = make_hearing(config.ears, profile.end_silence_ms, source=source)
+    return Ears(source=hearing.source, endpointer=hearing.endpointer, stt=hearing.stt)

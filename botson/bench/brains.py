@@ -23,8 +23,12 @@ REFERENCE_MODEL = "botson-reference"
 MODELS = ("reference", "embedded")
 
 
-def bench_config(base: Config, model: str, base_url: str = "") -> Config:
-    """The run's config: base, with the brain pointed at the reference server or the embedded model."""
+def bench_config(base: Config, model: str, base_url: str = "", llm_threads: int = 0) -> Config:
+    """The run's config: base, with the brain pointed at the reference server or the embedded model.
+
+    llm_threads > 0 overrides brain.threads for the embedded model (on 2 busy cores one
+    thread is several times faster than two: llama.cpp's threads spin-wait for each other).
+    """
     if model not in MODELS:
         raise ValueError(f"model {model!r}: allowed values are {', '.join(MODELS)}")
     if model == "reference":
@@ -32,7 +36,8 @@ def bench_config(base: Config, model: str, base_url: str = "") -> Config:
         brain = replace(base.brain, model=f"openai:{REFERENCE_MODEL}", base_url=base_url,
                         api_key_env=REFERENCE_KEY_ENV, fallback=())
     else:
-        brain = replace(base.brain, model="embedded", fallback=())
+        brain = replace(base.brain, model="embedded", fallback=(),
+                        threads=llm_threads if llm_threads > 0 else base.brain.threads)
     return replace(base, brain=brain, body=replace(base.body, uri="sim://"))
 
 

@@ -13,6 +13,7 @@ import asyncio
 from dataclasses import dataclass, field
 
 from botson.brain.brain import Brain
+from botson.ears.base import SpeechToText
 from botson.ears.endpoint import Endpointer, make_vad
 from botson.events import (
     AudioEnded,
@@ -57,6 +58,8 @@ class PaperPipeline:
             pre_roll_ms=ears.pre_roll_ms)
         self.brain = Brain(robot.profile, robot.brain.backends)
         """Its own history (the engines are shared with the robot's brain)."""
+        self.stt: SpeechToText = getattr(robot.ears.stt, "stt", robot.ears.stt)
+        """The plain recogniser: the paper transcribes only after the end (no eager wrapper)."""
 
     def new_conversation(self) -> None:
         """Start again from the pre-prompt."""
@@ -70,7 +73,7 @@ class PaperPipeline:
         if utterance is None:
             return None
         result = PaperTurn(turn=turn)
-        result.transcript = (await asyncio.to_thread(robot.ears.stt.transcribe, utterance.audio)).strip()
+        result.transcript = (await asyncio.to_thread(self.stt.transcribe, utterance.audio)).strip()
         robot.bus.emit(Transcript(turn=turn, text=result.transcript,
                                   recognition_ms=round(now_ms() - utterance.detected_at_ms, 1)))
         await self._think(result)

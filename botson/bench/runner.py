@@ -201,7 +201,7 @@ class BenchSetup:
 def describe_setup(robot: Robot, config: Config, profile: Profile, model: str, load_s: float) -> BenchSetup:
     """The run's setup, for the report."""
     assert robot.ears is not None
-    engines = {"vad": config.ears.vad, "stt": f"{robot.ears.stt.name}:{config.ears.whisper_model}",
+    engines = {"vad": config.ears.vad, "llm_threads": str(config.brain.threads), "stt": f"{robot.ears.stt.name}:{config.ears.whisper_model}",
                "brain": robot.brain.backends[0].name if robot.brain.backends else "",
                "tts": robot.tts.name, "body": robot.body.name, "speaker": robot.speaker.name}
     end_silence_ms = getattr(robot.ears.endpointer, "end_silence_ms", 0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import time
 from dataclasses import asdict
 from typing import Any
@@ -36,6 +37,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--end-silence-ms", type=int, default=0, help="streaming end silence (default: profile)")
     parser.add_argument("--ttft-ms", type=float, default=250.0, help="reference model's time to first token")
     parser.add_argument("--tokens-per-s", type=float, default=60.0, help="reference model's token rate")
+    parser.add_argument("--llm-threads", type=int, default=1,
+                        help="embedded model's CPU threads (default 1: fastest on 2 shared cores; 0: brain.threads)")
     parser.add_argument("--idle-s", type=float, default=10.0, help="seconds of idle-CPU measurement (0: skip)")
     only = parser.add_mutually_exclusive_group()
     only.add_argument("--paper-only", "--paper", dest="paper_only", action="store_true",
@@ -67,7 +70,7 @@ async def _bench(args: argparse.Namespace) -> dict[str, Any]:
     from botson.bench.runner import cpu_s, peak_memory_mb, ratio
 
     server = ReferenceServer(args.ttft_ms, args.tokens_per_s).start() if args.model == "reference" else None
-    cpu0, wall0 = cpu_s(), time.monotonic()
+    cpu0, wall0, load0 = cpu_s(), time.monotonic(), os.getloadavg()[0]
     try:
         report = await _run_pipelines(args, server.base_url if server else "")
     finally:
@@ -79,6 +82,8 @@ async def _bench(args: argparse.Namespace) -> dict[str, Any]:
     report["cpu_s_total"] = round(cpu_s() - cpu0, 2)
     report["wall_s_total"] = round(time.monotonic() - wall0, 2)
     report["peak_memory_mb"] = peak_memory_mb()
+    report["machine"] = {"cpus": os.cpu_count(), "load_average_start": round(load0, 2),
+                         "load_average_end": round(os.getloadavg()[0], 2)}
     return report
 
 
@@ -95,7 +100,7 @@ async def _run_pipelines(args: argparse.Namespace, base_url: str) -> dict[str, A
     from botson.voice.speakers import RecordingSpeaker
 
     config = load_config(getattr(args, "config", None), {"profile": args.profile} if args.profile else None)
-    config = bench_config(config, args.model, base_url)
+    config = bench_config(config, args.model, base_url, args.llm_threads)
     if args.end_silence_ms:
         config = replace(config, ears=replace(config.ears, end_silence_ms=args.end_silence_ms))
     profile = load_profile(config.profile)
@@ -126,8 +131,10 @@ def format_report(report: dict[str, Any]) -> str:
     if "idle" in report:
         idle = report["idle"]
         lines.append(f"idle, waiting for the button: {idle['cpu_percent']}% CPU over {idle['seconds']} s")
+    machine = report["machine"]
     lines.append(f"CPU {report['cpu_s_total']} s over {report['wall_s_total']} s; "
-                 f"peak memory {report['peak_memory_mb']} MB")
+                 f"peak memory {report['peak_memory_mb']} MB; {machine['cpus']} CPUs, load average "
+                 f"{machine['load_average_start']} at start, {machine['load_average_end']} at end")
     return "\n".join(lines)
 
 
