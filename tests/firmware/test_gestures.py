@@ -6,6 +6,8 @@ import re
 
 import pytest
 
+from botson.firmware.measure import moving_span_ms
+
 from .helpers import Board
 
 GESTURE_WAIT_S = 20.0
@@ -14,15 +16,19 @@ GESTURES = [("a", "greeting"), ("b", "happy"), ("c", "sad"), ("d", "serious"), (
 
 
 @pytest.mark.parametrize(("letter", "name"), GESTURES)
-def test_each_letter_plays_its_gesture_and_returns_to_rest(idle_board: Board, letter: str, name: str) -> None:
+def test_each_letter_plays_its_gesture_on_time_and_returns_to_rest(idle_board: Board, letter: str, name: str) -> None:
     link = idle_board.link
+    seen = len(idle_board.sim.pulses())
     ok = link.command(letter)
     match = re.fullmatch(rf"OK play {name} (\d+) ms=(\d+)", ok)
     assert match, ok
-    moved = idle_board.frames_after_now(count=10)
-    assert any(abs(us - 1500) > 20 for f in moved for us in f.us if us is not None), "no joint moved"
     assert link.wait_for("DONE ", GESTURE_WAIT_S) == f"DONE {name}"
     assert link.command("STATUS") == "STATUS state=idle angles=90,90,90,90,90,90,90 attached=1"
+    idle_board.frames_after_now(count=2)
+    span_ms = moving_span_ms(idle_board.sim.pulses()[seen:])
+    planned_ms = int(match.group(2))
+    # simulated time, so the machine's load doesn't matter; 20 ms frames and the speed limit do
+    assert 0.9 * planned_ms <= span_ms <= 1.1 * planned_ms + 60, (span_ms, planned_ms)
 
 
 def test_same_seed_same_plan_and_seeds_vary_it(idle_board: Board) -> None:
@@ -44,3 +50,17 @@ def test_gesture_started_away_from_rest_still_ends_at_rest(idle_board: Board) ->
     assert link.command("PLAY serious 9").startswith("OK play serious 9")
     assert link.wait_for("DONE ", GESTURE_WAIT_S) == "DONE serious"
     assert "angles=90,90,90,90,90,90,90" in link.command("STATUS")
+
+
+def test_seeds_wave_with_either_arm(idle_board: Board) -> None:
+    link = idle_board.link
+    sides = set()
+    for seed in range(1, 7):
+        assert link.command(f"PLAY greeting {seed}").startswith("OK play greeting")
+        frames = idle_board.frames_after_now(count=20)
+        assert link.command("STOP") == "OK stop"
+        idle_board.settle()
+        left, right = (max(abs(w - 1500) for f in frames if (w := f.us[j]) is not None) for j in (4, 5))
+        assert max(left, right) > 300, (left, right)
+        sides.add("left" if left > right else "right")
+    assert sides == {"left", "right"}
