@@ -58,6 +58,7 @@ def run_sim(args: argparse.Namespace) -> int:
 
     with FirmwareSim(pulses_path=args.pulses, eeprom_path=args.eeprom) as sim:
         print(f"pty: {sim.port}", flush=True)
+        print(f"link: {sim.link}", flush=True)
         print("open it at 115200 baud (the board boots when it is opened); Ctrl-C stops", flush=True)
         try:
             while sim.running:
