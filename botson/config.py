@@ -96,6 +96,8 @@ class EarsConfig:
     """Longest wait for a network recogniser, seconds."""
     eager_transcribe: bool = True
     """Transcribe during pauses while the person speaks, so the transcript is ready at the end of speech."""
+    vad_noise_gate_db: float = 6.0
+    """Speech must stand this far above the tracked noise floor (steady noise never holds a turn open); 0 disables."""
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Protocol
 
 import numpy as np
@@ -64,10 +65,47 @@ class EnergyVad:
         return level > max(self.threshold_db, self.noise_floor_db + self.margin_db)
 
 
+class NoiseFloor:
+    """Tracks the room's noise level: a low percentile of the last few seconds of frame levels."""
+
+    def __init__(self, window_frames: int = 150, percentile: float = 10.0, min_frames: int = 10) -> None:
+        self._levels: deque[float] = deque(maxlen=window_frames)
+        self.percentile = percentile
+        self.min_frames = min_frames
+
+    def update(self, level_db: float) -> float | None:
+        """Add a frame level; the current floor in dBFS, or None until enough frames were seen."""
+        self._levels.append(level_db)
+        if len(self._levels) < self.min_frames:
+            return None
+        return float(np.percentile(np.fromiter(self._levels, float), self.percentile))
+
+
+class NoiseGatedVad:
+    """A VAD whose 'speech' must also stand margin_db above the noise floor (steady noise is not speech)."""
+
+    def __init__(self, inner: VoiceDetector, margin_db: float = 6.0) -> None:
+        self.inner = inner
+        self.margin_db = margin_db
+        self.name = f"{inner.name}+gate"
+        self._floor = NoiseFloor()
+
+    def is_speech(self, frame: np.ndarray) -> bool:
+        """The inner verdict, vetoed when the frame is within margin_db of the noise floor."""
+        level = frame_level_db(frame)
+        floor = self._floor.update(level)
+        if floor is not None and level < floor + self.margin_db:
+            return False
+        return self.inner.is_speech(frame)
+
+
 def make_vad(config: EarsConfig) -> VoiceDetector:
-    """The VAD named by ears.vad."""
+    """The VAD named by ears.vad, behind a noise gate unless ears.vad_noise_gate_db is 0."""
+    inner: VoiceDetector
     if config.vad == "webrtc":
-        return WebrtcVad(config.vad_aggressiveness)
-    if config.vad == "energy":
-        return EnergyVad()
-    raise ConfigError(f"ears.vad = {config.vad!r}: allowed values are {', '.join(VADS)}")
+        inner = WebrtcVad(config.vad_aggressiveness)
+    elif config.vad == "energy":
+        inner = EnergyVad()
+    else:
+        raise ConfigError(f"ears.vad = {config.vad!r}: allowed values are {', '.join(VADS)}")
+    return NoiseGatedVad(inner, config.vad_noise_gate_db) if config.vad_noise_gate_db > 0 else inner

@@ -6,7 +6,7 @@ import numpy as np
 
 from botson.audio import Audio
 from botson.ears.base import Utterance
-from botson.ears.endpoint import Endpointer, EnergyVad, WebrtcVad
+from botson.ears.endpoint import Endpointer, EnergyVad, WebrtcVad, make_vad
 from botson.ears.sources import FakeMic
 from botson.events import Event, NoSpeech, SpeechEnded, SpeechStarted
 
@@ -158,3 +158,19 @@ async def test_muted_mic_hears_nothing(speech: Audio) -> None:
     utterance, _ = await _listen(mic, _endpointer(no_speech_timeout_ms=3000))
     assert utterance is None
     assert mic.heard_while_muted_ms > 1000
+
+
+async def test_noise_gate_ends_the_turn_in_steady_room_noise(speech: Audio) -> None:
+    from botson.config import EarsConfig
+    from botson.ears.testset import add_noise
+
+    clean = Audio.concat([Audio.silence(1500), speech, Audio.silence(3000)])
+    true_end_ms = 1500 + speech.duration_ms
+    noisy = add_noise(clean, [(1500, true_end_ms)], snr_db=10, seed=3)
+    mic = FakeMic()
+    mic.play(noisy)
+    endpointer = Endpointer(make_vad(EarsConfig()), 700, 150, 15000, 3000, 300)
+    utterance, _ = await _listen(mic, endpointer)
+    assert utterance is not None
+    assert abs(utterance.end_audio_ms - true_end_ms) < 500
+    assert mic.position_ms < true_end_ms + 1500, "the turn ended soon after the speech, not at the end of the noise"
