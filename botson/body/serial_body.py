@@ -26,6 +26,12 @@ from botson.events import EventBus, GestureDone, GestureStarted, PoseSent, Stage
 BANNER = re.compile(r"^(READY|VERSION) botson-fw (\S+) proto=(\d+)")
 """The ready banner (or the VERSION reply, for a board that didn't reset)."""
 
+STATUS_ANGLES = re.compile(r"\bangles=(-?\d+(?:,-?\d+){6})\b")
+"""The angles field of a STATUS reply."""
+
+POLL_S = 0.1
+"""How often the pose is read back (STATUS) while a built-in gesture plays, seconds."""
+
 ASYNC_PREFIXES = ("DONE", "READY", "ERR watchdog")
 """Lines the board sends on its own, not as the reply to a command."""
 
@@ -216,10 +222,17 @@ class SerialBody:
                 self._on_lost(str(exc))
                 return None
             try:
-                return await asyncio.wait_for(self._replies.get(), self.reply_timeout_s)
+                return await asyncio.wait_for(self._reply_to(line), self.reply_timeout_s)
             except TimeoutError:
                 self.bus.emit(StageError(stage="body", message=f"{self.port}: no reply to '{line}' within {self.reply_timeout_s:g} s", turn=self._turn))
                 return None
+
+    async def _reply_to(self, line: str) -> str:
+        """The next reply that fits the command (a late reply to a cancelled exchange is skipped)."""
+        while True:
+            reply = await self._replies.get()
+            if reply_fits(line, reply):
+                return reply
 
     async def command(self, line: str) -> str | None:
         """Send any protocol line (STATUS, TRIMS, TRIM 6 -4, ...) and return the reply; None on timeout."""
@@ -243,7 +256,8 @@ class SerialBody:
         frames = found.keyframes(chosen)
         self._turn, self._current = turn, found.name
         self._idle.clear()
-        if found.name in BUILT_IN and not self.stream_builtins:
+        builtin = found.name in BUILT_IN and not self.stream_builtins
+        if builtin:
             accepted = await self._play_builtin(found.name, chosen)
         else:
             accepted = await self._start_stream(frames)
@@ -253,7 +267,7 @@ class SerialBody:
             return False
         self._plays += 1
         self.bus.emit(GestureStarted(gesture=found.name, body=self.name, turn=turn))
-        self._echo_task = self._spawn(self._echo(frames))
+        self._echo_task = self._spawn(self._poll_pose() if builtin else self._echo(frames))
         return True
 
     async def _play_builtin(self, name: str, seed: int) -> bool:
@@ -300,6 +314,14 @@ class SerialBody:
             self.bus.emit(PoseSent(angles_deg=as_dict(frame.angles), turn=self._turn))
             await asyncio.sleep(frame.ms / 1000)
 
+    async def _poll_pose(self) -> None:
+        """PoseSent from STATUS every POLL_S while a built-in gesture plays (the board's own table)."""
+        while True:
+            await asyncio.sleep(POLL_S)
+            angles = parse_angles(await self._exchange("STATUS"))
+            if angles and self._current:
+                self.bus.emit(PoseSent(angles_deg=as_dict(angles), turn=self._turn))
+
     def _spawn(self, coro: object) -> asyncio.Task[None]:
         """A background task we keep a reference to (and cancel on close)."""
         task: asyncio.Task[None] = asyncio.get_running_loop().create_task(coro)  # type: ignore[arg-type]
@@ -343,3 +365,26 @@ class SerialBody:
 def table_duration_ms(gesture: Gesture, seed: int) -> int:
     """How long a play takes by the host's table (for comparing with measured durations)."""
     return duration_ms(gesture.keyframes(seed))
+
+
+def parse_angles(reply: str | None) -> tuple[int, ...] | None:
+    """The 7 angles of a STATUS reply, or None if it isn't one."""
+    match = STATUS_ANGLES.search(reply or "")
+    return tuple(int(a) for a in match.group(1).split(",")) if match else None
+
+
+REPORTS = ("STATUS", "VERSION", "TRIMS")
+"""Commands answered by a line starting with their own name."""
+
+
+def reply_fits(command: str, reply: str) -> bool:
+    """Whether a reply can be the answer to a command (protocol v1's reply forms)."""
+    verb = command.split()[0] if command.split() else ""
+    if reply.startswith("ERR"):
+        return True
+    if verb in REPORTS:
+        return reply.startswith(verb)
+    if reply == "BUSY":
+        return True
+    word = "play" if verb in ("a", "b", "c", "d", "e") else verb.lower()
+    return reply == f"OK {word}" or reply.startswith(f"OK {word} ")

@@ -18,7 +18,7 @@ from botson.body.gesture import BUILT_IN
 from botson.body.library import bundled, load_gesture
 from botson.body.timing import time_play
 from botson.errors import BotsonError
-from botson.events import Event, EventBus, GestureDone, GestureStarted, StageError
+from botson.events import Event, EventBus, GestureDone, GestureStarted, PoseSent, StageError
 
 WAIT_S = 60.0
 
@@ -51,7 +51,9 @@ async def board(built: None) -> AsyncIterator[tuple[FirmwareSimBody, EventBus, l
 
 
 async def test_every_builtin_gesture_plays_and_reports_done(board: tuple[FirmwareSimBody, EventBus, list[Event]]) -> None:
-    body, _, events = board
+    body, bus, events = board
+    poses: list[PoseSent] = []
+    bus.listen(lambda e: poses.append(e) if isinstance(e, PoseSent) else None)
     assert body.firmware
     for seed, name in enumerate(BUILT_IN):
         assert await body.play(name, seed=seed), name
@@ -60,6 +62,7 @@ async def test_every_builtin_gesture_plays_and_reports_done(board: tuple[Firmwar
     assert [e.gesture for e in events if isinstance(e, GestureDone)] == list(BUILT_IN)
     assert [e.gesture for e in events if isinstance(e, GestureStarted)] == list(BUILT_IN)
     assert not [e for e in events if isinstance(e, StageError)]
+    assert any(p.angles_deg["right_arm"] != 90 or p.angles_deg["left_arm"] != 90 for p in poses), "poses read back"
     assert (await body.command("STATUS") or "").startswith("STATUS state=idle angles=90,90,90,90,90,90,90")
 
 

@@ -171,3 +171,14 @@ async def test_a_missing_port_is_voice_only_not_a_crash(tmp_path: object) -> Non
     assert not body.available and not await body.play("greeting")
     assert len([e for e in events if isinstance(e, StageError)]) == 1
     await body.close()
+
+
+def test_replies_are_matched_to_their_commands() -> None:
+    from botson.body.serial_body import parse_angles, reply_fits
+
+    assert reply_fits("PLAY happy 3", "OK play happy 3") and reply_fits("c", "OK play sad 9")
+    assert reply_fits("KF 50 90 90 90 90 90 90 90", "BUSY") and reply_fits("REST", "ERR garbage")
+    assert not reply_fits("REST", "OK kf") and not reply_fits("STATUS", "OK rest")
+    assert not reply_fits("KF END", "STATUS state=idle") and reply_fits("KF END", "OK kf end")
+    assert parse_angles("STATUS state=gesture angles=90,91,92,93,94,95,96 attached=1") == (90, 91, 92, 93, 94, 95, 96)
+    assert parse_angles("OK rest") is None
