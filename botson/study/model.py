@@ -171,6 +171,10 @@ class Study:
         return orders[(self.participant_index(participant) - 1) % len(orders)]
 
     def data_path(self) -> Path:
-        """The folder of this study's data (beside the study file unless absolute)."""
-        folder = Path(self.data_dir or f"{self.name}-data").expanduser()
+        """The folder of this study's data: data_dir (relative to the study file), else BOTSON_HOME/studies/NAME."""
+        if not self.data_dir:
+            from botson.config import data_dir
+
+            return data_dir() / "studies" / self.name
+        folder = Path(self.data_dir).expanduser()
         return folder if folder.is_absolute() else self.path.parent / folder

@@ -28,3 +28,27 @@ def write_study(tmp_path: Path):
         return path
 
     return write
+
+
+def fast_study_text(paper_text: str, *, keep_audio: bool = False, time_limit_s: int = 120) -> str:
+    """The paper's study with the small-model profile, the fast voice and a shorter time limit (tests)."""
+    text = paper_text.replace('profile = "paper"', 'profile = "botson"').replace('voice = "piper"', 'voice = "espeak"')
+    text = text.replace("time_limit_s = 300", f"time_limit_s = {time_limit_s}")
+    return text.replace("keep_audio = false", f"keep_audio = {'true' if keep_audio else 'false'}")
+
+
+SCRIPT = """
+[conditions.botson]
+lines = ["Hi Botson, can you help me with a crossword?", { say = "What is a five letter word for sea?", pause_s = 0.2 }]
+[conditions.voice-only]
+lines = ["Is three down LATE?"]
+[survey]
+helpful_voice = ["7", 5]
+helpful_botson = 3
+trust_preference = 3
+gestures_engagement = "4"
+comfort = 4
+more_fun = ["robot", "1"]
+liked = "The gestures."
+"""
+"""A scripted participant: two lines for Botson, one for the voice-only agent, a bad answer re-asked per kind."""

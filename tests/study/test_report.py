@@ -113,3 +113,15 @@ def test_export_reads_back_to_the_same_analysis(tmp_path: Path) -> None:
 def test_report_without_data_says_what_to_do(tmp_path: Path, capsys) -> None:
     assert main(["study", "report", str(PAPER_STUDY), "--data", str(tmp_path)]) == 2
     assert "no study data" in capsys.readouterr().err
+
+
+def test_export_command_writes_wide_long_and_raw_csv(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "export"
+    assert main(["study", "export", str(PAPER_STUDY), "--data", str(FIXTURE_DATA), "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.glob("*.csv"))
+    assert names == ["conversation_measures.csv", "conversations.csv", "survey_answers.csv",
+                     "survey_long.csv", "survey_wide.csv", "turns.csv"]
+    with (out / "conversation_measures.csv").open() as handle:
+        measures = list(csv.DictReader(handle))
+    assert len(measures) == 12 and {m["condition"] for m in measures} == {"botson", "voice-only"}
+    assert "wrote" in capsys.readouterr().out

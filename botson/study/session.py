@@ -1,0 +1,284 @@
+"""`botson study run`: one participant's session, condition by condition, each timed, then the survey.
+
+Every turn is committed by the Recorder when it ends and every answer when it is
+given, so a crash or a kill loses nothing already said.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import signal
+from collections.abc import AsyncIterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from botson.study.console import Console, ask_item
+from botson.study.model import Condition, ParticipantError, Study, StudyError
+from botson.study.script import ParticipantScript, ScriptLine
+from botson.study.store import AnswerStore, database_path
+
+END_WORD = "/end"
+"""Typed by the experimenter to end a condition early in --text mode."""
+WAV_TAIL_SILENCE_MS = 1500
+"""Silence queued after a scripted WAV so the endpointer hears the end of speech."""
+
+
+@dataclass
+class SessionSummary:
+    """What a session stored."""
+
+    participant: str
+    order: tuple[str, ...]
+    turns: dict[str, int] = field(default_factory=dict)
+    """Turns per condition."""
+    answers: int = 0
+
+
+@dataclass
+class Session:
+    """One participant's run through a study."""
+
+    study: Study
+    participant: str
+    db_path: Path
+    script: ParticipantScript | None = None
+    typed: bool = False
+    config_path: str | None = None
+    console: Console = field(default_factory=Console)
+
+    def say(self, text: str) -> None:
+        """A line for the experimenter."""
+        self.console.write(text)
+
+    @property
+    def live(self) -> bool:
+        """True when a person (not a script) is there."""
+        return self.script is None
+
+    async def run(self) -> SessionSummary:
+        """Conditions in this participant's order, then the survey."""
+        from botson.record.sqlite import Recorder
+
+        order = self.study.order_for(self.participant)
+        recorder = Recorder(self.db_path)
+        store = AnswerStore(self.db_path)
+        summary = SessionSummary(self.participant, order)
+        try:
+            self._refuse_existing(recorder, store)
+            self._announce(order)
+            for position, name in enumerate(order, start=1):
+                condition = self.study.condition(name)
+                summary.turns[name] = await self._run_condition(condition, position, order, recorder)
+            summary.answers = await self._run_survey(store)
+        finally:
+            store.close()
+            recorder.close()
+        self.say(f"done: {self.participant}: {sum(summary.turns.values())} turns and {summary.answers} answers "
+                 f"stored in {self.db_path}")
+        return summary
+
+    def _refuse_existing(self, recorder: Any, store: AnswerStore) -> None:
+        """Never mix two sessions under one ID."""
+        found = recorder.conversations(study=self.study.name, participant=self.participant)
+        if found or store.answers(self.study.name, self.participant):
+            raise ParticipantError(
+                f"{self.participant} already has data in study {self.study.name} ({len(found)} conversations); "
+                f"use a new ID, or `botson study withdraw {self.study.path.name} --participant {self.participant}` first")
+
+    def _announce(self, order: tuple[str, ...]) -> None:
+        """Tell the experimenter the order and the task."""
+        orders = self.study.counterbalancing.orders
+        self.say(f"{self.study.title}\nparticipant {self.participant}: condition order {' -> '.join(order)} "
+                 f"(order {orders.index(order) + 1} of {len(orders)}, {self.study.counterbalancing.method})")
+        self.say(f"task: {self.study.task.description} ({self.study.task.time_limit_s:g} s per condition)")
+
+    async def _run_condition(self, condition: Condition, position: int, order: tuple[str, ...],
+                             recorder: Any) -> int:
+        """Start this condition's agent, run turns until the time limit or an early end; turns done."""
+        self.say(f"\ncondition {position}/{len(order)}: {condition.name} ({condition.label or condition.name}); "
+                 f"body {condition.body}, gestures {condition.gesture_mode}")
+        if self.live:
+            await self.console.read_line("press Enter to start the agent and the timer... ")
+        robot, mic = self._build_robot(condition, recorder)
+        await robot.start()
+        tags = {"study": self.study.name, "participant": self.participant, "condition": condition.name,
+                "position": str(position), "order": ">".join(order)}
+        await robot.new_conversation(tags)
+        timer = Timer(self.study.task.time_limit_s)
+        turns = 0
+        try:
+            with self._end_on_interrupt(timer):
+                async for text, wav in self._inputs(condition, timer):
+                    result = await self._turn(robot, mic, text, wav)
+                    turns += 1 if result is not None else 0
+                    if result is not None:
+                        self.say(f"  [{timer.left_text()}] you: {result.transcript}\n"
+                                 f"  {condition.name} [{result.sentiment}; {result.gesture or 'no gesture'}]: {result.reply}")
+        finally:
+            await robot.close()
+        self.say(f"condition {condition.name} ended after {timer.elapsed_s():.0f} s, {turns} turns")
+        return turns
+
+    def _build_robot(self, condition: Condition, recorder: Any) -> tuple[Any, Any]:
+        """The condition's agent: its config overrides, a fake mic for scripted WAVs, the study's audio rule."""
+        from botson.config import load_config
+        from botson.ears.sources import FakeMic
+        from botson.orchestrator import build_robot
+        from botson.profile import load_profile
+        from botson.voice.speakers import RecordingSpeaker
+
+        config = load_config(self.config_path, condition.config_overrides())
+        profile = load_profile(config.profile)
+        needs_ears = not self.typed and (self.script is None or self.script.needs_ears)
+        mic = FakeMic(realtime=False) if self.script and needs_ears else None
+        speaker = RecordingSpeaker(realtime=self.script.realtime) if self.script else None
+        audio_dir = self.db_path.parent / "audio" / self.participant if self.study.keep_audio else None
+        robot = build_robot(config, profile, source=mic, speaker=speaker, recorder=recorder,
+                            gesture_mode=condition.gesture_mode, with_ears=needs_ears,
+                            brain=make_brain(config, profile), out_dir=audio_dir)
+        return robot, mic
+
+    async def _inputs(self, condition: Condition, timer: Timer) -> AsyncIterator[tuple[str, Path | None]]:
+        """What the participant says next: (text, None), (None-ish, wav) or ('', None) to listen on the mic."""
+        if self.script is not None:
+            for line in self.script.lines.get(condition.name, []):
+                if not await _pause(line, timer):
+                    return
+                yield line.text, line.wav
+            return
+        while not timer.over():
+            if self.typed:
+                typed = await self.console.read_line("you> ", timeout_s=timer.left_s())
+                if typed is None or typed.strip() == END_WORD or timer.over():
+                    return
+                if typed.strip():
+                    yield typed.strip(), None
+            else:
+                yield "", None
+
+    async def _turn(self, robot: Any, mic: Any, text: str, wav: Path | None) -> Any:
+        """One turn from typed text, a scripted WAV, or the mic."""
+        if wav is not None and mic is not None:
+            mic.play_wav(wav)
+            mic.silence(WAV_TAIL_SILENCE_MS)
+            return await robot.hear_and_reply()
+        if text:
+            return await robot.reply_to_text(text)
+        return await robot.hear_and_reply()
+
+    @contextlib.contextmanager
+    def _end_on_interrupt(self, timer: Timer) -> Any:
+        """Live sessions: Ctrl-C ends the current condition (after its turn), not the whole program."""
+        loop = asyncio.get_running_loop()
+        installed = False
+        if self.live:
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+                loop.add_signal_handler(signal.SIGINT, timer.end)
+                installed = True
+                self.say(f"  (Ctrl-C ends this condition early{'; or type ' + END_WORD if self.typed else ''})")
+        try:
+            yield
+        finally:
+            if installed:
+                loop.remove_signal_handler(signal.SIGINT)
+
+    async def _run_survey(self, store: AnswerStore) -> int:
+        """Every item in turn, each answer validated (re-asked when bad) and committed at once."""
+        self.say("\nsurvey (the participant answers now)")
+        count = 0
+        for item in self.study.items:
+            try:
+                value = await ask_item(item, self._answer_source(item.id), self.say)
+            except EOFError as exc:
+                if item.kind == "open":
+                    continue
+                raise StudyError(f"{exc}; the script or the terminal gave no valid answer") from None
+            store.save(self.study.name, self.participant, item.id, value)
+            count += 1
+        return count
+
+    def _answer_source(self, item_id: str) -> Any:
+        """A callable giving the next try for this item: the script's, else the terminal's."""
+        if self.script is None:
+            return lambda prompt: self.console.read_line(prompt)
+        tries = list(self.script.answers.get(item_id, []))
+
+        def scripted(prompt: str) -> str | None:
+            answer = tries.pop(0) if tries else None
+            self.say(f"{prompt}{answer if answer is not None else '(no answer)'}")
+            return answer
+
+        return scripted
+
+
+class Timer:
+    """A condition's time limit, which the experimenter can end early."""
+
+    def __init__(self, limit_s: float) -> None:
+        self.limit_s = limit_s
+        self.started_s = asyncio.get_running_loop().time()
+        self._ended = False
+
+    def elapsed_s(self) -> float:
+        """Seconds since the start."""
+        return asyncio.get_running_loop().time() - self.started_s
+
+    def left_s(self) -> float:
+        """Seconds left (0 once over)."""
+        return 0.0 if self._ended else max(0.0, self.limit_s - self.elapsed_s())
+
+    def over(self) -> bool:
+        """True when time is up or the experimenter ended the condition."""
+        return self.left_s() <= 0
+
+    def end(self) -> None:
+        """End now (the experimenter's early stop)."""
+        self._ended = True
+
+    def left_text(self) -> str:
+        """Time left as m:ss."""
+        left = int(self.left_s())
+        return f"{left // 60}:{left % 60:02d} left"
+
+
+async def _pause(line: ScriptLine, timer: Timer) -> bool:
+    """Wait a scripted line's pause; False if the time limit comes first."""
+    if line.pause_s >= timer.left_s():
+        return False
+    if line.pause_s > 0:
+        await asyncio.sleep(line.pause_s)
+    return not timer.over()
+
+
+def make_brain(config: Any, profile: Any) -> Any:
+    """The brain for a condition: the brain package's factory, or the embedded model until it exists."""
+    factory: Any = None
+    with contextlib.suppress(ImportError):
+        from botson.brain.factory import make_brain as factory
+    if factory is not None:
+        return factory(config, profile)
+    if config.brain.model != "embedded":
+        raise StudyError(f"model '{config.brain.model}' needs botson.brain.factory; use model = \"embedded\"")
+    from botson.brain.brain import Brain
+    from botson.brain.embedded import EmbeddedBackend
+
+    b = config.brain
+    return Brain(profile, [EmbeddedBackend(context_tokens=b.context_tokens, threads=b.threads,
+                                           temperature=b.temperature, seed=b.seed)])
+
+
+def run_session_cli(args: argparse.Namespace) -> int:
+    """`botson study run STUDY --participant P07 [--script FILE] [--text] [--data DIR]`."""
+    from botson.study.load import load_study
+    from botson.study.script import load_script
+
+    study = load_study(args.study)
+    participant = study.check_participant(args.participant)
+    script = load_script(args.script, study) if args.script else None
+    session = Session(study, participant, database_path(study, args.data), script=script,
+                      typed=bool(args.text), config_path=getattr(args, "config", None))
+    asyncio.run(session.run())
+    return 0
