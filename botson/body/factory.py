@@ -47,8 +47,9 @@ def _baud(uri: str) -> int:
 
 
 def make_body(uri: str, bus: EventBus, seed: int | None = None) -> Body:
-    """The body a URI names, not yet started (call start())."""
+    """The body a URI names, not yet started (call start()); seed None or -1: random plays."""
     scheme = _scheme(uri.strip())
+    seed = None if seed is None or seed < 0 else seed
     if scheme == "sim":
         return SimBody(bus, seed=seed)
     if scheme == "none":

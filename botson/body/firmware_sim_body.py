@@ -31,6 +31,11 @@ class FirmwareSimBody(SerialBody):
         self.port = str(self._sim.port)
         await super().start()
 
+    def unplug(self) -> None:
+        """Stop the emulated board, as if its USB cable were pulled (the body goes voice-only)."""
+        if self._sim is not None:
+            self._sim.stop()
+
     def pulses(self) -> list[Any]:
         """Servo pulse frames measured by the simulator so far (botson.firmware.sim.PulseFrame)."""
         return list(self._sim.pulses()) if self._sim is not None else []

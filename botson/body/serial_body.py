@@ -55,6 +55,9 @@ class SerialBody:
         self.name = name
         self.bus = bus
         self.port = port
+        """The port asked for: a device path, or 'auto'."""
+        self.device = "" if port == "auto" else port
+        """The device actually opened (what 'auto' found)."""
         self.baud = baud
         self.seed = seed
         self.library = library if library is not None else bundled()
@@ -106,7 +109,7 @@ class SerialBody:
         except (OSError, ValueError, SerialException) as exc:
             return f"cannot open {port}: {exc}"
         self._drain()
-        self._link = link
+        self._link, self.device = link, port
         if not await self._await_banner():
             self._link = None
             link.close()
@@ -146,6 +149,7 @@ class SerialBody:
         elif line.startswith("READY"):
             self._on_ready(line)
         elif line.startswith("ERR watchdog"):
+            self._cancel_task(self._stream_task)
             self.bus.emit(StageError(stage="body", message="board watchdog: the stream stalled; back to rest", turn=self._turn))
         else:
             self._on_done(line.split(" ", 1)[1] if " " in line else "")
@@ -155,7 +159,7 @@ class SerialBody:
         self._remember_banner(line)
         self._banner.set()
         if self._current:
-            message = f"{self.port}: the board reset during '{self._current}'"
+            message = f"{self.device or self.port}: the board reset during '{self._current}'"
             self.bus.emit(StageError(stage="body", message=message, turn=self._turn))
         self._motion_ended(self._current)
 
@@ -183,7 +187,7 @@ class SerialBody:
         self._cancel_task(self._stream_task)
         self._motion_ended("")
         if not self._closed:
-            self._report_lost(f"{self.port}: board lost ({message})")
+            self._report_lost(f"{self.device or self.port}: board lost ({message})")
             self._start_retrying()
 
     def _report_lost(self, message: str) -> None:
@@ -224,7 +228,7 @@ class SerialBody:
             try:
                 return await asyncio.wait_for(self._reply_to(line), self.reply_timeout_s)
             except TimeoutError:
-                self.bus.emit(StageError(stage="body", message=f"{self.port}: no reply to '{line}' within {self.reply_timeout_s:g} s", turn=self._turn))
+                self.bus.emit(StageError(stage="body", message=f"{self.device or self.port}: no reply to '{line}' within {self.reply_timeout_s:g} s", turn=self._turn))
                 return None
 
     async def _reply_to(self, line: str) -> str:
@@ -280,7 +284,7 @@ class SerialBody:
         if reply and reply.startswith(ok_prefix):
             return True
         if reply and reply.startswith("ERR"):
-            self.bus.emit(StageError(stage="body", message=f"{self.port}: board said '{reply}'", turn=self._turn))
+            self.bus.emit(StageError(stage="body", message=f"{self.device or self.port}: board said '{reply}'", turn=self._turn))
         return False
 
     async def _start_stream(self, frames: list[Keyframe]) -> bool:

@@ -31,6 +31,8 @@ class FakeBoard:
         self.time_scale = time_scale
         self.mute = False
         """Swallow commands without replying (to test timeouts)."""
+        self.mute_after_kf: int | None = None
+        """Go mute after this many KF lines (the host then stalls and the watchdog fires)."""
         self._dir = Path(tempfile.mkdtemp(prefix="botson-fakeboard-"))
         self.port = str(self._dir / "ttyFAKE")
         self._lock = threading.Lock()
@@ -170,6 +172,9 @@ class FakeBoard:
         """Answer one command."""
         with self._lock:
             self._received.append(line)
+        if line.startswith("KF ") and self.mute_after_kf is not None:
+            self.mute_after_kf -= 1
+            self.mute = self.mute or self.mute_after_kf < 0
         if not line.strip() or self.mute:
             return
         words = line.split()

@@ -7,6 +7,7 @@ are generous and durations are compared in simulated time (servo pulses).
 
 from __future__ import annotations
 
+import asyncio
 import json
 from collections.abc import AsyncIterator
 from pathlib import Path
@@ -90,3 +91,16 @@ async def test_a_gesture_authored_on_the_host_plays_without_reflashing(
     assert [e.gesture for e in events if isinstance(e, GestureDone)] == ["nod"]
     neck = [f.us[6] for f in body.pulses() if f.us[6] is not None]
     assert max(neck) > 1500 + 25 * 2000 / 180 and min(neck) < 1500 - 25 * 2000 / 180
+
+
+async def test_the_board_going_away_mid_gesture_means_voice_only(board: tuple[FirmwareSimBody, EventBus, list[Event]]) -> None:
+    body, _, events = board
+    assert await body.play("dance", seed=4)
+    await asyncio.to_thread(body.unplug)
+    assert await body.wait_idle(10)
+    for _ in range(100):
+        if not body.available:
+            break
+        await asyncio.sleep(0.05)
+    assert not body.available and not await body.play("happy")
+    assert len([e for e in events if isinstance(e, StageError) and "voice-only" in e.message]) == 1

@@ -182,3 +182,17 @@ def test_replies_are_matched_to_their_commands() -> None:
     assert not reply_fits("KF END", "STATUS state=idle") and reply_fits("KF END", "OK kf end")
     assert parse_angles("STATUS state=gesture angles=90,91,92,93,94,95,96 attached=1") == (90, 91, 92, 93, 94, 95, 96)
     assert parse_angles("OK rest") is None
+
+
+async def test_a_stalled_stream_trips_the_board_watchdog(board: FakeBoard) -> None:
+    bus = EventBus()
+    events = recorder(bus)
+    body = SerialBody(bus, board.port, stream_builtins=True, reply_timeout_s=1.0)
+    await body.start()
+    board.mute_after_kf = 4
+    assert await body.play("sad", seed=2)
+    assert await body.wait_idle(5)
+    assert "ERR watchdog" in board.sent() and "DONE rest" in board.sent()
+    assert any(isinstance(e, StageError) and "watchdog" in e.message for e in events)
+    assert [e.gesture for e in events if isinstance(e, GestureDone)] == ["sad"]
+    await body.close()

@@ -138,5 +138,7 @@ async def test_factory_makes_each_body_and_refuses_unknown_schemes() -> None:
     assert serial.port == "/dev/ttyACM9" and serial.baud == 57600  # type: ignore[attr-defined]
     assert make_body("serial://auto", bus).port == "auto"  # type: ignore[attr-defined]
     assert make_body("firmware-sim://", bus).name == "firmware-sim"
+    assert make_body("firmware-sim", bus).name == "firmware-sim"
+    assert make_body("sim://", bus, seed=-1).seed is None  # type: ignore[attr-defined]
     with pytest.raises(ConfigError, match="allowed values are sim://, none://"):
         make_body("bluetooth://robot", bus)
