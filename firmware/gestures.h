@@ -78,10 +78,12 @@ static const Keyframe SERIOUS_FRAMES[] PROGMEM = {
     {500, {0, 0, 0, 0, 0, 0, 0}},
 };
 
-/* e: every joint oscillating, feet and legs a quarter period apart. */
+/* e: every joint oscillating, feet and legs a quarter period apart. Amplitudes
+ * keep the peak speed (amp * 2 pi / period) under the 300 deg/s limit even at
+ * the fastest timing (85 %). */
 static const Oscillator DANCE_OSCILLATORS[JOINT_COUNT] PROGMEM = {
     {18, 0, 0}, {18, 0, 180}, {15, 0, 90}, {15, 0, 270},
-    {45, -10, 0}, {45, 10, 0}, {20, 0, 90},
+    {30, -10, 0}, {30, 10, 0}, {20, 0, 90},
 };
 
 #define GESTURE_COUNT 5
@@ -91,7 +93,7 @@ static const Gesture GESTURES[GESTURE_COUNT] = {
     {"happy", HAPPY_FRAMES, sizeof(HAPPY_FRAMES) / sizeof(Keyframe), 0, 0, 0},
     {"sad", SAD_FRAMES, sizeof(SAD_FRAMES) / sizeof(Keyframe), 0, 0, 0},
     {"serious", SERIOUS_FRAMES, sizeof(SERIOUS_FRAMES) / sizeof(Keyframe), 0, 0, 0},
-    {"dance", 0, 0, DANCE_OSCILLATORS, 600, 4},
+    {"dance", 0, 0, DANCE_OSCILLATORS, 800, 3},
 };
 
 #endif
