@@ -10,14 +10,12 @@
  * usage: botson-simavr --elf FW.elf [--link PATH] [--pulses FILE] [--eeprom FILE] [--no-wait]
  */
 #include <errno.h>
-#include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/inotify.h>
 #include <sys/prctl.h>
-#include <termios.h>
 #include <time.h>
 #include <unistd.h>
 
