@@ -21,7 +21,7 @@ from pathlib import Path
 from types import TracebackType
 
 from botson.errors import BotsonError
-from botson.firmware.build import build_firmware, build_harness
+from botson.firmware.build import build_firmware, build_harness, firmware_dir
 
 START_TIMEOUT_S = 15.0
 STOP_TIMEOUT_S = 5.0
@@ -73,13 +73,10 @@ class FirmwareSim:
 
     def start(self) -> FirmwareSim:
         """Build if asked, start the harness and wait for its pty path."""
-        elf = build_firmware().elf if self._build else None
-        harness = build_harness() if self._build else None
-        if elf is None or harness is None:
-            from botson.firmware.build import firmware_dir
-
-            elf = firmware_dir() / "build-uno" / "botson_fw.elf"
-            harness = firmware_dir() / "build-sim" / "botson-simavr"
+        if self._build:
+            elf, harness = build_firmware().elf, build_harness()
+        else:
+            elf, harness = firmware_dir() / "build-uno" / "botson_fw.elf", firmware_dir() / "build-sim" / "botson-simavr"
         cmd = [str(harness), "--elf", str(elf), "--link", str(self.link),
                "--pulses", str(self.pulses_path), "--eeprom", str(self.eeprom_path)]
         if not self._wait_open:
