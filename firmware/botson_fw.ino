@@ -19,4 +19,5 @@ void loop() {
   uint32_t now_ms = millis();
   protocol_poll(now_ms);
   engine_tick(now_ms);
+  trims_poll();
 }

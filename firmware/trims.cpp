@@ -17,6 +17,8 @@ struct TrimRecord {
 };
 
 static int8_t trims[JOINT_COUNT];
+static TrimRecord pending;
+static uint8_t pending_next = sizeof(TrimRecord); /* nothing to write */
 
 static uint8_t checksum_of(const TrimRecord &rec) {
   uint8_t sum = 0x5A;
@@ -34,13 +36,19 @@ void trims_load() {
   }
 }
 
+/* A byte takes about 3.4 ms to write: one byte per loop pass keeps the loop from blocking. */
 void trims_save() {
-  TrimRecord rec;
-  rec.magic = EEPROM_MAGIC;
-  rec.layout = EEPROM_LAYOUT;
-  for (uint8_t j = 0; j < JOINT_COUNT; j++) rec.trim_deg[j] = trims[j];
-  rec.checksum = checksum_of(rec);
-  eeprom_update_block(&rec, (void *)0, sizeof(rec));
+  pending.magic = EEPROM_MAGIC;
+  pending.layout = EEPROM_LAYOUT;
+  for (uint8_t j = 0; j < JOINT_COUNT; j++) pending.trim_deg[j] = trims[j];
+  pending.checksum = checksum_of(pending);
+  pending_next = 0;
+}
+
+void trims_poll() {
+  if (pending_next >= sizeof(TrimRecord) || !eeprom_is_ready()) return;
+  eeprom_update_byte((uint8_t *)0 + pending_next, ((const uint8_t *)&pending)[pending_next]);
+  pending_next++;
 }
 
 bool trims_set(uint8_t joint, int8_t trim_deg) {
