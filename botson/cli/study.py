@@ -16,6 +16,7 @@ def register(subparsers: Any) -> None:
     run.add_argument("--script", help="scripted participant (TOML/JSON): lines per condition and survey answers")
     run.add_argument("--text", action="store_true", help="the participant types instead of speaking")
     run.add_argument("--data", help="data folder (default: the study file's data_dir)")
+    run.add_argument("--speaker", help="output device for the agents' voices; 'none' records instead of playing")
     report = _add(verbs, "report", "write the HTML report, figures and CSVs", _report)
     report.add_argument("--data", help="data folder: a study.sqlite or an export's CSVs (default: data_dir)")
     report.add_argument("--out", help="report folder (default: DATA/report)")

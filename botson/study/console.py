@@ -16,6 +16,8 @@ class Console:
     def __init__(self, write: Callable[[str], None] | None = None) -> None:
         self.write = write or (lambda text: print(text, flush=True))
         self._lines: asyncio.Queue[str | None] | None = None
+        self.at_eof = False
+        """True once stdin has ended."""
 
     def _start(self) -> asyncio.Queue[str | None]:
         """Start the reader thread once, feeding a queue on the running loop."""
@@ -38,9 +40,11 @@ class Console:
             print(prompt, end="", flush=True)
         queue = self._start()
         try:
-            return await asyncio.wait_for(queue.get(), timeout=timeout_s)
+            line = await asyncio.wait_for(queue.get(), timeout=timeout_s)
         except TimeoutError:
             return None
+        self.at_eof = self.at_eof or line is None
+        return line
 
 
 def item_prompt(item: SurveyItem) -> str:

@@ -22,6 +22,8 @@ from botson.study.store import AnswerStore, database_path
 
 END_WORD = "/end"
 """Typed by the experimenter to end a condition early in --text mode."""
+POLL_S = 0.5
+"""How often typed input looks at the timer (so Ctrl-C and the time limit end it promptly), seconds."""
 WAV_TAIL_SILENCE_MS = 1500
 """Silence queued after a scripted WAV so the endpointer hears the end of speech."""
 
@@ -47,6 +49,8 @@ class Session:
     script: ParticipantScript | None = None
     typed: bool = False
     config_path: str | None = None
+    speaker_device: str = ""
+    """Overrides voice.speaker ('none' records instead of playing)."""
     console: Console = field(default_factory=Console)
 
     def say(self, text: str) -> None:
@@ -130,7 +134,10 @@ class Session:
         from botson.profile import load_profile
         from botson.voice.speakers import RecordingSpeaker
 
-        config = load_config(self.config_path, condition.config_overrides())
+        overrides = condition.config_overrides()
+        if self.speaker_device:
+            overrides["voice.speaker"] = self.speaker_device
+        config = load_config(self.config_path, overrides)
         profile = load_profile(config.profile)
         needs_ears = not self.typed and (self.script is None or self.script.needs_ears)
         mic = FakeMic(realtime=False) if self.script and needs_ears else None
@@ -149,15 +156,20 @@ class Session:
                     return
                 yield line.text, line.wav
             return
+        prompt = "you> "
         while not timer.over():
-            if self.typed:
-                typed = await self.console.read_line("you> ", timeout_s=timer.left_s())
-                if typed is None or typed.strip() == END_WORD or timer.over():
-                    return
-                if typed.strip():
-                    yield typed.strip(), None
-            else:
+            if not self.typed:
                 yield "", None
+                continue
+            typed = await self.console.read_line(prompt, timeout_s=min(POLL_S, timer.left_s()))
+            prompt = ""
+            if typed is None and not self.console.at_eof:
+                continue  # nothing yet: look at the timer again (Ctrl-C or time up)
+            if typed is None or typed.strip() == END_WORD or timer.over():
+                return
+            if typed.strip():
+                yield typed.strip(), None
+                prompt = "you> "
 
     async def _turn(self, robot: Any, mic: Any, text: str, wav: Path | None) -> Any:
         """One turn from typed text, a scripted WAV, or the mic."""
@@ -176,7 +188,7 @@ class Session:
         installed = False
         if self.live:
             with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
-                loop.add_signal_handler(signal.SIGINT, timer.end)
+                loop.add_signal_handler(signal.SIGINT, lambda: (print(flush=True), timer.end()))
                 installed = True
                 self.say(f"  (Ctrl-C ends this condition early{'; or type ' + END_WORD if self.typed else ''})")
         try:
@@ -196,6 +208,8 @@ class Session:
                 if item.kind == "open":
                     continue
                 raise StudyError(f"{exc}; the script or the terminal gave no valid answer") from None
+            if item.kind == "open" and not value:
+                continue  # a skipped open question stores nothing
             store.save(self.study.name, self.participant, item.id, value)
             count += 1
         return count
@@ -279,6 +293,7 @@ def run_session_cli(args: argparse.Namespace) -> int:
     participant = study.check_participant(args.participant)
     script = load_script(args.script, study) if args.script else None
     session = Session(study, participant, database_path(study, args.data), script=script,
-                      typed=bool(args.text), config_path=getattr(args, "config", None))
+                      typed=bool(args.text), config_path=getattr(args, "config", None),
+                      speaker_device=getattr(args, "speaker", None) or "")
     asyncio.run(session.run())
     return 0

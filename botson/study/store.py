@@ -131,4 +131,7 @@ def withdraw_cli(args: argparse.Namespace) -> int:
     detail = ", ".join(f"{table} {n}" for table, n in result.rows.items())
     print(f"withdrew {participant} from {study.name}: deleted {result.total_rows} rows ({detail or 'no data'}) "
           f"and {result.audio_files} audio files from {path}")
+    if (path.parent / "report").is_dir():
+        print(f"note: {path.parent / 'report'} was made before; run `botson study report` again so it no longer "
+              f"holds {participant}'s answers (and delete any CSV exported earlier)")
     return 0

@@ -148,7 +148,10 @@ class TypedConsole(Console):
 
     async def read_line(self, prompt: str = "", timeout_s: float | None = None) -> str | None:
         """The next listed line, or None (end of input)."""
-        return self.typed.pop(0) if self.typed else None
+        if not self.typed:
+            self.at_eof = True
+            return None
+        return self.typed.pop(0)
 
 
 async def test_typed_input_skips_blank_lines_and_ends_on_the_end_word() -> None:
