@@ -188,7 +188,7 @@ class Session:
         installed = False
         if self.live:
             with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
-                loop.add_signal_handler(signal.SIGINT, lambda: (print(flush=True), timer.end()))
+                loop.add_signal_handler(signal.SIGINT, timer.interrupt)
                 installed = True
                 self.say(f"  (Ctrl-C ends this condition early{'; or type ' + END_WORD if self.typed else ''})")
         try:
@@ -251,6 +251,11 @@ class Timer:
     def end(self) -> None:
         """End now (the experimenter's early stop)."""
         self._ended = True
+
+    def interrupt(self) -> None:
+        """Ctrl-C: end now, and start a fresh line after the ^C."""
+        print(flush=True)
+        self.end()
 
     def left_text(self) -> str:
         """Time left as m:ss."""
