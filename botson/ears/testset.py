@@ -111,18 +111,29 @@ def add_noise(audio: Audio, phrases_ms: list[tuple[float, float]], snr_db: float
 
 
 class _Voices:
-    """The synthesizers, loaded once."""
+    """The synthesizers, each loaded the first time it is picked."""
 
     def __init__(self) -> None:
+        self.names = [name for name, _ in PIPER_VOICES] + [name for name, *_ in ESPEAK_VOICES]
+        self._loaded: dict[str, object] = {}
+
+    def _load(self, name: str) -> object:
+        """Build one named voice."""
         from botson.voice.tts import EspeakTTS, PiperTTS
 
-        self.all: list[tuple[str, object]] = [(name, PiperTTS(length_scale=scale)) for name, scale in PIPER_VOICES]
-        self.all += [(name, EspeakTTS(voice, rate, pitch)) for name, voice, rate, pitch in ESPEAK_VOICES]
+        for piper_name, scale in PIPER_VOICES:
+            if piper_name == name:
+                return PiperTTS(length_scale=scale)
+        _, voice, rate, pitch = next(v for v in ESPEAK_VOICES if v[0] == name)
+        return EspeakTTS(voice, rate, pitch)
 
     def pick(self, index: int, family: str) -> tuple[str, object]:
         """The index-th voice of a family ('piper' or 'espeak'), cycling."""
-        family_voices = [v for v in self.all if v[0].startswith(family)]
-        return family_voices[index % len(family_voices)]
+        family_names = [n for n in self.names if n.startswith(family)]
+        name = family_names[index % len(family_names)]
+        if name not in self._loaded:
+            self._loaded[name] = self._load(name)
+        return name, self._loaded[name]
 
 
 def _phrase_audio(tts: object, text: str) -> Audio:

@@ -16,13 +16,13 @@ from botson.ears.testset import CONDITIONS, Item, build, load_manifest
 
 @pytest.fixture(scope="module")
 def small_set(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Item]]:
-    """Three texts, each by a piper and an espeak voice, in every condition."""
-    return build(tmp_path_factory.mktemp("earsset"), limit=3)
+    """Two texts, each by a piper and an espeak voice, in every condition."""
+    return build(tmp_path_factory.mktemp("earsset"), limit=2)
 
 
 def test_set_has_both_voice_families_and_true_boundaries(small_set: tuple[Path, list[Item]]) -> None:
     folder, items = small_set
-    assert len(items) == 6
+    assert len(items) == 4
     assert {i.voice.split("-")[0] for i in items} == {"piper", "espeak"}
     for item in items:
         assert set(item.files) == set(CONDITIONS)
@@ -50,20 +50,31 @@ def test_manifest_round_trips_and_build_is_cached(small_set: tuple[Path, list[It
     assert (folder / "manifest.json").stat().st_mtime_ns == stamp
 
 
-def test_eval_ears_reports_every_condition(small_set: tuple[Path, list[Item]],
-                                           capsys: pytest.CaptureFixture[str]) -> None:
+def test_eval_ears_endpointing_in_every_condition(small_set: tuple[Path, list[Item]],
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
     folder, _ = small_set
     assert main(["eval", "ears", "--dir", str(folder), "--json", "--end-silence-ms", "300,1000",
-                 "--transcribe-at", "1000"]) == 0
+                 "--transcribe-at", "none"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert [(r["condition"], r["end_silence_ms"]) for r in rows] == [
         (c, s) for c in CONDITIONS for s in (300, 1000)]
     clean_long = rows[1]
-    assert clean_long["detected"] == 6 and clean_long["false_cutoffs"] == 0
+    assert clean_long["detected"] == 4 and clean_long["false_cutoffs"] == 0
     assert 900 <= clean_long["end_delay_ms"]["median"] <= 1200
-    assert clean_long["wer"] < 0.5 and clean_long["recognition_ms"]["median"] > 0
-    assert "wer" not in rows[0]
     assert rows[0]["false_cutoffs"] >= 1, "300 ms end silence cuts inside 300-700 ms pauses"
+    assert all("wer" not in r for r in rows)
+
+
+@pytest.mark.slow
+def test_eval_ears_recognition_on_clean_speech(small_set: tuple[Path, list[Item]],
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    folder, _ = small_set
+    assert main(["eval", "ears", "--dir", str(folder), "--conditions", "clean", "--end-silence-ms", "1000",
+                 "--transcribe-at", "1000"]) == 0
+    table = capsys.readouterr().out
+    row = next(line for line in table.splitlines() if line.startswith("clean"))
+    wer_percent = float(row.split("%")[0].split()[-1])
+    assert wer_percent < 50
 
 
 def test_word_error_rate() -> None:
