@@ -159,6 +159,21 @@ def _check_agent(r: _Reader, c: Condition, where: KeyPath) -> None:
         raise r.fail((*where, "profile"), str(exc)) from None
     if c.voice:
         r.choice(c.voice, VOICES, (*where, "voice"), "voice")
+    if c.model and c.model != "embedded":
+        _check_model(r, c.model, (*where, "model"))
+
+
+def _check_model(r: _Reader, model: str, where: KeyPath) -> None:
+    """The model is one of the forms the brain knows (checked offline: nothing is contacted)."""
+    from dataclasses import replace
+
+    from botson.brain.factory import remote_settings
+    from botson.config import BrainConfig
+
+    try:
+        remote_settings(replace(BrainConfig(), azure_endpoint="https://endpoint.invalid"), model, "model")
+    except ConfigError as exc:
+        raise r.fail(where, str(exc)) from None
 
 
 def _counterbalancing(r: _Reader, table: Any, names: list[str]) -> Counterbalancing:
