@@ -26,7 +26,8 @@ class FirmwareSimBody(SerialBody):
         try:
             self._sim = await asyncio.to_thread(_enter_sim, self._build)
         except Exception as exc:  # noqa: BLE001 - any failure to build/run the sim means voice-only
-            self.bus.emit(StageError(stage="body", message=f"firmware-sim: cannot start the simulator ({exc}); going on voice-only"))
+            reason = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
+            self.bus.emit(StageError(stage="body", message=f"firmware-sim: cannot start the simulator ({reason}); going on voice-only"))
             return
         self.port = str(self._sim.port)
         await super().start()

@@ -260,7 +260,7 @@ class SerialBody:
         frames = found.keyframes(chosen)
         self._turn, self._current = turn, found.name
         self._idle.clear()
-        builtin = found.name in BUILT_IN and not self.stream_builtins
+        builtin = self.plays_builtin(found.name)
         if builtin:
             accepted = await self._play_builtin(found.name, chosen)
         else:
@@ -273,6 +273,10 @@ class SerialBody:
         self.bus.emit(GestureStarted(gesture=found.name, body=self.name, turn=turn))
         self._echo_task = self._spawn(self._poll_pose() if builtin else self._echo(frames))
         return True
+
+    def plays_builtin(self, name: str) -> bool:
+        """True if this gesture is played from the firmware's own table (PLAY), not streamed."""
+        return name in BUILT_IN and not self.stream_builtins
 
     async def _play_builtin(self, name: str, seed: int) -> bool:
         """PLAY name seed: the firmware's own table, randomized by the same seed."""

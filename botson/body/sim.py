@@ -112,19 +112,21 @@ class SimBody:
             self._idle.set()
 
     async def _follow(self, segments: list[Segment]) -> None:
-        """Move through segments in real time, emitting a pose every tick and at every keyframe."""
+        """Move through segments on one timeline (late ticks don't add up), a pose every tick."""
         tick_s = 1.0 / self.rate_hz
         loop = asyncio.get_running_loop()
+        started = loop.time()
+        segment_start_s = 0.0
         for segment in segments:
-            started = loop.time()
             while True:
-                elapsed_s = (loop.time() - started) / self.time_scale
+                elapsed_s = (loop.time() - started) / self.time_scale - segment_start_s
                 self._pose = segment.at(elapsed_s)
                 self._emit_pose()
                 left_s = segment.duration_s - elapsed_s
                 if left_s <= 0:
                     break
                 await asyncio.sleep(min(tick_s, left_s) * self.time_scale)
+            segment_start_s += segment.duration_s
 
     def _emit_pose(self) -> None:
         """Record the current pose and tell the bus."""

@@ -25,7 +25,8 @@ class Timing:
 
     gesture: str
     seed: int
-    table_ms: float
+    table_ms: float | None
+    """Duration by the host's keyframes; None when the board plays its own table (PLAY)."""
     wall_ms: float | None
     """GestureStarted to GestureDone, wall clock; None if it didn't finish."""
     simulated_ms: float | None = None
@@ -47,7 +48,8 @@ async def time_play(body: Body, bus: EventBus, gesture: str, seed: int, timeout_
     pulses = getattr(body, "pulses", None)
     since_ms = _last_frame_ms(pulses() if pulses else [])
     found = resolve(gesture, getattr(body, "library", None))
-    table_ms = float(duration_ms(found.keyframes(seed)))
+    own_table = getattr(body, "plays_builtin", lambda name: False)(found.name)
+    table_ms = None if own_table else float(duration_ms(found.keyframes(seed)))
     finished = await body.play(gesture, seed=seed) and await body.wait_idle(timeout_s)
     bus.unsubscribe(queue)
     events: list[Event] = []

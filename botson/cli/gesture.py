@@ -134,4 +134,5 @@ def _print(timings: list[Any], as_json: bool, body_name: str) -> None:
     for t in timings:
         wall = f"{t.wall_ms:.0f} ms" if t.wall_ms is not None else "did not finish"
         simulated = f", simulated {t.simulated_ms:.0f} ms" if t.simulated_ms is not None else ""
-        print(f"{t.gesture:<9} seed {t.seed:<5} on {body_name}: table {t.table_ms:.0f} ms, measured {wall}{simulated}")
+        table = f"{t.table_ms:.0f} ms" if t.table_ms is not None else "the firmware's"
+        print(f"{t.gesture:<9} seed {t.seed:<5} on {body_name}: table {table}, measured {wall}{simulated}")
