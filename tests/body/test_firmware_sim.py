@@ -71,7 +71,7 @@ async def test_a_streamed_host_gesture_plays_as_its_table(board: tuple[FirmwareS
     body, bus, events = board
     body.stream_builtins = True
     timing = await time_play(body, bus, "greeting", seed=21, timeout_s=WAIT_S)
-    assert timing.wall_ms is not None
+    assert timing.wall_ms is not None and timing.table_ms is not None
     assert timing.simulated_ms is not None and timing.simulated_ms >= 0.9 * timing.table_ms
     assert not [e for e in events if isinstance(e, StageError)], "no watchdog, no refusal"
 
