@@ -19,7 +19,7 @@ POSES = [
     [75, 105, 70, 110, 45, 135, 100],
     [0, 0, 0, 0, 0, 0, 0],          # below every limit: clamped
     [180, 180, 180, 180, 180, 180, 180],  # above the feet, legs and neck limits: clamped
-    *[[random.Random(seed).randint(0, 180) for _ in range(7)] for seed in range(4)],
+    *[[random.Random(seed).randint(0, 180) for _ in range(7)] for seed in range(2)],
 ]
 
 

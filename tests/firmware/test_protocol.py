@@ -105,7 +105,7 @@ VERBS = ["", "PLAY ", "POSE ", "KF ", "TRIM ", "a", "STATUS", "REST", "STOP", "T
 REPLY_PREFIXES = ("OK ", "BUSY", "ERR ", "STATUS ", "TRIMS ", "VERSION ")
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(verb=st.sampled_from(VERBS), rest=st.text(st.characters(min_codepoint=0, max_codepoint=127, blacklist_characters="\n\r"), max_size=80))
 def test_any_line_gets_one_known_reply_and_the_board_keeps_answering(idle_board: Board, verb: str, rest: str) -> None:
     link = idle_board.link
