@@ -15,6 +15,8 @@ def register(subparsers: Any) -> None:
     run.add_argument("--participant", required=True, help="pseudonymous ID, e.g. P07")
     run.add_argument("--script", help="scripted participant (TOML/JSON): lines per condition and survey answers")
     run.add_argument("--text", action="store_true", help="the participant types instead of speaking")
+    run.add_argument("--resume", action="store_true",
+                     help="finish a broken-off session: skip conditions already logged and answers already given")
     run.add_argument("--data", help="data folder (default: the study file's data_dir)")
     run.add_argument("--speaker", help="output device for the agents' voices; 'none' records instead of playing")
     report = _add(verbs, "report", "write the HTML report, figures and CSVs", _report)

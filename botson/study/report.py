@@ -107,6 +107,17 @@ text-align:left}th{background:#f3f3f3}pre{background:#f7f7f7;padding:1rem;white-
 figure{margin:1rem 0}img{max-width:100%}figcaption{font-size:.9rem;color:#555}"""
 
 
+def _design_table(a: Analysis) -> str:
+    """Conditions and how many participants had each order."""
+    rows = [[c.name, c.label, c.profile, c.model or "(config)", c.voice or "(profile)", c.body, c.gesture_mode]
+            for c in a.study.conditions]
+    counts = a.order_counts()
+    orders = [[f"order {n}", " -> ".join(o), str(counts.get(o, 0))]
+              for n, o in enumerate(a.study.counterbalancing.orders, start=1)]
+    return (_table(["condition", "label", "profile", "model", "voice", "body", "gestures"], rows)
+            + _table([f"{a.study.counterbalancing.method} order", "conditions", "participants"], orders))
+
+
 def render_html(a: Analysis, charts: list[tuple[str, Path]], csvs: list[Path]) -> str:
     """The whole report page; figures are PNG files beside it, everything else inline."""
     figures = "".join(f'<figure><img src="{html.escape(p.name)}" alt="{html.escape(c)}">'
@@ -117,7 +128,7 @@ def render_html(a: Analysis, charts: list[tuple[str, Path]], csvs: list[Path]) -
             f"<style>{STYLE}</style></head><body><h1>{html.escape(a.study.title)}</h1>"
             f"<p>Study <code>{html.escape(a.study.name)}</code>, task: {html.escape(a.study.task.description)} "
             f"({a.study.task.time_limit_s:g} s per condition). Generated {stamp}.</p>"
-            f"<h2>Summary</h2><pre>{html.escape(chr(10).join(summary_lines(a)))}</pre>"
+            f"<h2>Design</h2>{_design_table(a)}<h2>Summary</h2><pre>{html.escape(chr(10).join(summary_lines(a)))}</pre>"
             f"<h2>Survey items</h2>{_items_table(a)}<p>{html.escape(EFFECT_NOTE)}</p>"
             f"<h2>Figures</h2>{figures}<h2>Objective measures (turn logs)</h2>{_measures_table(a)}"
             "<p>Voice-to-voice latency is timings_ms.first_audio: from the end of the person's speech to the "

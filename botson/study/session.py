@@ -49,6 +49,8 @@ class Session:
     script: ParticipantScript | None = None
     typed: bool = False
     config_path: str | None = None
+    resume: bool = False
+    """Continue a broken-off session: skip conditions already logged and items already answered."""
     speaker_device: str = ""
     """Overrides voice.speaker ('none' records instead of playing)."""
     console: Console = field(default_factory=Console)
@@ -71,9 +73,13 @@ class Session:
         store = AnswerStore(self.db_path)
         summary = SessionSummary(self.participant, order)
         try:
-            self._refuse_existing(recorder, store)
+            logged = self._logged_conditions(recorder) if self.resume else self._refuse_existing(recorder, store)
             self._announce(order)
             for position, name in enumerate(order, start=1):
+                if name in logged:
+                    self.say(f"\ncondition {position}/{len(order)}: {name} was already run ({logged[name]} turns "
+                             "logged, kept as they are); skipped")
+                    continue
                 condition = self.study.condition(name)
                 summary.turns[name] = await self._run_condition(condition, position, order, recorder)
             summary.answers = await self._run_survey(store)
@@ -84,13 +90,20 @@ class Session:
                  f"stored in {self.db_path}")
         return summary
 
-    def _refuse_existing(self, recorder: Any, store: AnswerStore) -> None:
-        """Never mix two sessions under one ID."""
+    def _logged_conditions(self, recorder: Any) -> dict[str, int]:
+        """Conditions this participant already has a conversation in, with their logged turns."""
+        found = recorder.conversations(study=self.study.name, participant=self.participant)
+        return {c["tags"].get("condition", ""): len(recorder.turns(c["id"])) for c in found}
+
+    def _refuse_existing(self, recorder: Any, store: AnswerStore) -> dict[str, int]:
+        """Never mix two sessions under one ID (unless resuming); nothing is logged yet."""
         found = recorder.conversations(study=self.study.name, participant=self.participant)
         if found or store.answers(self.study.name, self.participant):
             raise ParticipantError(
                 f"{self.participant} already has data in study {self.study.name} ({len(found)} conversations); "
-                f"use a new ID, or `botson study withdraw {self.study.path.name} --participant {self.participant}` first")
+                f"--resume to finish it, a new ID, or `botson study withdraw {self.study.path.name} "
+                f"--participant {self.participant}` to start over")
+        return {}
 
     def _announce(self, order: tuple[str, ...]) -> None:
         """Tell the experimenter the order and the task."""
@@ -201,7 +214,10 @@ class Session:
         """Every item in turn, each answer validated (re-asked when bad) and committed at once."""
         self.say("\nsurvey (the participant answers now)")
         count = 0
+        answered = store.answers(self.study.name, self.participant)
         for item in self.study.items:
+            if item.id in answered:
+                continue
             try:
                 value = await ask_item(item, self._answer_source(item.id), self.say)
             except EOFError as exc:
@@ -299,6 +315,6 @@ def run_session_cli(args: argparse.Namespace) -> int:
     script = load_script(args.script, study) if args.script else None
     session = Session(study, participant, database_path(study, args.data), script=script,
                       typed=bool(args.text), config_path=getattr(args, "config", None),
-                      speaker_device=getattr(args, "speaker", None) or "")
+                      speaker_device=getattr(args, "speaker", None) or "", resume=bool(args.resume))
     asyncio.run(session.run())
     return 0

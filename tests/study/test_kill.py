@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import os
 import signal
 import sqlite3
@@ -10,7 +11,12 @@ import sys
 import time
 from pathlib import Path
 
-from .conftest import PAPER_STUDY, ROOT, fast_study_text
+from botson.study.console import Console
+from botson.study.load import load_study
+from botson.study.script import load_script
+from botson.study.session import Session
+
+from .conftest import PAPER_STUDY, ROOT, SCRIPT, fast_study_text
 
 LINES = [f"Clue number {n}: what is a word for the sea?" for n in range(1, 9)]
 WAIT_S = 170.0
@@ -33,7 +39,8 @@ def test_sigkill_mid_session_loses_no_finished_turn(tmp_path: Path) -> None:
     study.write_text(fast_study_text(PAPER_STUDY.read_text(), keep_audio=False))
     script = tmp_path / "script.toml"
     quoted = ", ".join(f'"{line}"' for line in LINES)
-    script.write_text(f'[conditions.botson]\nlines = [{quoted}]\n[conditions.voice-only]\nlines = ["hi"]\n')
+    script.write_text(f'[conditions.botson]\nlines = [{quoted}]\n[conditions.voice-only]\nlines = ["hi"]\n'
+                      + SCRIPT[SCRIPT.index("[survey]"):])
     db, log = tmp_path / "data" / "study.sqlite", tmp_path / "stdout.txt"
     command = [sys.executable, "-m", "botson.cli.main", "study", "run", str(study), "--participant", "P01",
                "--script", str(script), "--data", str(db.parent)]
@@ -57,3 +64,19 @@ def test_sigkill_mid_session_loses_no_finished_turn(tmp_path: Path) -> None:
         assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
         assert connection.execute("SELECT ended_at FROM conversations").fetchall() == [(None,)]
     assert not (db.parent / "audio").exists()  # keep_audio = false: no reply audio written
+
+    resume_after_kill(study, script, db, saved)
+
+
+def resume_after_kill(study_path: Path, script: Path, db: Path, saved: list[str]) -> None:
+    """--resume finishes the session: the killed condition is kept, the next one and the survey run."""
+    study = load_study(study_path)
+    lines: list[str] = []
+    session = Session(study, "P01", db, script=load_script(script, study), resume=True,
+                      console=Console(write=lines.append))
+    summary = asyncio.run(session.run())
+    assert summary.turns == {"voice-only": 1}
+    assert any("botson was already run" in line for line in lines)
+    assert committed_turns(db) == [*saved, "hi"]
+    with sqlite3.connect(db) as connection:
+        assert connection.execute("SELECT COUNT(*) FROM survey_answers").fetchone()[0] == 7
