@@ -186,6 +186,7 @@ int main(int argc, char **argv) {
   fflush(stdout);
   int rc = run(avr, &o);
   eeprom_save_if_changed(avr, o.eeprom);
+  pulses_finish();
   if (pulses) fclose(pulses);
   fflush(stdout);
   _exit(rc); /* nothing to join: the bridge runs in this thread */

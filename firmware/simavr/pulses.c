@@ -67,6 +67,10 @@ void pulses_watch(avr_t *avr, FILE *out) {
   }
 }
 
+void pulses_finish(void) {
+  if (frames_out && frame_open) write_frame();
+}
+
 void pulses_flush_stale(avr_t *avr) {
   if (!frames_out || !frame_open) return;
   if (cycles_to_us(avr->cycle - frame_start) > FRAME_US * 1.25) write_frame();

@@ -9,5 +9,7 @@
 void pulses_watch(avr_t *avr, FILE *out);
 /* Write the frame in progress once no pulse has come for a frame's time (servos detached). */
 void pulses_flush_stale(avr_t *avr);
+/* Write the frame in progress, if any (at exit). */
+void pulses_finish(void);
 
 #endif

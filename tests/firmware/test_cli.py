@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -27,3 +31,30 @@ def test_flash_to_a_missing_port_is_a_one_line_error(capsys: pytest.CaptureFixtu
     assert len(err.splitlines()) == 1
     expected = "/dev/botson-no-such-port not found" if shutil.which("avrdude") else "avrdude not found"
     assert expected in err
+
+
+def test_sim_prints_its_pty_boots_on_open_and_stops_on_ctrl_c(tmp_path: Path) -> None:
+    from botson.firmware.build import missing_sim_tools
+    from botson.firmware.link import LineLink
+
+    if missing_sim_tools():
+        pytest.skip(f"firmware simulator needs: apt-get install {' '.join(missing_sim_tools())}")
+    pulses = tmp_path / "pulses.jsonl"
+    cli = [sys.executable, "-m", "botson.cli.main", "firmware", "sim", "--pulses", str(pulses)]
+    proc = subprocess.Popen(cli, stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        first = proc.stdout.readline()
+        assert first.startswith("pty: /dev/pts/"), first
+        link = LineLink(first.split()[1])
+        assert link.wait_banner(15.0).startswith("READY botson-fw")
+        assert link.command("POSE 100 90 90 90 90 100 90 90") == "OK pose"
+        link.wait_for("DONE pose", 10.0)
+        link.close()
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(15) == 0
+        assert pulses.read_text().startswith('{"t_ms"')
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
