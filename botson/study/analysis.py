@@ -9,7 +9,16 @@ from datetime import datetime
 
 from botson.study.data import Dataset
 from botson.study.model import Study, SurveyItem
-from botson.study.stats import Describe, RankSum, SignedRank, describe, rank_sum, signed_rank
+from botson.study.stats import (
+    Describe,
+    KruskalWallis,
+    RankSum,
+    SignedRank,
+    describe,
+    kruskal_wallis,
+    rank_sum,
+    signed_rank,
+)
 
 
 @dataclass(frozen=True)
@@ -33,11 +42,12 @@ class PairResult:
 
 @dataclass(frozen=True)
 class OrderEffect:
-    """One scaled item compared between the two order groups."""
+    """One scaled item compared between the order groups (by the condition met first)."""
 
     item: SurveyItem
-    groups: tuple[str, str]
-    test: RankSum | None
+    groups: tuple[str, ...]
+    test: RankSum | KruskalWallis | None
+    """Mann-Whitney for two groups, Kruskal-Wallis for more."""
 
 
 @dataclass(frozen=True)
@@ -122,14 +132,15 @@ def _pairs(result: Analysis) -> list[PairResult]:
 
 
 def _order_effects(result: Analysis) -> list[OrderEffect]:
-    """Mann-Whitney between the participants of the two orders, per scaled item (two orders only)."""
+    """Each scaled item between the groups of participants who met a different condition first."""
     groups = sorted({o[0] for o in result.orders.values() if o})
-    if len(groups) != 2:
+    if len(groups) < 2:
         return []
     effects = []
     for r in result.items.values():
         split = [[v for p, v in r.values.items() if result.orders[p][0] == g] for g in groups]
-        effects.append(OrderEffect(r.item, (f"{groups[0]} first", f"{groups[1]} first"), rank_sum(split[0], split[1])))
+        test = rank_sum(split[0], split[1]) if len(groups) == 2 else kruskal_wallis(split)
+        effects.append(OrderEffect(r.item, tuple(f"{g} first" for g in groups), test))
     return effects
 
 

@@ -8,14 +8,14 @@ import math
 from datetime import UTC, datetime
 from pathlib import Path
 
-from botson.study.analysis import Analysis, analyse
+from botson.study.analysis import Analysis, OrderEffect, analyse
 from botson.study.data import load_data
 from botson.study.export import data_folder, export_all
 from botson.study.figures import draw_all
-from botson.study.stats import SignedRank
+from botson.study.stats import KruskalWallis, SignedRank
 
 EFFECT_NOTE = ("Effect sizes: matched-pairs rank-biserial r = (R+ - R-)/(R+ + R-) for Wilcoxon signed-rank; "
-               "r = 2U/(n1 n2) - 1 for Mann-Whitney. Signed-rank p is exact without ties, else the normal "
+               "r = 2U/(n1 n2) - 1 for Mann-Whitney; epsilon^2 = H/(n-1) for Kruskal-Wallis. Signed-rank p is exact without ties, else the normal "
                "approximation; tests are two-sided.")
 
 
@@ -34,6 +34,16 @@ def _signed(test: SignedRank | None) -> str:
     if test is None:
         return "no non-zero differences: no test"
     return f"Wilcoxon W={test.w:g}, n={test.n}, p={_p(test.p)} ({test.method}), rank-biserial r={test.r_rank_biserial:+.2f}"
+
+
+def _order_line(effect: OrderEffect) -> str:
+    """One order-effect test in one line."""
+    test = effect.test
+    head = f"order effect on {effect.item.id}: {' vs '.join(effect.groups)}, "
+    if isinstance(test, KruskalWallis):
+        return head + f"Kruskal-Wallis H={test.h:.2f}, p={_p(test.p)}, epsilon^2={test.epsilon_squared:.2f}"
+    assert test is not None
+    return head + f"Mann-Whitney U={test.u:g}, p={_p(test.p)}, r={test.r_rank_biserial:+.2f}"
 
 
 def summary_lines(a: Analysis) -> list[str]:
@@ -55,10 +65,7 @@ def summary_lines(a: Analysis) -> list[str]:
     for item_id, counts in a.choices.items():
         total = sum(counts.values())
         lines.append(f"{item_id}: " + ", ".join(f"{option} {n}/{total}" for option, n in counts.items()))
-    for effect in a.order_effects:
-        if effect.test:
-            lines.append(f"order effect on {effect.item.id}: {effect.groups[0]} vs {effect.groups[1]}, "
-                         f"Mann-Whitney U={effect.test.u:g}, p={_p(effect.test.p)}, r={effect.test.r_rank_biserial:+.2f}")
+    lines += [_order_line(effect) for effect in a.order_effects if effect.test]
     lines.append("")
     for m in a.measures:
         lines.append(f"{m.condition}: {m.turns} turns in {m.minutes:.1f} min ({m.turns_per_minute:.2f}/min), "

@@ -3,7 +3,8 @@
 Effect sizes are rank-biserial correlations: for the signed-rank test the matched-pairs
 rank-biserial r = (R+ - R-) / (R+ + R-) over the non-zero differences; for Mann-Whitney
 r = 2U / (n1 n2) - 1. Both run from -1 to 1 and need no normal approximation, which
-matters with 6 participants.
+matters with 6 participants. With more than two order groups, Kruskal-Wallis H with
+epsilon squared = H / (n - 1).
 """
 
 from __future__ import annotations
@@ -85,3 +86,28 @@ def rank_sum(group1: list[float], group2: list[float]) -> RankSum | None:
     result = stats.mannwhitneyu(group1, group2, alternative="two-sided")
     u = float(result.statistic)
     return RankSum(len(group1), len(group2), u, float(result.pvalue), 2 * u / (len(group1) * len(group2)) - 1)
+
+
+@dataclass(frozen=True)
+class KruskalWallis:
+    """A Kruskal-Wallis H test across three or more groups."""
+
+    sizes: tuple[int, ...]
+    h: float
+    p: float
+    epsilon_squared: float
+    """Effect size H / (n - 1), from 0 to 1."""
+
+
+def kruskal_wallis(groups: list[list[float]]) -> KruskalWallis | None:
+    """Kruskal-Wallis across the non-empty groups (None with fewer than two, or all values equal)."""
+    from scipy import stats
+
+    used = [g for g in groups if g]
+    values = [v for g in used for v in g]
+    if len(used) < 2 or len(set(values)) < 2:
+        return None
+    result = stats.kruskal(*used)
+    n = len(values)
+    return KruskalWallis(tuple(len(g) for g in used), float(result.statistic), float(result.pvalue),
+                         float(result.statistic) / (n - 1))

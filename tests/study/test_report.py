@@ -125,3 +125,23 @@ def test_export_command_writes_wide_long_and_raw_csv(tmp_path: Path, capsys) -> 
         measures = list(csv.DictReader(handle))
     assert len(measures) == 12 and {m["condition"] for m in measures} == {"botson", "voice-only"}
     assert "wrote" in capsys.readouterr().out
+
+
+def test_three_conditions_get_kruskal_wallis_order_effects(paper_text: str, write_study, tmp_path: Path) -> None:
+    from botson.study.data import Dataset
+    from botson.study.report import summary_lines, write_report
+
+    extra = '\n[[conditions]]\nname = "random-gestures"\nbody = "sim://"\ngesture_mode = "random"\n'
+    text = paper_text.replace("[counterbalancing]", extra + "\n[counterbalancing]")
+    text = text.replace('method = "balanced"', 'method = "latin-square"')
+    text = text.replace('orders = [["botson", "voice-only"], ["voice-only", "botson"]]\n', "")
+    study = load_study(write_study(text))
+    people = [f"P{n:02d}" for n in range(1, 7)]
+    answers = [{"study": "paper-pilot", "participant": p, "item": "comfort", "value": str(1 + n % 5), "at": ""}
+               for n, p in enumerate(people)]
+    analysis = analyse(study, Dataset(answers=answers))
+    effect = next(e for e in analysis.order_effects if e.item.id == "comfort")
+    assert len(effect.groups) == 3 and effect.test is not None
+    assert any("Kruskal-Wallis H=" in line for line in summary_lines(analysis))
+    page = write_report(analysis, [], tmp_path).read_text()
+    assert "random-gestures" in page and "objective-measures.png" not in page  # no turns logged: no chart
