@@ -54,6 +54,8 @@ class Session:
     speaker_device: str = ""
     """Overrides voice.speaker ('none' records instead of playing)."""
     console: Console = field(default_factory=Console)
+    _press_needed: bool = True
+    """Voice mode: wait for a press before listening (at the start, and after nobody spoke)."""
 
     def say(self, text: str) -> None:
         """A line for the experimenter."""
@@ -130,6 +132,7 @@ class Session:
             with self._end_on_interrupt(timer):
                 async for text, wav in self._inputs(condition, timer):
                     result = await self._turn(robot, mic, text, wav)
+                    self._press_needed = result is None
                     turns += 1 if result is not None else 0
                     if result is not None:
                         self.say(f"  [{timer.left_text()}] you: {result.transcript}\n"
@@ -172,6 +175,8 @@ class Session:
         prompt = "you> "
         while not timer.over():
             if not self.typed:
+                if self._press_needed and not await self._wait_press(timer):
+                    return
                 yield "", None
                 continue
             typed = await self.console.read_line(prompt, timeout_s=min(POLL_S, timer.left_s()))
@@ -183,6 +188,20 @@ class Session:
             if typed.strip():
                 yield typed.strip(), None
                 prompt = "you> "
+
+    async def _wait_press(self, timer: Timer) -> bool:
+        """Voice mode, as in the paper: the participant presses (Enter) to talk; False if time ran out."""
+        self.say("  press Enter, then speak (after a silence, press again)")
+        while not timer.over():
+            line = await self.console.read_line(timeout_s=min(POLL_S, timer.left_s()))
+            if line is not None and line.strip() == END_WORD:
+                return False
+            if line is not None:
+                self._press_needed = False
+                return True
+            if self.console.at_eof:
+                return False
+        return False
 
     async def _turn(self, robot: Any, mic: Any, text: str, wav: Path | None) -> Any:
         """One turn from typed text, a scripted WAV, or the mic."""

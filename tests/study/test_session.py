@@ -170,3 +170,14 @@ async def test_typed_input_stops_when_time_is_up() -> None:
     timer = Timer(60.0)
     timer.end()
     assert [text async for text, _ in session._inputs(study.condition("botson"), timer)] == []
+
+
+async def test_voice_mode_listens_after_a_press_and_again_after_silence() -> None:
+    study = load_study(PAPER_STUDY)
+    console = TypedConsole(["", "/end"])
+    session = Session(study, "P01", Path("unused.sqlite"), console=console)
+    inputs = session._inputs(study.condition("botson"), Timer(60.0))
+    assert await inputs.__anext__() == ("", None)  # Enter pressed: listen on the mic
+    session._press_needed = True  # nobody spoke: the next listen waits for a press again
+    with pytest.raises(StopAsyncIteration):
+        await inputs.__anext__()  # the experimenter typed /end instead
