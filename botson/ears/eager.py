@@ -1,8 +1,9 @@
 """Eager transcription: recognise the utterance so far during each pause, so the text is ready at the end.
 
-The endpointer calls on_pause(audio) when a pause reaches TAIL_MS; that audio is
-exactly the utterance it will return if the person stops there. A worker thread
-transcribes it at once. When the end of speech is confirmed (end_silence_ms
+The endpointer calls on_pause(audio) when a pause reaches pause_hook_ms (half the
+end silence); that audio is exactly the utterance it will return if the person
+stops there. A worker thread transcribes it at once; a newer pause gets its own
+worker rather than queueing behind a snapshot the person has already spoken past. When the end of speech is confirmed (end_silence_ms
 later) transcribe() finds the same audio and returns the result that was
 computed (or is finishing) during the silence. If the person spoke again, the
 snapshot is a prefix of the final audio: with reuse_prefix only the rest is
@@ -21,6 +22,8 @@ from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
 from botson.ears.endpoint import Endpointer
 
+WORKERS = 2
+"""Snapshots that may run at once (the newest must not wait for a stale one)."""
 MIN_REST_MS = 300
 """A remainder shorter than this after a reused prefix holds no words: skip it."""
 
@@ -40,7 +43,7 @@ class EagerTranscriber:
         self.stt = stt
         self.name = f"eager-{stt.name}"
         self.reuse_prefix = reuse_prefix
-        self._pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="eager-stt")
+        self._pool = concurrent.futures.ThreadPoolExecutor(WORKERS, thread_name_prefix="eager-stt")
         self._snapshots: list[_Snapshot] = []
         self._lock = threading.Lock()
         self.last_reuse = "none"

@@ -70,9 +70,12 @@ class Endpointer:
         self.no_speech_timeout_ms = no_speech_timeout_ms
         self.pre_roll_ms = pre_roll_ms
         self.on_pause: Callable[[Audio], None] | None = None
-        """Called with the utterance so far when a pause reaches TAIL_MS (eager transcription).
+        """Called with the utterance so far when a pause reaches pause_hook_ms (eager transcription).
 
         The audio is exactly what listen() returns if the person says nothing more."""
+        self.pause_hook_ms = max(TAIL_MS, (end_silence_ms // 2) // FRAME_MS * FRAME_MS)
+        """How long a pause must last before on_pause fires: half the end silence, so short
+        pauses inside a sentence don't start work that the next words make useless."""
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
@@ -136,20 +139,24 @@ class Endpointer:
         t.state = State.SPEAKING if voiced else State.STOPPING
         if t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms:
             return True
-        if self.on_pause and t.silent_run_ms == TAIL_MS:
-            self.on_pause(Audio(np.concatenate(kept).astype(np.int16), SPEECH_RATE_HZ))
+        if self.on_pause and t.silent_run_ms == self.pause_hook_ms:
+            self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
         return False
+
+    @staticmethod
+    def _audio_so_far(kept: list[np.ndarray], silent_run_ms: float) -> Audio:
+        """The kept frames up to the last voiced one plus TAIL_MS: what _finish would return now."""
+        drop = (int(silent_run_ms) - min(int(silent_run_ms), TAIL_MS)) // FRAME_MS
+        frames = kept[: len(kept) - drop] if drop > 0 else kept
+        return Audio(np.concatenate(frames).astype(np.int16), SPEECH_RATE_HZ)
 
     def _finish(self, t: _Turn, kept: list[np.ndarray], emit: Callable[[Event], object], turn: int) -> Utterance:
         """Build the utterance (pre-roll, speech, a short tail) and announce the end of speech."""
         detected = now_ms()
-        tail_frames = min(int(t.silent_run_ms), TAIL_MS) // FRAME_MS
-        drop = int(t.silent_run_ms) // FRAME_MS - tail_frames
-        frames = kept[: len(kept) - drop] if drop > 0 else kept
-        samples = np.concatenate(frames).astype(np.int16) if frames else np.zeros(0, np.int16)
+        audio = self._audio_so_far(kept, t.silent_run_ms) if kept else Audio.silence(0)
         emit(SpeechEnded(turn=turn, audio_ms=t.last_voiced_end_ms, speech_end_at_ms=t.last_voiced_at_ms))
         return Utterance(
-            audio=Audio(samples, SPEECH_RATE_HZ),
+            audio=audio,
             start_audio_ms=t.start_ms,
             end_audio_ms=t.last_voiced_end_ms,
             speech_end_at_ms=t.last_voiced_at_ms,

@@ -8,8 +8,8 @@ utterance is fed to the endpointer faster than real time. Reported per row:
   wer             word error rate of the recogniser on the endpointed audio
   recognition_ms  time the recogniser took on the whole utterance
   eager_ready_ms  time from the end decision to the transcript with eager transcription,
-                  modelled from recognition_ms: the pause snapshot starts TAIL_MS after
-                  the last voiced frame, so it has (end silence - TAIL_MS) of head start
+                  modelled from recognition_ms: the pause snapshot starts pause_hook_ms (half
+                  the end silence) after the last voiced frame, so it has the other half as head start
                   (use --realtime to measure it instead, at real speed)
 """
 
@@ -102,7 +102,6 @@ def _load_stt(config: EarsConfig) -> Any:
 async def _trial(folder: Path, item: Item, condition: str, silence_ms: int, config: EarsConfig, stt: Any,
                  realtime: bool) -> Trial:
     """Endpoint one file; transcribe when a recogniser is given."""
-    from botson.ears.endpoint import TAIL_MS
     from botson.ears.sources import WavSource
 
     source = WavSource(folder / item.files[condition], realtime=realtime)
@@ -121,7 +120,8 @@ async def _trial(folder: Path, item: Item, condition: str, silence_ms: int, conf
         exact_snapshot=bool(snapshots) and snapshots[-1] == len(utterance.audio.samples),
     )
     if stt is not None:
-        await _recognise(trial, eager or stt, utterance, silence_ms - TAIL_MS, eager is not None)
+        await _recognise(trial, eager or stt, utterance, silence_ms - endpointer.pause_hook_ms,
+                         eager is not None)
     return trial
 
 

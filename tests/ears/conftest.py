@@ -11,10 +11,11 @@ from botson.audio import SPEECH_RATE_HZ, Audio
 
 @functools.cache
 def _espeak_speech(text: str) -> Audio:
-    """espeak-ng speech at 16 kHz (fast, deterministic)."""
+    """espeak-ng speech at 16 kHz (fast, deterministic), trimmed so its length is the speech's."""
+    from botson.ears.testset import trim_silence
     from botson.voice.tts import EspeakTTS
 
-    return EspeakTTS("en-us", 160, 50).synthesize(text).resampled(SPEECH_RATE_HZ)
+    return trim_silence(EspeakTTS("en-us", 160, 50).synthesize(text).resampled(SPEECH_RATE_HZ))
 
 
 @pytest.fixture
