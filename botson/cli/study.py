@@ -18,6 +18,9 @@ def register(subparsers: Any) -> None:
     run.add_argument("--resume", action="store_true",
                      help="finish a broken-off session: skip conditions already logged and answers already given")
     run.add_argument("--data", help="data folder (default: the study file's data_dir)")
+    run.add_argument("--survey", choices=("terminal", "web"), default="terminal",
+                     help="where the participant answers the survey (web: a form on 127.0.0.1)")
+    run.add_argument("--survey-port", type=int, default=8766, help="port of the web survey form")
     run.add_argument("--speaker", help="output device for the agents' voices; 'none' records instead of playing")
     report = _add(verbs, "report", "write the HTML report, figures and CSVs", _report)
     report.add_argument("--data", help="data folder: a study.sqlite or an export's CSVs (default: data_dir)")

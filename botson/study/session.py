@@ -49,6 +49,8 @@ class Session:
     script: ParticipantScript | None = None
     typed: bool = False
     config_path: str | None = None
+    survey_port: int = 0
+    """Live sessions: serve the survey as a web form on 127.0.0.1:port (0: in the terminal)."""
     resume: bool = False
     """Continue a broken-off session: skip conditions already logged and items already answered."""
     speaker_device: str = ""
@@ -234,6 +236,8 @@ class Session:
         self.say("\nsurvey (the participant answers now)")
         count = 0
         answered = store.answers(self.study.name, self.participant)
+        if self.live and self.survey_port:
+            return await self._web_survey(store, answered)
         for item in self.study.items:
             if item.id in answered:
                 continue
@@ -248,6 +252,15 @@ class Session:
             store.save(self.study.name, self.participant, item.id, value)
             count += 1
         return count
+
+    async def _web_survey(self, store: AnswerStore, answered: dict[str, str]) -> int:
+        """The survey on a local web form; each valid answer is committed when submitted."""
+        from botson.study.webform import SurveyForm, serve_until_done
+
+        form = SurveyForm(self.study, self.participant,
+                          lambda item, value: store.save(self.study.name, self.participant, item, value), answered)
+        await serve_until_done(form, self.survey_port, self.say)
+        return len(form.given) - len(answered)
 
     def _answer_source(self, item_id: str) -> Any:
         """A callable giving the next try for this item: the script's, else the terminal's."""
@@ -334,6 +347,7 @@ def run_session_cli(args: argparse.Namespace) -> int:
     script = load_script(args.script, study) if args.script else None
     session = Session(study, participant, database_path(study, args.data), script=script,
                       typed=bool(args.text), config_path=getattr(args, "config", None),
-                      speaker_device=getattr(args, "speaker", None) or "", resume=bool(args.resume))
+                      speaker_device=getattr(args, "speaker", None) or "", resume=bool(args.resume),
+                      survey_port=int(args.survey_port) if args.survey == "web" else 0)
     asyncio.run(session.run())
     return 0
