@@ -157,11 +157,13 @@ static bool cmd_simple(const char *verb, uint32_t now_ms) {
   return true;
 }
 
+static bool is_gesture_letter(const char *tok) { return tok[0] >= 'a' && tok[0] <= 'e' && tok[1] == 0; }
+
 static void run_line(char *text, uint32_t now_ms) {
-  if (text[0] >= 'a' && text[0] <= 'e' && text[1] == 0) return play(text[0] - 'a', entropy, now_ms);
   char *tokens[MAX_TOKENS];
   uint8_t n = split(text, tokens);
   if (n == 0) return;
+  if (n == 1 && is_gesture_letter(tokens[0])) return play(tokens[0][0] - 'a', entropy, now_ms);
   if (!strcmp(tokens[0], "PLAY")) cmd_play(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "POSE")) cmd_pose(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "KF")) cmd_kf(tokens, n, now_ms);

@@ -80,6 +80,8 @@ def test_a_64_character_line_is_accepted_and_crlf_works(idle_board: Board) -> No
     link = idle_board.link
     assert STATUS_RE.match(link.command("STATUS" + " " * 58))
     assert link.command("VERSION\r").startswith("VERSION ")
+    assert link.command(" e ").startswith("OK play dance ")
+    assert link.command("STOP") == "OK stop"
 
 
 def test_binary_garbage_never_resets_the_board(idle_board: Board) -> None:
