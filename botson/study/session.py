@@ -121,10 +121,10 @@ class Session:
         """Start this condition's agent, run turns until the time limit or an early end; turns done."""
         self.say(f"\ncondition {position}/{len(order)}: {condition.name} ({condition.label or condition.name}); "
                  f"body {condition.body}, gestures {condition.gesture_mode}")
-        if self.live:
-            await self.console.read_line("press Enter to start the agent and the timer... ")
         robot, mic = self._build_robot(condition, recorder)
         await robot.start()
+        if self.live:
+            await self.console.read_line("agent ready: press Enter to start the timer... ")
         tags = {"study": self.study.name, "participant": self.participant, "condition": condition.name,
                 "position": str(position), "order": ">".join(order)}
         await robot.new_conversation(tags)
