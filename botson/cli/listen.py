@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import dataclasses
 import json
 from typing import Any
 
@@ -60,7 +61,10 @@ async def _listen(args: argparse.Namespace) -> int:
     config = load_config(getattr(args, "config", None), _overrides(args))
     profile = load_profile(config.profile)
     source = WavSource(args.wav, realtime=args.realtime) if args.wav else None
-    hearing = make_hearing(config.ears, profile.end_silence_ms, source=source)
+    ears = config.ears
+    if args.wav and not args.realtime:
+        ears = dataclasses.replace(ears, eager_transcribe=False)  # no pauses in real time: nothing to gain
+    hearing = make_hearing(ears, profile.end_silence_ms, source=source)
     heard = 0
     try:
         while True:
