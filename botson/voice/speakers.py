@@ -28,7 +28,7 @@ class RecordingSpeaker:
     def __init__(self, realtime: bool = True) -> None:
         self.realtime = realtime
         self._played: list[Audio] = []
-        self._stop = asyncio.Event()
+        self._stop: asyncio.Event | None = None
         self.starts_ms: list[float] = []
         """Monotonic time at which each playback's first sample went out."""
 
@@ -36,26 +36,24 @@ class RecordingSpeaker:
         """'Play' the audio: on_start at the first sample; True if it ran to the end."""
         from botson.events import now_ms
 
-        self._stop.clear()
+        stop = self._stop = asyncio.Event()
         if not len(audio.samples):
             return True
         self.starts_ms.append(now_ms())
         if on_start:
             on_start()
-        step = max(1, audio.sample_rate_hz * STEP_MS // 1000)
-        played = 0
-        start_s = asyncio.get_running_loop().time()
-        while played < len(audio.samples) and not self._stop.is_set():
-            played = min(len(audio.samples), played + step)
-            if self.realtime:
-                due_s = start_s + played / audio.sample_rate_hz
-                await _sleep_until(due_s, self._stop)
+        played = len(audio.samples)
+        if self.realtime:
+            played = await _paced(audio, stop)
+        else:
+            await asyncio.sleep(0)
         self._played.append(Audio(audio.samples[:played], audio.sample_rate_hz))
-        return not self._stop.is_set()
+        return not stop.is_set()
 
     def stop(self) -> None:
         """Stop the current playback at the next step."""
-        self._stop.set()
+        if self._stop is not None:
+            self._stop.set()
 
     def played(self) -> list[Audio]:
         """Every playback so far, cut where it was stopped."""
@@ -70,6 +68,17 @@ class RecordingSpeaker:
 
     def close(self) -> None:
         """Nothing to release."""
+
+
+async def _paced(audio: Audio, stop: asyncio.Event) -> int:
+    """Wait out the audio's length in STEP_MS steps; the samples played before stop was set."""
+    step = max(1, audio.sample_rate_hz * STEP_MS // 1000)
+    played = 0
+    start_s = asyncio.get_running_loop().time()
+    while played < len(audio.samples) and not stop.is_set():
+        played = min(len(audio.samples), played + step)
+        await _sleep_until(start_s + played / audio.sample_rate_hz, stop)
+    return played
 
 
 async def _sleep_until(due_s: float, stop: asyncio.Event) -> None:
