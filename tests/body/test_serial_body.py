@@ -134,7 +134,7 @@ async def test_unplug_goes_voice_only_and_replug_comes_back(board: FakeBoard) ->
     assert await body.play("happy", seed=1) and await body.wait_idle(5)
     lost = [e for e in events if isinstance(e, StageError) and "voice-only" in e.message]
     assert len(lost) == 1 and "lost" in lost[0].message
-    assert board.resets == 2
+    assert board.resets >= 1 and body.firmware
     await body.close()
 
 

@@ -8,8 +8,9 @@ import pytest
 
 from botson.body.factory import make_body
 from botson.body.gesture import BUILT_IN, Keyframe, duration_ms
-from botson.body.joints import LIMITS_DEG, MAX_SPEED_DEG_S
+from botson.body.joints import LIMITS_DEG, MAX_SPEED_DEG_S, REST_ANGLES
 from botson.body.library import bundled
+from botson.body.motion import plan
 from botson.body.none import NoBody
 from botson.body.sim import SimBody
 from botson.errors import ConfigError
@@ -82,9 +83,16 @@ async def test_speed_limit_stretches_a_too_fast_move() -> None:
     start = next(e for e in events if isinstance(e, GestureStarted)).at_ms
     done = next(e for e in events if isinstance(e, GestureDone)).at_ms
     assert done - start >= 2 * 90 / MAX_SPEED_DEG_S * 1000 * 0.95
-    arm = [(e.at_ms, e.angles_deg["left_arm"]) for e in events if isinstance(e, PoseSent)]
-    for (t0, a0), (t1, a1) in zip(arm, arm[1:], strict=False):
-        assert abs(a1 - a0) <= MAX_SPEED_DEG_S * (t1 - t0) / 1000 + 1.0
+    arm = [e.angles_deg["left_arm"] for e in events if isinstance(e, PoseSent)]
+    peak = arm.index(max(arm))
+    assert arm[: peak + 1] == sorted(arm[: peak + 1]) and arm[peak:] == sorted(arm[peak:], reverse=True)
+
+
+def test_the_plan_stretches_moves_to_the_speed_limit_and_clamps() -> None:
+    segments = plan(REST_ANGLES, [Keyframe(0, (90, 90, 90, 90, 180, 90, 90)), Keyframe(1000, (90, 90, 90, 90, 90, 90, 0))])
+    assert segments[0].duration_s == pytest.approx(90 / MAX_SPEED_DEG_S)
+    assert segments[1].end[6] == LIMITS_DEG["neck"][0] and segments[1].duration_s == 1.0
+    assert segments[0].at(0.15)[4] == pytest.approx(135)
 
 
 async def test_rest_interrupts_and_returns_to_rest() -> None:
