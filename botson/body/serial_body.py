@@ -183,7 +183,7 @@ class SerialBody:
         """The port went away: voice-only until it's back."""
         link, self._link = self._link, None
         if link:
-            link.close()
+            self._spawn(asyncio.to_thread(link.close))
         self._cancel_task(self._stream_task)
         self._motion_ended("")
         if not self._closed:
@@ -228,6 +228,8 @@ class SerialBody:
             try:
                 return await asyncio.wait_for(self._reply_to(line), self.reply_timeout_s)
             except TimeoutError:
+                if self._link is None:
+                    return None  # lost meanwhile: already reported once
                 self.bus.emit(StageError(stage="body", message=f"{self.device or self.port}: no reply to '{line}' within {self.reply_timeout_s:g} s", turn=self._turn))
                 return None
 
