@@ -113,7 +113,9 @@ def _analyse_item(result: Analysis, item: SurveyItem, data: Dataset) -> None:
             middle = (1 + item.points) / 2
             result.neutral[item.id] = signed_rank([v - middle for v in values.values()])
     elif item.kind == "choice":
-        result.choices[item.id] = Counter({o: 0 for o in item.options}) + Counter(answers.values())
+        counts: Counter[str] = Counter({o: 0 for o in item.options})
+        counts.update(answers.values())  # update keeps the options nobody chose, at 0
+        result.choices[item.id] = counts
     else:
         result.open_answers[item.id] = list(answers.items())
 

@@ -92,6 +92,7 @@ def test_report_reads_the_run(ran: Ran) -> None:
     analysis = analyse(study, load_data(ran.db.parent))
     assert analysis.participants == ["P08"]
     assert analysis.items["helpful_voice"].stats.mean == 5
+    assert analysis.choices["more_fun"] == {"botson": 1, "voice-only": 0, "no difference": 0}
     measures = {m.condition: m for m in analysis.measures}
     assert measures["botson"].turns == 2 and measures["botson"].gestures == 2
     assert measures["voice-only"].gestures == 0 and measures["voice-only"].latency_ms.n == 1
