@@ -15,8 +15,10 @@ def design_lines(study: Study) -> list[str]:
                      f"voice {c.voice or '(profile)'}, body {c.body}, gestures {c.gesture_mode}")
     lines.append(f"counterbalancing: {balance.method}, {len(balance.orders)} orders"
                  + (f", {balance.participants} participants planned" if balance.participants else ""))
+    planned = [f"P{k:02d}" for k in range(1, balance.participants + 1)]
     for n, order in enumerate(balance.orders, start=1):
-        lines.append(f"  order {n}: {' -> '.join(order)}")
+        who = [p for p in planned if study.order_for(p) == order]
+        lines.append(f"  order {n}: {' -> '.join(order)}" + (f"  ({', '.join(who)})" if who else ""))
     kinds = [i.kind for i in study.items]
     lines.append(f"survey: {len(kinds)} items ({', '.join(f'{kinds.count(k)} {k}' for k in dict.fromkeys(kinds))})")
     lines.append(f"audio kept: {'yes' if study.keep_audio else 'no'}; data: {study.data_path()}")
