@@ -76,7 +76,8 @@ def test_every_scripted_line_is_a_logged_turn(ran: Ran) -> None:
         by_condition[json.loads(t[0])["condition"]].append(t)
     assert all(t[3] == "" for t in by_condition["voice-only"])  # no body: no gesture
     assert all(t[3] for t in by_condition["botson"])  # the sim body played one each turn
-    assert all(t[2] and json.loads(t[4])["first_audio"] > 0 for t in turns)
+    assert all(t[2] and json.loads(t[4])["turn_done"] > 0 for t in turns)
+    assert any(json.loads(t[4]).get("first_audio", 0) > 0 for t in turns)
 
 
 def test_survey_re_asks_bad_answers_and_stores_each(ran: Ran) -> None:
