@@ -49,6 +49,10 @@ NOT_UNDERSTOOD_TEXT = "Sorry, I didn't catch that. Could you say it again?"
 WARM_UP_TEXT = "Hello."
 WARM_UP_AUDIO_MS = 500
 """Audio run through the recogniser at start (first inferences allocate and are slow)."""
+REMOTE_KINDS = ("openai", "azure")
+"""Backends that talk through the openai SDK, whose import is warmed at start."""
+OPENAI_WARM_MODULES = ("openai", "openai.resources.chat.completions", "openai.types.chat", "openai._streaming")
+"""The SDK imports these lazily on the first request: import them before the first turn."""
 GESTURE_WAIT_S = 12.0
 """Longest wait for a gesture to finish at the end of a turn, seconds."""
 
@@ -148,9 +152,10 @@ class Robot:
         if self.ears is not None:
             with contextlib.suppress(Exception):
                 self.ears.stt.transcribe(Audio.silence(WARM_UP_AUDIO_MS))
-        if any(not backend.name.startswith("embedded") for backend in self.brain.backends):
-            with contextlib.suppress(ImportError):
-                importlib.import_module("openai")  # 1-2 s on a Pi: not on the first turn
+        if any(backend.name.split(":")[0] in REMOTE_KINDS for backend in self.brain.backends):
+            with contextlib.suppress(ImportError):  # 1-2 s, then 0.4 s more on the first request
+                for module in OPENAI_WARM_MODULES:
+                    importlib.import_module(module)
 
     async def new_conversation(self, tags: dict[str, str] | None = None) -> str:
         """A new conversation from the pre-prompt (the paper's button press)."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import threading
 import time
 import uuid
@@ -48,7 +49,7 @@ class ReferenceServer:
         self.ttft_ms, self.tokens_per_s = ttft_ms, tokens_per_s
         self.requests: list[dict[str, Any]] = []
         """Every request body received, in order (tests read it)."""
-        self._httpd = ThreadingHTTPServer((host, port), _handler_for(self))
+        self._httpd = _QuietServer((host, port), _handler_for(self))
         self._httpd.daemon_threads = True
         self._thread: threading.Thread | None = None
 
@@ -90,6 +91,16 @@ class ReferenceServer:
     def token_due_s(self, start_s: float, index: int) -> float:
         """Monotonic time at which token `index` is due: TTFT, then one every 1/rate s."""
         return start_s + self.ttft_ms / 1000.0 + index / self.tokens_per_s
+
+
+class _QuietServer(ThreadingHTTPServer):
+    """A threading HTTP server that does not print a traceback when a client hangs up."""
+
+    def handle_error(self, request: Any, client_address: Any) -> None:
+        """Ignore dropped connections (a client closing its keep-alive socket); report the rest."""
+        if isinstance(sys.exc_info()[1], ConnectionError):
+            return
+        super().handle_error(request, client_address)
 
 
 def _handler_for(server: ReferenceServer) -> type[BaseHTTPRequestHandler]:
