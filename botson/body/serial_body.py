@@ -84,11 +84,12 @@ class SerialBody:
         self._echo_task: asyncio.Task[None] | None = None
         self._stream_task: asyncio.Task[None] | None = None
         self._closed = False
+        self._ready = False
 
     @property
     def available(self) -> bool:
         """True while connected to a board that sent its banner."""
-        return self._link is not None
+        return self._link is not None and self._ready
 
     async def start(self) -> None:
         """Connect, or report the board missing once and keep retrying in the background."""
@@ -109,12 +110,12 @@ class SerialBody:
         except (OSError, ValueError, SerialException) as exc:
             return f"cannot open {port}: {exc}"
         self._drain()
-        self._link, self.device = link, port
+        self._link, self.device, self._ready = link, port, False
         if not await self._await_banner():
             self._link = None
-            link.close()
+            await asyncio.to_thread(link.close)
             return f"{port}: no 'READY botson-fw' banner within {self.banner_timeout_s:g} s (is the Botson firmware flashed?)"
-        self._lost_reported = False
+        self._lost_reported, self._ready = False, True
         return ""
 
     async def _await_banner(self) -> bool:
