@@ -35,6 +35,8 @@ SEND_TIMEOUT_S = 5.0
 """Longest wait to push one event to a browser before dropping it."""
 START_TIMEOUT_S = 10.0
 """Longest wait for uvicorn to start listening."""
+STOP_TIMEOUT_S = 3.0
+"""Longest wait for open connections (a page's WebSocket) to finish when the server stops."""
 
 
 class SayRequest(BaseModel):
@@ -252,7 +254,8 @@ class WebServer:
         self.app = create_app(robot, self.token, trigger=trigger)
         self._socket = bind_socket(host, port)
         self.port = int(self._socket.getsockname()[1])
-        config = uvicorn.Config(self.app, log_level="warning", lifespan="off", ws="websockets-sansio")
+        config = uvicorn.Config(self.app, log_level="warning", lifespan="off", ws="websockets-sansio",
+                                timeout_graceful_shutdown=int(STOP_TIMEOUT_S))
         self._server = _HostedServer(config)
         self._task: asyncio.Task[None] | None = None
 
@@ -273,16 +276,17 @@ class WebServer:
                 await asyncio.sleep(0.02)
 
     async def wait(self) -> None:
-        """Until the server stops."""
+        """Until the server stops; cancelling the waiter leaves uvicorn running until stop()."""
         if self._task:
-            await self._task
+            # Shielded: a cancelled uvicorn task skips its shutdown and leaves the closed
+            # socket registered with the event loop, which then stalls the next connection.
+            await asyncio.shield(self._task)
 
     async def stop(self) -> None:
         """Stop serving and close the socket."""
         self._server.should_exit = True
         if self._task:
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._task
+            await asyncio.wait({self._task}, timeout=STOP_TIMEOUT_S + 2)
         self._socket.close()
 
 

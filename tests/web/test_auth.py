@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
+import re
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -12,7 +15,7 @@ from websockets.sync.client import connect
 
 from botson.events import StageError
 from botson.web.auth import WebTokenError, check_bind, is_loopback, resolve_token
-from botson.web.server import WebServer
+from botson.web.server import WebServer, serve
 
 from .conftest import Tab
 
@@ -100,3 +103,28 @@ def test_the_page_works_when_opened_with_its_token(guarded: WebServer, tab: Tab)
     tab.page.wait_for_selector("#gestures button")
     assert tab.page.inner_text("#info-profile") == "botson"
     assert tab.errors == []
+
+
+
+async def start_serving(robot: Any) -> asyncio.Task[None]:
+    """serve() as botson run starts it: a task beside the turn loop."""
+    return asyncio.create_task(serve(robot, "127.0.0.1", 0))
+
+
+async def cancel(task: asyncio.Task[None]) -> bool:
+    """Cancel a task as botson run does at quit; True if it ended in time."""
+    task.cancel()
+    await asyncio.wait({task}, timeout=10)
+    return task.done()
+
+
+def test_serve_prints_its_address_and_stops_when_cancelled(live: Any, capsys: pytest.CaptureFixture[str]) -> None:
+    task = live.call(lambda: start_serving(live.robot))
+    printed, deadline = "", time.monotonic() + 10
+    while not (found := re.search(r"the page is at (http://127\.0\.0\.1:(\d+)/)", printed)):
+        assert time.monotonic() < deadline, printed
+        time.sleep(0.05)
+        printed += capsys.readouterr().out
+    assert httpx.get(f"{found[1]}api/info", timeout=10).status_code == 200
+    with connect(f"ws://127.0.0.1:{found[2]}/ws", open_timeout=10):  # a page is still watching
+        assert live.call(lambda: cancel(task))
