@@ -54,6 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="end silences at which to also run the recogniser (comma-separated, or 'none')")
     parser.add_argument("--conditions", default=",".join(CONDITIONS), help="conditions to run")
     parser.add_argument("--vad", choices=["webrtc", "energy"], default="webrtc")
+    parser.add_argument("--stt", choices=["whisper", "google", "openai"], default="whisper", help="recogniser")
+    parser.add_argument("--whisper-model", default="tiny.en", help="tiny.en, base, or a CTranslate2 folder")
     parser.add_argument("--limit", type=int, default=0, help="only the first N utterances")
     parser.add_argument("--realtime", action="store_true", help="play in real time and measure eager transcription")
 
@@ -76,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
 
 async def _evaluate(args: argparse.Namespace, folder: Path, items: list[Item]) -> list[dict[str, Any]]:
     """Every (condition, end silence) row."""
-    config = EarsConfig(vad=args.vad)
+    config = EarsConfig(vad=args.vad, stt=args.stt, whisper_model=args.whisper_model)
     transcribe_at = _ints(args.transcribe_at)
     stt = _load_stt(config) if transcribe_at else None
     rows = []
