@@ -2,7 +2,8 @@
 
 The page (botson/web/static/robot.js) promises: arms and feet rotate about the
 shoulder/ankle by sign * (deg - 90); a leg's sole turns by (deg - 90); the
-face slides round the head as translate(60 sin t, 0) scale(cos t, 1). This is
+face slides round the head as translate(60 sin t, 0) scale(cos t, 1) with
+t = -(deg - 90): above 90 the robot looks to its right, the viewer's left. This is
 the same contract written again from the test's side, so a change to either
 shows up here.
 """
@@ -18,7 +19,7 @@ from botson.body.base import JOINTS
 PIVOTS = {"left_arm": (282.0, 200.0), "right_arm": (118.0, 200.0),
           "left_foot": (232.0, 390.0), "right_foot": (168.0, 390.0)}
 """Where each arm and foot turns: the shoulder and the ankle, in SVG units."""
-SIGNS = {"left_arm": -1, "right_arm": -1, "left_foot": 1, "right_foot": 1, "left_leg": 1, "right_leg": 1}
+SIGNS = {"left_arm": 1, "right_arm": 1, "left_foot": 1, "right_foot": 1, "left_leg": 1, "right_leg": 1, "neck": -1}
 FACE_RADIUS_PX = 60.0
 REST_DEG = 90.0
 """Every servo centred."""
@@ -34,7 +35,7 @@ def angle_from_transform(joint: str, transform: str) -> float:
         match = re.fullmatch(rf"translate\({NUMBER} 0\) scale\({NUMBER} 1\)", transform)
         assert match, f"neck transform {transform!r}"
         shift_px, squeeze = float(match[1]), float(match[2])
-        return REST_DEG + math.degrees(math.atan2(shift_px / FACE_RADIUS_PX, squeeze))
+        return REST_DEG + math.degrees(math.atan2(shift_px / FACE_RADIUS_PX, squeeze)) / SIGNS[joint]
     match = re.fullmatch(rf"rotate\({NUMBER}(?: {NUMBER} {NUMBER})?\)", transform)
     assert match, f"{joint} transform {transform!r}"
     if joint in PIVOTS:

@@ -8,7 +8,10 @@
  * turning on the floor: rotate(sign * (deg - 90)). The neck turns the head,
  * which shows as the face sliding round it: translate(R sin t 0) scale(cos t 1).
  * Left/right servos face each other on an Otto body, so one sign per joint
- * keeps a mirrored gesture mirrored in the drawing.
+ * keeps a mirrored gesture mirrored in the drawing. Seen from the front, the
+ * robot's right is the viewer's left: a neck above 90 looks to the robot's
+ * right (towards the arm the greeting raises), an arm moving away from 90
+ * rises outwards.
  */
 
 const JOINTS = ["left_foot", "right_foot", "left_leg", "right_leg", "left_arm", "right_arm", "neck"];
@@ -21,9 +24,9 @@ const JOINT_DRAWING = {
   right_foot: { kind: "tilt", sign: 1, pivot: [168, 390] },
   left_leg: { kind: "turn", sign: 1 },
   right_leg: { kind: "turn", sign: 1 },
-  left_arm: { kind: "tilt", sign: -1, pivot: [282, 200] },
-  right_arm: { kind: "tilt", sign: -1, pivot: [118, 200] },
-  neck: { kind: "face", sign: 1 },
+  left_arm: { kind: "tilt", sign: 1, pivot: [282, 200] },
+  right_arm: { kind: "tilt", sign: 1, pivot: [118, 200] },
+  neck: { kind: "face", sign: -1 },
 };
 
 function round2(x) {
