@@ -27,7 +27,9 @@ CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-q
 class LiveRobot:
     """The robot and its page, running in their own event loop; verbs to drive them from a test."""
 
-    def __init__(self) -> None:
+    def __init__(self, **overrides: Any) -> None:
+        self.overrides = {"voice.tts": "espeak", "brain.seed": 7, "body.seed": 3, **overrides}
+        """Config overrides (dotted keys): espeak and fixed seeds unless told otherwise."""
         self.loop = asyncio.new_event_loop()
         self.events: list[Event] = []
         self._thread = threading.Thread(target=self.loop.run_forever, name="botson-web", daemon=True)
@@ -38,7 +40,7 @@ class LiveRobot:
 
     async def _build(self) -> Robot:
         """The real robot with the simulated body; no mic (this machine has none)."""
-        config = load_config(None, {"voice.tts": "espeak", "brain.seed": 7, "body.seed": 3})
+        config = load_config(None, self.overrides)
         bus = EventBus()
         bus.listen(self.events.append)
         robot = build_robot(config, load_profile("botson"), bus=bus, body=SimBody(bus),

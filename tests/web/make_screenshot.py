@@ -27,7 +27,7 @@ def say(page: object, text: str, turn: int) -> None:
 
 def main() -> int:
     """Drive the live page and save the picture."""
-    live = LiveRobot()
+    live = LiveRobot(**{"voice.tts": "piper", "brain.timeout_s": 90.0})
     try:
         with sync_playwright() as playwright:
             browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
