@@ -48,8 +48,9 @@ class BrainConfig:
     max_retries: int = 2
     context_tokens: int = 2048
     """Context window of the model: the history is trimmed to fit."""
-    threads: int = 2
-    """CPU threads for the embedded model."""
+    threads: int = 1
+    """CPU threads for the embedded model. 1 by measurement: with other work on the CPU (STT, TTS),
+    llama.cpp's threads wait on each other and 2 threads ran 10x slower than 1 on a busy 2-core host."""
     temperature: float = 0.7
     seed: int = -1
     """Sampling seed for the embedded model (-1: random each turn)."""

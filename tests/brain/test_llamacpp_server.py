@@ -27,8 +27,8 @@ def llama_url():
     params.verbosity = -1
     params.hostnames = ["127.0.0.1"]
     params.sampling.seed = 11
-    params.cpuparams.n_threads = 2
-    params.cpuparams_batch.n_threads = 2
+    params.cpuparams.n_threads = 1  # see BrainConfig.threads
+    params.cpuparams_batch.n_threads = 1
     with _quiet_stderr():
         server = xllamacpp.Server(params)
     address = server.listening_address
