@@ -27,7 +27,9 @@ CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-q
 class LiveRobot:
     """The robot and its page, running in their own event loop; verbs to drive them from a test."""
 
-    def __init__(self, **overrides: Any) -> None:
+    def __init__(self, mic: Any = None, **overrides: Any) -> None:
+        self.mic = mic
+        """An AudioSource for the ears (a FakeMic); None builds a robot without ears, as here."""
         self.overrides = {"voice.tts": "espeak", "brain.seed": 7, "body.seed": 3, **overrides}
         """Config overrides (dotted keys): espeak and fixed seeds unless told otherwise."""
         self.loop = asyncio.new_event_loop()
@@ -39,12 +41,13 @@ class LiveRobot:
         self.url = self.server.url
 
     async def _build(self) -> Robot:
-        """The real robot with the simulated body; no mic (this machine has none)."""
+        """The real robot with the simulated body; ears only when given a mic (this machine has none)."""
         config = load_config(None, self.overrides)
         bus = EventBus()
         bus.listen(self.events.append)
         robot = build_robot(config, load_profile("botson"), bus=bus, body=SimBody(bus),
-                            speaker=RecordingSpeaker(realtime=True), with_ears=False)
+                            speaker=RecordingSpeaker(realtime=True), source=self.mic,
+                            with_ears=self.mic is not None)
         await robot.start()
         return robot
 
