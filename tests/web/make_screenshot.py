@@ -1,4 +1,4 @@
-"""Regenerate docs/screenshot.png: two typed turns, then a wave caught mid-swing.
+"""Regenerate docs/screenshot.png: a spoken turn (push-to-talk, fake mic), a typed one, a wave mid-swing.
 
 Run from the repository root: .venv/bin/python -m tests.web.make_screenshot
 """
@@ -10,6 +10,9 @@ import time
 from pathlib import Path
 
 from playwright.sync_api import sync_playwright
+
+from botson.demo import ensure_utterances, utterance_audio
+from botson.ears.sources import FakeMic
 
 from .drawing import drawn_pose
 from .harness import CHROMIUM, CHROMIUM_ARGS, LiveRobot
@@ -27,15 +30,17 @@ def say(page: object, text: str, turn: int) -> None:
 
 def main() -> int:
     """Drive the live page and save the picture."""
-    live = LiveRobot(**{"voice.tts": "piper", "brain.timeout_s": 90.0})
+    live = LiveRobot(mic=FakeMic(realtime=True), **{"voice.tts": "piper", "brain.timeout_s": 90.0})
     try:
         with sync_playwright() as playwright:
             browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1200, "height": 820})
             page.goto(live.url)
             page.wait_for_selector("#link.up")
-            say(page, "Hello Botson, nice to meet you!", 1)
-            say(page, "I lost my keys this morning.", 2)
+            live.loop.call_soon_threadsafe(live.mic.play, utterance_audio(ensure_utterances()[0]))
+            page.click("#press")
+            page.wait_for_selector('.timing-row[data-turn="1"]', timeout=TURN_TIMEOUT_MS)
+            say(page, "Thank you! Can you do a little dance for me?", 2)
             page.click("#gestures button[data-gesture=greeting]")
             deadline = time.monotonic() + 5
             while time.monotonic() < deadline:  # wait for the arm to be well up
