@@ -17,7 +17,7 @@ from typing import Any
 
 from botson.brain.lenient import fields_by_pattern, loads_lenient, object_span, strip_fences
 from botson.brain.sentiment import glued_letter, read_sentiment
-from botson.brain.speakable import has_words, speakable
+from botson.brain.speakable import has_words, is_placeholder, speakable
 from botson.profile import Profile
 
 EMPTY_REPLY_TEXT = "Sorry, I didn't catch that. Could you say it again?"
@@ -25,8 +25,6 @@ MAX_RAW_CHARS = 20000
 """Longer replies are cut before parsing: nothing a robot says in one turn is that long."""
 RESPONSE_KEYS = ("response", "text", "reply", "answer", "message", "content", "speech", "say")
 SENTIMENT_KEYS = ("sentiment", "emotion", "mood", "feeling", "label", "gesture", "sentimentletter")
-PLACEHOLDERS = ("x", "y", "...", "response", "text", "your response", "reply")
-"""Template words a small model copies from the prompt instead of answering ('x' in the paper's)."""
 _SENTIMENT_LABEL = re.compile(r"[(\[]?\s*[\"']?\bsentiment\b[\"']?\s*[:=][^\n]*", re.IGNORECASE)
 
 
@@ -154,7 +152,7 @@ def _parse(raw: str, profile: Profile) -> ParsedReply:
     response, cleaned = speakable(response)
     if cleaned:
         repaired.append("markup removed")
-    if response.strip(" .").lower() in PLACEHOLDERS:
+    if is_placeholder(response):
         repaired.append("placeholder reply")
         response = ""
     if not has_words(response):

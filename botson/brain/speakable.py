@@ -38,3 +38,12 @@ def speakable(text: str) -> tuple[str, bool]:
 def has_words(text: str) -> bool:
     """True when the text has at least one letter or digit to say."""
     return any(ch.isalnum() for ch in text)
+
+
+PLACEHOLDERS = ("x", "y", "...", "response", "text", "your response", "reply")
+"""Template words a small model copies from the prompt instead of answering ('x' in the paper's)."""
+
+
+def is_placeholder(text: str) -> bool:
+    """True for a reply that is only a template placeholder, like the paper's 'x'."""
+    return text.strip(" .\"'").lower() in PLACEHOLDERS

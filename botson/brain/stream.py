@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from botson.brain.sentences import SentenceSplitter
 from botson.brain.sentiment import glued_letter, read_sentiment
-from botson.brain.speakable import has_words, speakable
+from botson.brain.speakable import has_words, is_placeholder, speakable
 from botson.profile import Profile
 
 _RESPONSE_OPEN = re.compile(r"[\"']?\bresponse\b[\"']?\s*:\s*([\"'])", re.IGNORECASE)
@@ -143,7 +143,7 @@ class ReplyStream:
                 if letter:
                     self.sentiment = self.sentiment or letter
             text, _ = speakable(sentence)
-            if has_words(text) and not self._lone_letter(text):
+            if has_words(text) and not self._lone_letter(text) and not is_placeholder(text):
                 out.append(text)
         return out
 

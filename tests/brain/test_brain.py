@@ -127,3 +127,10 @@ async def test_unusable_reply_still_speaks():
     events = await _events(Brain(BOTSON, [ScriptedBackend().say("}}}{{{")]), "hi")
     assert events[-1].sentiment == "serious" and "empty reply" in events[-1].repaired
     assert [e for e in events if isinstance(e, ReplySentence)]
+
+
+async def test_paper_placeholder_is_never_spoken():
+    """The 135M model's copy of the paper's 'x' becomes the 'didn't catch that' reply, not 'x'."""
+    events = await _events(Brain(load_profile("paper"), [ScriptedBackend().say('{"Sentiment": "sad", "Response": "x"}')]), "hi")
+    spoken = [e.text for e in events if isinstance(e, ReplySentence)]
+    assert spoken and "x" not in spoken and "placeholder reply" in events[-1].repaired

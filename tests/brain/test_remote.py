@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 
@@ -189,3 +190,13 @@ def test_model_specs():
         remote_settings(brain, "gpt4")
     with pytest.raises(ConfigError, match="azure_endpoint"):
         remote_settings(BrainConfig(), "azure:gpt-4o")
+
+
+async def test_key_not_in_debug_logs(server, caplog):
+    """Even the SDK's debug logging of a failing request never shows the key."""
+    caplog.set_level("DEBUG")
+    with contextlib.suppress(BackendError):
+        await _text(_backend(server, "auth401"))
+    with contextlib.suppress(BackendError):
+        await _text(_backend(server, "fail500", max_retries=0))
+    assert caplog.records and KEY not in caplog.text
