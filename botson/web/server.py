@@ -261,8 +261,9 @@ class WebServer:
 
     @property
     def url(self) -> str:
-        """The page's address (with its token when one is needed)."""
-        host = f"[{self.host}]" if ":" in self.host else self.host
+        """The page's address (with its token when one is needed); a wildcard bind shows the machine's name."""
+        host = socket.gethostname() if self.host in ("0.0.0.0", "::") else self.host
+        host = f"[{host}]" if ":" in host else host
         return f"http://{host}:{self.port}/" + (f"?token={self.token}" if self.token else "")
 
     async def start(self) -> None:
