@@ -200,3 +200,17 @@ async def test_key_not_in_debug_logs(server, caplog):
     with contextlib.suppress(BackendError):
         await _text(_backend(server, "fail500", max_retries=0))
     assert caplog.records and KEY not in caplog.text
+
+
+async def test_connection_refused_is_retried_then_reported():
+    """Nothing listening: retried as transient, then one line saying where it could not connect."""
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    backend = RemoteBackend(RemoteSettings(model="m", key_env=KEY_ENV, base_url=f"http://127.0.0.1:{port}/v1",
+                                           max_retries=1, connect_timeout_s=2.0))
+    with pytest.raises(BackendError) as caught:
+        await _text(backend)
+    assert caught.value.transient and f"cannot connect to 127.0.0.1:{port}" in str(caught.value)
