@@ -129,6 +129,8 @@ class Robot:
         self.out_dir = out_dir
         self.conversation_id = ""
         self.turn = 0
+        self._turn_lock = asyncio.Lock()
+        """One turn at a time: a typed message waits while the robot listens or speaks."""
         self.trigger: Any = None
         """The trigger run() waits on (the web page's push-to-talk presses it)."""
         self._clock: TurnClock | None = None
@@ -175,6 +177,12 @@ class Robot:
         """Listen for one utterance on the mic and answer it; None when nobody spoke."""
         if self.ears is None:
             raise RuntimeError("this robot has no ears (built for text only)")
+        async with self._turn_lock:
+            return await self._hear_and_reply()
+
+    async def _hear_and_reply(self) -> TurnResult | None:
+        """One spoken turn (the turn lock held)."""
+        assert self.ears is not None
         if not self.conversation_id:
             await self.new_conversation()
         self.turn += 1
@@ -209,6 +217,11 @@ class Robot:
 
     async def reply_to_text(self, text: str) -> TurnResult:
         """Answer typed text (the mic replaced by a keyboard, the web page or a script)."""
+        async with self._turn_lock:
+            return await self._reply_to_text(text)
+
+    async def _reply_to_text(self, text: str) -> TurnResult:
+        """One typed turn (the turn lock held)."""
         if not self.conversation_id:
             await self.new_conversation()
         self.turn += 1

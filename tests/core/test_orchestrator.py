@@ -55,12 +55,16 @@ async def test_history_carries_into_the_next_turn_and_resets_on_a_new_conversati
     robot, _ = _robot([model], espeak, tmp_path)
     await robot.reply_to_text("My name is Sam.")
     await robot.reply_to_text("What is my name?")
-    second = model.requests[1]
-    assert [m["role"] for m in second] == ["system", "user", "assistant", "user"]
-    assert second[1]["content"] == "My name is Sam."
+    first, second = model.requests[0], model.requests[1]
+    assert second[0]["role"] == "system"  # the pre-prompt (and any examples) come first
+    assert len(second) == len(first) + 2
+    assert [(m["role"], m["content"]) for m in second[-3:-1]] == [
+        ("user", "My name is Sam."), ("assistant", second[-2]["content"])]
+    assert "Nice to meet you, Sam." in second[-2]["content"]
+    assert second[-1] == {"role": "user", "content": "What is my name?"}
     await robot.new_conversation()
     await robot.reply_to_text("Hello")
-    assert [m["role"] for m in model.requests[2]] == ["system", "user"]
+    assert len(model.requests[2]) == len(first)
 
 
 async def test_garbage_from_the_model_still_yields_a_spoken_gestured_reply(espeak, tmp_path):
@@ -110,3 +114,19 @@ async def test_gesture_modes_off_and_random(espeak, tmp_path):
     rnd, _ = _robot([ScriptedBackend([reply] * 12)], espeak, tmp_path, gesture_mode="random")
     gestures = {(await rnd.reply_to_text("again")).gesture for _ in range(12)}
     assert len(gestures) >= 2 and gestures <= set(load_profile("botson").sentiment_names)
+
+
+async def test_concurrent_typed_messages_take_turns(espeak, tmp_path):
+    import asyncio
+
+    model = ScriptedBackend(['{"Sentiment": "happy", "Response": "One."}',
+                             '{"Sentiment": "sad", "Response": "Two."}'])
+    robot, events = _robot([model], espeak, tmp_path)
+    first, second = await asyncio.gather(robot.reply_to_text("a"), robot.reply_to_text("b"))
+    assert (first.turn, second.turn) == (1, 2)
+    done = [e.turn for e in events if e.kind == "turn_done"]
+    starts = [e.turn for e in events if e.kind == "transcript"]
+    assert starts == [1, 2] and done == [1, 2]
+    # the second turn began only after the first was done
+    first_done = next(e.at_ms for e in events if e.kind == "turn_done" and e.turn == 1)
+    assert next(e.at_ms for e in events if e.kind == "transcript" and e.turn == 2) >= first_done
