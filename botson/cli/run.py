@@ -75,5 +75,4 @@ async def _start_web(robot: Any, config: Any, trigger: Any) -> asyncio.Task[Any]
     except ImportError:
         return None
     robot.trigger = trigger
-    print(f"web page: http://{config.web.host}:{config.web.port}/")
-    return asyncio.create_task(serve(robot, host=config.web.host, port=config.web.port))
+    return asyncio.create_task(serve(robot, host=config.web.host, port=config.web.port, trigger=trigger))
