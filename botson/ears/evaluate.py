@@ -48,9 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `botson eval ears`."""
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--dir", help="test set folder (default: $BOTSON_HOME/testsets/ears-v1; built if missing)")
-    parser.add_argument("--end-silence-ms", default="300,500,700,800,1000",
+    parser.add_argument("--end-silence-ms", default="300,500,600,700,800,1000",
                         help="end silences to sweep for endpointing, comma-separated")
-    parser.add_argument("--transcribe-at", default="500,1000",
+    parser.add_argument("--transcribe-at", default="800,1000",
                         help="end silences at which to also run the recogniser (comma-separated, or 'none')")
     parser.add_argument("--conditions", default=",".join(CONDITIONS), help="conditions to run")
     parser.add_argument("--vad", choices=["webrtc", "energy"], default="webrtc")
