@@ -53,6 +53,8 @@ REMOTE_KINDS = ("openai", "azure")
 """Backends that talk through the openai SDK, whose import is warmed at start."""
 OPENAI_WARM_MODULES = ("openai", "openai.resources.chat.completions", "openai.types.chat", "openai._streaming")
 """The SDK imports these lazily on the first request: import them before the first turn."""
+WARM_UP_LLM_S = 30.0
+"""Longest wait for an in-process model's warm-up token, seconds."""
 GESTURE_WAIT_S = 12.0
 """Longest wait for a gesture to finish at the end of a turn, seconds."""
 
@@ -146,6 +148,18 @@ class Robot:
         """Connect the body and warm the engines (models are loaded when the Robot is built)."""
         await self.body.start()
         await asyncio.to_thread(self._warm_up)
+        await self._warm_local_models()
+
+    async def _warm_local_models(self) -> None:
+        """One constrained token from each in-process model, so its pre-prompt is already in the KV cache."""
+        from botson.brain.brain import reply_schema
+
+        for backend in self.brain.backends:
+            if backend.name.startswith("embedded"):
+                hello = self.brain.messages_for(WARM_UP_TEXT, backend.context_tokens)  # caches the pre-prompt
+                with contextlib.suppress(Exception):
+                    await asyncio.wait_for(_first_delta(backend.stream(hello, reply_schema(self.profile), 1)),
+                                           timeout=WARM_UP_LLM_S)
 
     def _warm_up(self) -> None:
         """Run the recogniser and the voice once, so the first turn is not the slow, cold one."""
@@ -319,6 +333,15 @@ class Robot:
             self.ears.source.close()
         for backend in self.brain.backends:
             backend.close()
+
+
+async def _first_delta(stream: Any) -> None:
+    """Read one delta of a backend stream, then close it."""
+    try:
+        async for _delta in stream:
+            break
+    finally:
+        await stream.aclose()
 
 
 class VoicePipeline:
