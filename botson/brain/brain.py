@@ -13,7 +13,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-from collections.abc import AsyncIterator
+from collections.abc import AsyncGenerator, AsyncIterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -122,7 +122,7 @@ class Brain:
         for event in self._apology(reply, turn):
             yield event
 
-    async def _deltas(self, backend: ChatBackend, messages: list[Message]) -> AsyncIterator[str]:
+    async def _deltas(self, backend: ChatBackend, messages: list[Message]) -> AsyncGenerator[str, None]:
         """The backend's deltas, cut off with a BackendError when the reply takes too long."""
         stream = backend.stream(messages, reply_schema(self.profile), reply_tokens(self.profile))
         loop = asyncio.get_running_loop()
@@ -145,15 +145,16 @@ class Brain:
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
         messages = self.messages_for(text, backend.context_tokens)
-        async for delta in self._deltas(backend, messages):
-            if not reply.first_token:
-                reply.first_token = True
-                yield FirstToken(turn=turn)
-            for item in reader.feed(delta):
-                for event in self._emit(item, reply, turn):
-                    yield event
-            if word_count(reply.budget.held_text) >= self.profile.word_budget:
-                return  # enough held for the next turn: stop the model rather than wait
+        async with contextlib.aclosing(self._deltas(backend, messages)) as deltas:
+            async for delta in deltas:
+                if not reply.first_token:
+                    reply.first_token = True
+                    yield FirstToken(turn=turn)
+                for item in reader.feed(delta):
+                    for event in self._emit(item, reply, turn):
+                        yield event
+                if word_count(reply.budget.held_text) >= self.profile.word_budget:
+                    return  # enough held for the next turn: stop the model rather than wait
 
     def _emit(self, item: Any, reply: _Reply, turn: int) -> list[Event]:
         """Events for one streamed item: the sentiment once, sentences within the budget."""
@@ -162,9 +163,7 @@ class Brain:
                 return []
             reply.sentiment = item.name
             return [SentimentKnown(turn=turn, sentiment=item.name)]
-        if reply.budget.take(item.text):
-            return [ReplySentence(turn=turn, text=item.text)]
-        return []
+        return self._emit_sentence(item.text, reply, turn)
 
     def _finish(self, text: str, reader: ReplyStream, reply: _Reply, model: str, turn: int) -> list[Event]:
         """Whatever the stream did not already say, then ReplyDone; remember the exchange."""
@@ -186,7 +185,8 @@ class Brain:
 
     def _emit_sentence(self, sentence: str, reply: _Reply, turn: int) -> list[Event]:
         """A sentence through the budget."""
-        return [ReplySentence(turn=turn, text=sentence)] if reply.budget.take(sentence) else []
+        spoken = reply.budget.take(sentence)
+        return [ReplySentence(turn=turn, text=spoken)] if spoken else []
 
     def _hold(self, reply: _Reply) -> list[str]:
         """Keep what the budget held for the next turn; the note for ReplyDone.repaired."""

@@ -34,15 +34,24 @@ class WordBudget:
         self.spoken: list[str] = []
         self.held: list[str] = []
 
-    def take(self, sentence: str) -> bool:
-        """True if the sentence is spoken now; False if it is held."""
+    def take(self, sentence: str) -> str | None:
+        """The text to speak now for this sentence, or None when it is held for later.
+
+        A first sentence far over the budget (a model stuck in a loop) is cut at
+        the last comma within the budget, or at the budget itself; the rest is held.
+        """
         spoken_words = sum(word_count(s) for s in self.spoken)
-        fits = spoken_words + word_count(sentence) <= self.budget_words * BUDGET_SLACK
-        if not self.held and (not self.spoken or fits):
-            self.spoken.append(sentence)
-            return True
-        self.held.append(sentence)
-        return False
+        limit = self.budget_words * BUDGET_SLACK
+        if self.held or (self.spoken and spoken_words + word_count(sentence) > limit):
+            self.held.append(sentence)
+            return None
+        if not self.spoken and word_count(sentence) > 2 * limit:
+            head, tail = _cut(sentence, self.budget_words)
+            self.spoken.append(head)
+            self.held.append(tail)
+            return head
+        self.spoken.append(sentence)
+        return sentence
 
     @property
     def held_text(self) -> str:
@@ -57,3 +66,13 @@ def asks_for_more(text: str) -> bool:
         words.pop()
     phrase = " ".join(words)
     return phrase in _CUES or (phrase.startswith(("yes ", "sure ", "okay ", "ok ")) and len(words) <= 3)
+
+
+def _cut(sentence: str, budget_words: int) -> tuple[str, str]:
+    """Split a run-on sentence at the last comma within the budget (else at the budget)."""
+    words = sentence.split()
+    head = words[:budget_words]
+    commas = [i for i, w in enumerate(head) if w.endswith((",", ";", ":")) and i >= budget_words // 3]
+    end = commas[-1] + 1 if commas else budget_words
+    spoken = " ".join(words[:end]).rstrip(",;:") + "."
+    return spoken, " ".join(words[end:])

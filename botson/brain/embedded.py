@@ -47,7 +47,7 @@ class EmbeddedBackend:
     """llama.cpp in this process: no network, JSON-schema constrained output."""
 
     def __init__(self, model_path: Path | None = None, context_tokens: int = 2048, threads: int = 1,
-                 temperature: float = 0.7, seed: int = -1) -> None:
+                 temperature: float = 0.3, seed: int = -1) -> None:
         import xllamacpp
 
         path = model_path or bundled_gguf()

@@ -98,7 +98,7 @@ def _valid_json(done: ReplyDone) -> bool:
     if is_clean_json(done.raw):
         return True
     stopped = any(r.startswith("held ") for r in done.repaired)
-    return stopped and is_clean_json(done.raw + '"}')
+    return stopped and (is_clean_json(done.raw + '"}') or is_clean_json(done.raw + "}"))
 
 
 def summarise(profile: str, model: str, results: list[CaseResult]) -> Report:

@@ -47,7 +47,7 @@ class RemoteSettings:
     key_required: bool = True
     """False for local servers, which run without a key."""
     context_tokens: int = 16384
-    temperature: float = 0.7
+    temperature: float = 0.3
     connect_timeout_s: float = 5.0
     stall_timeout_s: float = 10.0
     """Longest silence while waiting for the next chunk, seconds."""

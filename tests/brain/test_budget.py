@@ -13,16 +13,24 @@ from botson.profile import load_profile
 def test_budget_speaks_whole_sentences_and_holds_the_rest():
     """Sentences are spoken while they fit; the first overrun and everything after it is held."""
     budget = WordBudget(10)
-    assert budget.take("One two three four five six seven.")
-    assert not budget.take("Eight nine ten eleven twelve thirteen.")
-    assert not budget.take("Short.")
+    assert budget.take("One two three four five six seven.") == "One two three four five six seven."
+    assert budget.take("Eight nine ten eleven twelve thirteen.") is None
+    assert budget.take("Short.") is None
     assert budget.held_text == "Eight nine ten eleven twelve thirteen. Short."
 
 
 def test_budget_always_speaks_the_first_sentence():
     """A long first sentence is still spoken: the robot never goes silent."""
     budget = WordBudget(5)
-    assert budget.take("This first sentence is a good deal longer than five words.")
+    assert budget.take("This first sentence is longer than five words.") == "This first sentence is longer than five words."
+
+
+def test_run_on_first_sentence_is_cut_at_a_comma():
+    """A model stuck in a loop is cut near the budget, at a comma; the rest is held."""
+    budget = WordBudget(10)
+    spoken = budget.take("I'm sorry, " * 30 + "I'm")
+    assert spoken is not None and spoken.endswith("sorry.") and len(spoken.split()) <= 10
+    assert budget.held_text.startswith("I'm sorry,")
 
 
 @pytest.mark.parametrize("text", ["yes", "Yes please.", "go on", "Tell me more!", "okay, Botson", "sure thing"])
