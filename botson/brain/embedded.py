@@ -62,7 +62,6 @@ class EmbeddedBackend:
         params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
         params.cpuparams.n_threads = threads
         params.cpuparams_batch.n_threads = threads
-        params.verbosity = -1  # llama.cpp logs only errors
         with _quiet_stderr():
             self._server = xllamacpp.Server(params)
         self._lock = threading.Lock()
