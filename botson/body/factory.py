@@ -46,6 +46,15 @@ def _baud(uri: str) -> int:
         raise ConfigError(f"body.uri = {uri!r}: baud must be a number") from None
 
 
+def check_uri(uri: str) -> str:
+    """The URI's scheme if make_body would accept the URI (nothing is opened), else ConfigError naming it."""
+    scheme = _scheme(uri.strip())
+    if scheme == "serial":
+        serial_port(uri)
+        _baud(uri)
+    return scheme
+
+
 def make_body(uri: str, bus: EventBus, seed: int | None = None) -> Body:
     """The body a URI names, not yet started (call start()); seed None or -1: random plays."""
     scheme = _scheme(uri.strip())

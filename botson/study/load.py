@@ -144,9 +144,20 @@ def _conditions(r: _Reader, rows: Any) -> tuple[Condition, ...]:
         seen.add(c.name)
         r.choice(c.gesture_mode, GESTURE_MODES, ("conditions", i, "gesture_mode"), "gesture_mode")
         _check_agent(r, c, ("conditions", i))
-        if "://" not in c.body:
-            raise r.fail(("conditions", i, "body"), f"body = '{c.body}': expected a URI like sim://, none://, serial:///dev/ttyACM0")
+        _check_body(r, c.body, ("conditions", i, "body"))
     return conditions
+
+
+def _check_body(r: _Reader, uri: str, where: KeyPath) -> None:
+    """The body URI is one make_body accepts (checked offline: no port is opened)."""
+    from botson.body.factory import check_uri
+
+    if "://" not in uri:
+        raise r.fail(where, f"body = '{uri}': expected a URI like sim://, none://, serial:///dev/ttyACM0")
+    try:
+        check_uri(uri)
+    except ConfigError as exc:
+        raise r.fail(where, str(exc).replace("body.uri = ", "body = ", 1)) from None
 
 
 def _check_agent(r: _Reader, c: Condition, where: KeyPath) -> None:

@@ -74,6 +74,9 @@ def test_order_naming_an_unknown_condition_is_refused(paper_text: str, write_stu
     ('low = "voice-only"\n', "", "preference item 'trust_preference' needs low and high"),
     ('model = "embedded"', 'model = "gpt-4o"', "model = 'gpt-4o': allowed values are embedded, openai:MODEL"),
     ('id = "helpful_botson"', 'id = "helpful_voice"', "survey item 'helpful_voice' is defined twice"),
+    ('body = "sim://"', 'body = "bogus://"', "body = 'bogus://': allowed values are sim://, none://"),
+    ('body = "sim://"', 'body = "serial://"', "body = 'serial://': name a port"),
+    ('body = "sim://"', 'body = "serial:///dev/ttyACM0?baud=fast"', "baud must be a number"),
 ])
 def test_other_errors_name_the_key(paper_text: str, write_study, old: str, new: str, message: str) -> None:
     assert old in paper_text
