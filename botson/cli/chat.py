@@ -8,7 +8,7 @@ import json
 import sys
 from typing import Any
 
-from botson.cli.common import add_robot_options, config_from_args, describe_gesture
+from botson.cli.common import add_robot_options, config_from_args, describe_gesture, output_folder
 
 
 def register(subparsers: Any) -> None:
@@ -26,8 +26,6 @@ def run(args: argparse.Namespace) -> int:
 
 async def _chat(args: argparse.Namespace) -> int:
     """Build a text-only robot and loop over lines of input."""
-    from pathlib import Path
-
     from botson.orchestrator import build_robot
     from botson.record.sqlite import Recorder
     from botson.voice.speakers import RecordingSpeaker
@@ -36,7 +34,7 @@ async def _chat(args: argparse.Namespace) -> int:
     interactive = sys.stdin.isatty() and not args.json
     recorder = Recorder(config.record.sqlite_path())
     robot = build_robot(config, profile, speaker=RecordingSpeaker(realtime=False), recorder=recorder,
-                        with_ears=False, out_dir=Path(args.out) if args.out else None)
+                        with_ears=False, out_dir=output_folder(args.out) if args.out else None)
     await robot.start()
     await robot.new_conversation({"mode": "chat"})
     if interactive:

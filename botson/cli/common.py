@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import tempfile
+from pathlib import Path
 from typing import Any
 
 from botson.config import Config, load_config
+from botson.errors import ConfigError
 from botson.profile import Profile, load_profile
 
 GESTURE_WORDS = {
@@ -38,6 +41,22 @@ def config_from_args(args: argparse.Namespace, **forced: Any) -> tuple[Config, P
     overrides.update(forced)
     config = load_config(getattr(args, "config", None), overrides)
     return config, load_profile(config.profile)
+
+
+def output_folder(path: str | Path, option: str = "--out") -> Path:
+    """The folder `path`, created if needed and checked writable now, not after a turn's work; else ConfigError."""
+    folder = Path(path).expanduser()
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(f"{option} {path}: is a file, not a folder; choose a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise ConfigError(f"{option} {path}: cannot write files in this folder ({reason}); "
+                          "choose a writable folder") from None
+    return folder
 
 
 def describe_gesture(gesture: str) -> str:

@@ -5,10 +5,15 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-from pathlib import Path
 from typing import Any
 
-from botson.cli.common import add_robot_options, config_from_args, describe_gesture, timing_table
+from botson.cli.common import (
+    add_robot_options,
+    config_from_args,
+    describe_gesture,
+    output_folder,
+    timing_table,
+)
 
 
 def register(subparsers: Any) -> None:
@@ -37,7 +42,7 @@ async def _demo(args: argparse.Namespace) -> list[dict[str, Any]]:
     from botson.voice.speakers import RecordingSpeaker
 
     config, profile = config_from_args(args)
-    out = Path(args.out) if args.out else data_dir() / "demo" / "replies"
+    out = output_folder(args.out or data_dir() / "demo" / "replies", "--out" if args.out else "reply folder")
     say = (lambda *_: None) if args.json else print
     say(f"Botson demo: profile {profile.name}, body {config.body.uri}; preparing the person's recordings...")
     wavs = ensure_utterances()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-from pathlib import Path
 from typing import Any
 
 
@@ -38,13 +37,14 @@ def has_microphone(spec: str) -> bool:
 
 async def _sim(args: argparse.Namespace, config: Any, profile: Any) -> None:
     """The robot (sim body, voice to files, the mic if there is one) and its page."""
+    from botson.cli.common import output_folder
     from botson.config import data_dir
     from botson.orchestrator import build_robot
     from botson.record.sqlite import Recorder
     from botson.voice.speakers import RecordingSpeaker
     from botson.web.server import WebServer
 
-    out = Path(args.out) if args.out else data_dir() / "sim" / "replies"
+    out = output_folder(args.out or data_dir() / "sim" / "replies", "--out" if args.out else "reply folder")
     recorder = Recorder(config.record.sqlite_path())
     mic = has_microphone(config.ears.mic)
     robot = build_robot(config, profile, speaker=RecordingSpeaker(realtime=True), recorder=recorder,

@@ -60,15 +60,20 @@ def _run(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     """Analyse the study's data and write the report."""
+    from botson.cli.common import output_folder
     from botson.study.report import report_cli
 
+    if args.out:
+        output_folder(args.out)
     return report_cli(args)
 
 
 def _export(args: argparse.Namespace) -> int:
     """Write the study's data as CSV."""
+    from botson.cli.common import output_folder
     from botson.study.export import export_cli
 
+    output_folder(args.out)
     return export_cli(args)
 
 

@@ -82,3 +82,24 @@ def test_demo_json_has_every_turn(tmp_path):
         assert os.path.getsize(turn["audio_path"]) > 8000
         assert set(turn["timings_ms"]) >= {"speech_end_detected", "transcript_ready", "first_token",
                                           "sentiment_known", "first_audio", "turn_done"}
+
+
+@pytest.mark.parametrize("command", [["chat"], ["demo"], ["sim", "--no-open", "--port", "0"]])
+def test_unusable_out_folder_is_refused_before_any_turn(tmp_path, command):
+    (tmp_path / "a-file").write_text("")
+    done = botson(*command, "--out", str(tmp_path / "a-file"), cwd=tmp_path, stdin="hi\n",
+                  env_extra={"BOTSON_HOME": str(tmp_path / "home")}, timeout=60)
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr
+    assert done.stderr.strip() == f"botson: error: --out {tmp_path / 'a-file'}: is a file, not a folder; choose a folder"
+
+
+def test_study_report_out_that_cannot_be_created_is_one_line(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    done = botson("study", "report", "examples/studies/paper-pilot.toml", "--data",
+                  "examples/studies/paper-pilot-fixture", "--out", str(blocker / "report"),
+                  cwd=os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), timeout=60)
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr
+    assert "cannot write files in this folder" in done.stderr and done.stderr.strip().count("\n") == 0
