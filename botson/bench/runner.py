@@ -15,6 +15,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from botson.bench.meter import EngineMeter, MeteredSTT, MeteredTTS
 from botson.bench.paper import PaperPipeline
 from botson.bench.stats import summarize
 from botson.bench.utterances import ensure_bench_utterances, load_utterance
@@ -102,10 +103,11 @@ async def run_bench(robot: Robot, mic: Any, options: BenchOptions) -> dict[str, 
     """Run the turns and the idle measurement; everything as JSON-ready data."""
     log = EventLog()
     robot.bus.listen(log.see)
+    await robot.start()
+    meter = _meter_engines(robot)
     paper = PaperPipeline(robot) if "paper" in options.pipelines else None
     utterances = [(text, load_utterance(path)) for text, path in ensure_bench_utterances()]
     measured: dict[str, list[BenchTurn]] = {name: [] for name in options.pipelines}
-    await robot.start()
     for index in range(options.turns):
         said, audio = utterances[index % len(utterances)]
         if index % len(utterances) == 0:
@@ -113,13 +115,29 @@ async def run_bench(robot: Robot, mic: Any, options: BenchOptions) -> dict[str, 
             if paper:
                 paper.new_conversation()
         if "streaming" in options.pipelines:
+            meter.label = "streaming"
             measured["streaming"].append(await _streaming_turn(robot, mic, audio, said, log))
         if paper:
+            meter.label = "paper"
             measured["paper"].append(await _paper_turn(paper, mic, audio, said, log, index))
     report: dict[str, Any] = {name: _pipeline_report(turns) for name, turns in measured.items()}
+    report["engines"] = meter.report()
     if options.idle_s > 0:
         report["idle"] = await measure_idle(robot, options.idle_s)
     return report
+
+
+def _meter_engines(robot: Robot) -> EngineMeter:
+    """Time every recogniser and voice call from now on (the eager wrapper keeps working)."""
+    meter = EngineMeter()
+    robot.tts = MeteredTTS(robot.tts, meter)
+    ears = robot.ears
+    if ears is not None:
+        if hasattr(ears.stt, "stt"):  # the eager transcriber: meter the recogniser inside it
+            ears.stt.stt = MeteredSTT(ears.stt.stt, meter)  # type: ignore[attr-defined]
+        else:
+            ears.stt = MeteredSTT(ears.stt, meter)
+    return meter
 
 
 async def _streaming_turn(robot: Robot, mic: Any, audio: Any, said: str, log: EventLog) -> BenchTurn:

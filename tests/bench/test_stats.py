@@ -35,3 +35,15 @@ def test_ratio_of_voice_to_voice_medians() -> None:
               "streaming": {"summary": {"first_audio": {"median": 1000.0}}}}
     assert ratio(report) == 4.0
     assert ratio({"streaming": report["streaming"]}) is None
+
+
+def test_engine_meter_times_calls_under_the_pipeline_label() -> None:
+    from botson.bench.meter import EngineMeter
+
+    meter = EngineMeter()
+    meter.label = "paper"
+    assert meter.timed("tts", sum, [1, 2, 3]) == 6
+    meter.timed("tts", sum, [4])
+    report = meter.report()
+    assert set(report) == {"paper.tts"} and report["paper.tts"]["calls"] == 2
+    assert report["paper.tts"]["median_cpu_ms"] >= 0
