@@ -179,6 +179,39 @@ class Config:
     web: WebConfig = field(default_factory=WebConfig)
 
 
+RANGES: dict[str, tuple[float | None, float | None, str]] = {
+    "brain.timeout_s": (1e-9, None, "more than 0 seconds"),
+    "brain.connect_timeout_s": (1e-9, None, "more than 0 seconds"),
+    "brain.stall_timeout_s": (1e-9, None, "more than 0 seconds"),
+    "brain.max_retries": (0, None, "0 or more"),
+    "brain.context_tokens": (0, None, "0 or more"),
+    "brain.remote_context_tokens": (0, None, "0 or more"),
+    "brain.threads": (1, None, "1 or more"),
+    "brain.temperature": (0, 2, "0 to 2"),
+    "brain.seed": (-1, None, "-1 (random) or 0 and more"),
+    "ears.end_silence_ms": (0, None, "0 (the profile's) or more"),
+    "ears.min_speech_ms": (0, None, "0 or more"),
+    "ears.max_utterance_ms": (1, None, "more than 0"),
+    "ears.no_speech_timeout_ms": (1, None, "more than 0"),
+    "ears.pre_roll_ms": (0, None, "0 or more"),
+    "ears.whisper_threads": (0, None, "0 (automatic) or more"),
+    "ears.stt_timeout_s": (1e-9, None, "more than 0 seconds"),
+    "ears.vad_noise_gate_db": (0, None, "0 (off) or more"),
+    "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
+    "body.seed": (-1, 65535, "-1 (random) or 0 to 65535"),
+    "trigger.gpio_pin": (0, 27, "0 to 27 (BCM numbering)"),
+    "web.port": (0, 65535, "0 (any free port) to 65535"),
+}
+"""Numeric keys with a range: (lowest, highest, the range in words); a value outside is refused naming it."""
+
+
+def _check_range(where: str, value: float) -> None:
+    """ConfigError if a numeric key is outside its range in RANGES."""
+    low, high, words = RANGES.get(where, (None, None, ""))
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ConfigError(f"{where} = {value!r}: allowed values are {words}")
+
+
 def _check_value(where: str, value: Any, kind: Any) -> Any:
     """Coerce one TOML value to the field's type or raise ConfigError naming it."""
     origin = typing.get_origin(kind)
@@ -198,8 +231,10 @@ def _check_value(where: str, value: Any, kind: Any) -> Any:
             raise ConfigError(f"{where} = {value!r}: expected a list of strings")
         return tuple(items)
     if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        _check_range(where, value)
         return float(value)
     if kind is int and isinstance(value, int) and not isinstance(value, bool):
+        _check_range(where, value)
         return value
     if kind in (str, bool) and isinstance(value, kind):
         return value
@@ -246,6 +281,10 @@ def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None
             table = tomllib.loads(file.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{file}: not valid TOML ({exc})") from None
+        except UnicodeDecodeError:
+            raise ConfigError(f"{file}: not a text file in UTF-8; save it as UTF-8 text") from None
+        except OSError as exc:
+            raise ConfigError(f"{file}: cannot read it ({exc.strerror or exc})") from None
     for dotted, value in (overrides or {}).items():
         *parents, leaf = dotted.split(".")
         node = table

@@ -23,7 +23,10 @@ def run(args: argparse.Namespace) -> int:
     """Build the simulated robot, serve its page, and run until Ctrl-C."""
     from botson.cli.common import config_from_args
 
-    config, profile = config_from_args(args, **{"body.uri": "sim://"})
+    forced: dict[str, Any] = {"body.uri": "sim://"}
+    if args.port is not None:
+        forced["web.port"] = args.port  # validated like web.port
+    config, profile = config_from_args(args, **forced)
     asyncio.run(_sim(args, config, profile))
     return 0
 
@@ -50,7 +53,7 @@ async def _sim(args: argparse.Namespace, config: Any, profile: Any) -> None:
     robot = build_robot(config, profile, speaker=RecordingSpeaker(realtime=True), recorder=recorder,
                         out_dir=out, with_ears=mic)
     host = args.host or config.web.host
-    port = config.web.port if args.port is None else args.port
+    port = config.web.port
     server = WebServer(robot, host, port)
     await robot.start()
     await server.start()

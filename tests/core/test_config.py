@@ -84,3 +84,29 @@ def test_sentiment_lookup_by_letter_or_name():
     assert profile.sentiment("dance").letter == "e"
     assert profile.sentiment("angry") is None
     assert profile.gesture_for("angry") == "serious"
+
+
+@pytest.mark.parametrize(("key", "value", "allowed"), [
+    ("brain.timeout_s", 0, "more than 0 seconds"),
+    ("brain.threads", -3, "1 or more"),
+    ("brain.temperature", -1, "0 to 2"),
+    ("web.port", 99999, "0 (any free port) to 65535"),
+    ("body.seed", 70000, "-1 (random) or 0 to 65535"),
+    ("trigger.gpio_pin", 40, "0 to 27 (BCM numbering)"),
+])
+def test_numbers_out_of_range_are_refused(key, value, allowed):
+    with pytest.raises(ConfigError) as error:
+        load_config(overrides={key: value})
+    assert str(error.value) == f"{key} = {value!r}: allowed values are {allowed}"
+
+
+def test_numbers_in_range_are_kept():
+    config = load_config(overrides={"web.port": 0, "body.seed": -1, "brain.temperature": 0, "ears.end_silence_ms": 0})
+    assert (config.web.port, config.body.seed, config.brain.temperature) == (0, -1, 0.0)
+
+
+def test_config_that_is_not_utf8_text_is_one_line(tmp_path):
+    path = tmp_path / "botson.toml"
+    path.write_bytes(b"\xff\xfe[brain]\n")
+    with pytest.raises(ConfigError, match="not a text file in UTF-8"):
+        load_config(path)
