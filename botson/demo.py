@@ -30,9 +30,13 @@ def utterance_dir() -> Path:
 
 def ensure_utterances(folder: Path | None = None) -> list[Path]:
     """The demo's WAV files, synthesised on first use."""
-    folder = folder or utterance_dir()
-    paths = [folder / f"person-{i + 1:02d}.wav" for i in range(len(DEMO_UTTERANCES))]
-    missing = [(p, t) for p, t in zip(paths, DEMO_UTTERANCES, strict=True) if not p.is_file()]
+    return synthesize_person(DEMO_UTTERANCES, folder or utterance_dir(), "person")
+
+
+def synthesize_person(texts: tuple[str, ...], folder: Path, stem: str) -> list[Path]:
+    """WAVs of a person saying each text (piper, after a short pause), cached: only missing ones are made."""
+    paths = [folder / f"{stem}-{i + 1:02d}.wav" for i in range(len(texts))]
+    missing = [(path, text) for path, text in zip(paths, texts, strict=True) if not path.is_file()]
     if missing:
         from botson.profile import load_profile
         from botson.voice.tts import make_tts

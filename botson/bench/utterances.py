@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from botson.audio import Audio, read_wav, write_wav
-from botson.config import VoiceConfig, data_dir
+from botson.audio import Audio, read_wav
+from botson.config import data_dir
+from botson.demo import synthesize_person
 
 BENCH_UTTERANCES = (
     "Hello Botson! My name is Sam.",
@@ -23,10 +24,6 @@ BENCH_UTTERANCES = (
 )
 """What the person says, one utterance a turn, in this order (repeated for more turns)."""
 
-LEAD_SILENCE_MS = 400
-"""Quiet before each utterance, as when someone pauses after pressing the button."""
-
-
 def bench_utterance_dir() -> Path:
     """Where the recordings are cached (DATA_DIR/bench/utterances)."""
     return data_dir() / "bench" / "utterances"
@@ -34,18 +31,8 @@ def bench_utterance_dir() -> Path:
 
 def ensure_bench_utterances(folder: Path | None = None) -> list[tuple[str, Path]]:
     """(text, WAV path) for every utterance, synthesising the missing ones with piper."""
-    folder = folder or bench_utterance_dir()
-    pairs = [(text, folder / f"utterance-{i + 1:02d}.wav") for i, text in enumerate(BENCH_UTTERANCES)]
-    missing = [(text, path) for text, path in pairs if not path.is_file()]
-    if missing:
-        from botson.profile import load_profile
-        from botson.voice.tts import make_tts
-
-        tts = make_tts(VoiceConfig(tts="piper"), load_profile("botson"))
-        for text, path in missing:
-            speech = tts.synthesize(text).resampled(16000)
-            write_wav(path, Audio.concat([Audio.silence(LEAD_SILENCE_MS), speech]))
-    return pairs
+    paths = synthesize_person(BENCH_UTTERANCES, folder or bench_utterance_dir(), "utterance")
+    return list(zip(BENCH_UTTERANCES, paths, strict=True))
 
 
 def load_utterance(path: Path) -> Audio:
