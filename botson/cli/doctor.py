@@ -62,9 +62,26 @@ def _config_findings(args: argparse.Namespace) -> list[tuple[str, str, str]]:
         profile = load_profile(config.profile)
     except BotsonError as exc:
         return [(MISSING, "config", f"{exc}")]
+    try:
+        _check_config_values(config)
+    except BotsonError as exc:
+        return [(MISSING, "config", f"{file}: {exc}" if file else f"{exc}")]
     where = str(file) if file else "no botson.toml (defaults)"
     return [(OK, "config", f"{where}; profile {profile.name}, model {config.brain.model}, body {config.body.uri}, "
                            f"log {config.record.sqlite_path()}")]
+
+
+def _check_config_values(config: Any) -> None:
+    """The checks the robot makes when it starts (body URI, model specs), so doctor doesn't call a bad value ok."""
+    from botson.body.factory import check_uri
+    from botson.brain.factory import remote_settings
+
+    check_uri(config.body.uri)
+    specs = [("brain.model", config.brain.model)]
+    specs += [(f"brain.fallback[{i}]", spec) for i, spec in enumerate(config.brain.fallback)]
+    for where, spec in specs:
+        if spec != "embedded":
+            remote_settings(config.brain, spec, where)
 
 
 def _model_findings() -> list[tuple[str, str, str]]:

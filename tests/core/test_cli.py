@@ -103,3 +103,18 @@ def test_study_report_out_that_cannot_be_created_is_one_line(tmp_path):
     assert done.returncode == 2
     assert "Traceback" not in done.stderr
     assert "cannot write files in this folder" in done.stderr and done.stderr.strip().count("\n") == 0
+
+
+def test_doctor_does_not_call_a_bad_body_or_model_ok(tmp_path):
+    (tmp_path / "botson.toml").write_text('[body]\nuri = "bogus://x"\n')
+    done = botson("doctor", cwd=tmp_path)
+    assert done.returncode == 1
+    assert "[missing] config: botson.toml: body.uri = 'bogus://x': allowed values are sim://" in done.stdout
+    (tmp_path / "botson.toml").write_text('[brain]\nfallback = ["gpt4"]\n')
+    assert "brain.fallback[0] = 'gpt4': allowed values are embedded" in botson("doctor", cwd=tmp_path).stdout
+
+
+def test_output_piped_into_head_is_no_traceback(tmp_path):
+    done = subprocess.run(f"{sys.executable} -m botson.cli.main doctor | head -1", shell=True, text=True,
+                          capture_output=True, cwd=tmp_path, timeout=60)
+    assert "Traceback" not in done.stderr and done.stdout.count("\n") == 1
