@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import time
+from pathlib import Path
 from typing import Any
 
 
@@ -52,17 +54,30 @@ def run_flash(args: argparse.Namespace) -> int:
     return 0
 
 
+def _stop_on_sigterm(signum: int, frame: Any) -> None:
+    """SIGTERM ends `botson firmware sim` like Ctrl-C: the harness stops and its temp folder goes."""
+    raise KeyboardInterrupt
+
+
 def run_sim(args: argparse.Namespace) -> int:
     """Start the firmware in simavr, print its pty path and run until Ctrl-C."""
+    from botson.errors import ConfigError
     from botson.firmware.sim import FirmwareSim, FirmwareSimError
 
-    with FirmwareSim(pulses_path=args.pulses, eeprom_path=args.eeprom) as sim:
-        print(f"pty: {sim.port}", flush=True)
-        print(f"link: {sim.link}", flush=True)
-        print("open it at 115200 baud (the board boots when it is opened); Ctrl-C stops", flush=True)
-        try:
-            while sim.running:
-                time.sleep(0.2)
-        except KeyboardInterrupt:
-            return 0
-        raise FirmwareSimError("the simulator stopped on its own")
+    for option, path, example in (("--pulses", args.pulses, "pulses.jsonl"), ("--eeprom", args.eeprom, "eeprom.bin")):
+        if path and Path(path).is_dir():
+            raise ConfigError(f"{option} {path}: is a folder; name a file, e.g. {Path(path) / example}")
+    previous = signal.signal(signal.SIGTERM, _stop_on_sigterm)  # `kill`/`timeout` stop it as cleanly as Ctrl-C
+    try:
+        with FirmwareSim(pulses_path=args.pulses, eeprom_path=args.eeprom) as sim:
+            print(f"pty: {sim.port}", flush=True)
+            print(f"link: {sim.link}", flush=True)
+            print("open it at 115200 baud (the board boots when it is opened); Ctrl-C stops", flush=True)
+            try:
+                while sim.running:
+                    time.sleep(0.2)
+            except KeyboardInterrupt:
+                return 0
+            raise FirmwareSimError("the simulator stopped on its own")
+    finally:
+        signal.signal(signal.SIGTERM, previous)

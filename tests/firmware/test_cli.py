@@ -58,3 +58,30 @@ def test_sim_prints_its_pty_boots_on_open_and_stops_on_ctrl_c(tmp_path: Path) ->
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_sim_stopped_by_sigterm_cleans_up_like_ctrl_c(tmp_path: Path) -> None:
+    from botson.firmware.build import missing_sim_tools
+
+    if missing_sim_tools():
+        pytest.skip(f"firmware simulator needs: apt-get install {' '.join(missing_sim_tools())}")
+    cli = [sys.executable, "-m", "botson.cli.main", "firmware", "sim"]
+    proc = subprocess.Popen(cli, stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        proc.stdout.readline()
+        link = Path(proc.stdout.readline().split()[1])  # "link: /tmp/botson-sim-XXXX/uart0"
+        assert link.parent.is_dir()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(15) == 0
+        assert not link.parent.exists()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_sim_refuses_a_folder_as_its_eeprom_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["firmware", "sim", "--eeprom", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == (f"botson: error: --eeprom {tmp_path}: is a folder; "
+                                               f"name a file, e.g. {tmp_path / 'eeprom.bin'}")
