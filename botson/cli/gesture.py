@@ -77,6 +77,7 @@ async def _started(body: Any, bus: Any) -> None:
     if not body.available:
         await body.close()
         reason = problems[0] if problems else "voice only, it plays nothing; use --body sim:// or serial://auto"
+        reason = reason.removesuffix("; going on voice-only")  # the robot goes on; this one-shot command stops
         raise DeviceError(f"body {body.name}: {reason}")
 
 

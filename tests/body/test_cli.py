@@ -46,3 +46,4 @@ def test_errors_are_one_line(argv: list[str], words: str, capsys: pytest.Capture
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert words in err and err.count("\n") == 1 and "Traceback" not in err
+    assert "going on voice-only" not in err  # a one-shot command doesn't go on
