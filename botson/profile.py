@@ -105,3 +105,25 @@ def _validate(profile: Profile, origin: str) -> None:
             f"profile {origin}: fallback_sentiment = {profile.fallback_sentiment!r}: "
             f"allowed values are {', '.join(profile.sentiment_names)}"
         )
+    _validate_sentiments(profile, origin)
+    for key in ("end_silence_ms", "word_budget"):
+        low = 1 if key == "word_budget" else 0
+        if getattr(profile, key) < low:
+            raise ConfigError(f"profile {origin}: {key} = {getattr(profile, key)}: allowed values are {low} or more")
+
+
+def _validate_sentiments(profile: Profile, origin: str) -> None:
+    """Each sentiment's letter and name once, and a gesture the body library has (or "" for none)."""
+    from botson.body.library import bundled
+
+    gestures = sorted(bundled())
+    for attribute in ("letter", "name"):
+        values = [getattr(s, attribute).lower() for s in profile.sentiments]
+        twice = sorted({v for v in values if values.count(v) > 1})
+        if twice:
+            raise ConfigError(f"profile {origin}: sentiment {attribute} {twice[0]!r} is used twice; "
+                              f"give each [[sentiments]] its own {attribute}")
+    for sentiment in profile.sentiments:
+        if sentiment.gesture and sentiment.gesture not in gestures:
+            raise ConfigError(f"profile {origin}: sentiment {sentiment.name!r}: gesture = {sentiment.gesture!r}: "
+                              f"allowed values are {', '.join(gestures)} (or \"\" for none)")

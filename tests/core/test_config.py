@@ -1,5 +1,7 @@
 """botson.toml validation: a typo names itself and the allowed values."""
 
+from importlib import resources
+
 import pytest
 
 from botson.config import load_config
@@ -110,3 +112,21 @@ def test_config_that_is_not_utf8_text_is_one_line(tmp_path):
     path.write_bytes(b"\xff\xfe[brain]\n")
     with pytest.raises(ConfigError, match="not a text file in UTF-8"):
         load_config(path)
+
+
+PAPER_PROFILE = resources.files("botson.profiles").joinpath("paper.toml").read_text()
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ('gesture = "dance"', 'gesture = "moonwalk"', "sentiment 'dance': gesture = 'moonwalk': allowed values are dance,"),
+    ('letter = "e"', 'letter = "a"', "sentiment letter 'a' is used twice"),
+    ('name = "sad"', 'name = "happy"', "sentiment name 'happy' is used twice"),
+    ("end_silence_ms = 1000", "end_silence_ms = -5", "end_silence_ms = -5: allowed values are 0 or more"),
+])
+def test_profile_whose_sentiments_or_numbers_cannot_work_is_refused(tmp_path, old, new, message):
+    assert old in PAPER_PROFILE
+    path = tmp_path / "p.toml"
+    path.write_text(PAPER_PROFILE.replace(old, new, 1))
+    with pytest.raises(ConfigError) as error:
+        load_profile(str(path))
+    assert message in str(error.value) and str(path) in str(error.value)
