@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from botson.errors import DeviceError
 from botson.study.console import Console, ask_item
 from botson.study.model import Condition, ParticipantError, Study, StudyError
 from botson.study.script import ParticipantScript, ScriptLine
@@ -161,9 +162,13 @@ class Session:
         mic = FakeMic(realtime=False) if self.script and needs_ears else None
         speaker = RecordingSpeaker(realtime=self.script.realtime) if self.script else None
         audio_dir = self.db_path.parent / "audio" / self.participant if self.study.keep_audio else None
-        robot = build_robot(config, profile, source=mic, speaker=speaker, recorder=recorder,
-                            gesture_mode=condition.gesture_mode, with_ears=needs_ears,
-                            brain=make_brain(config, profile), out_dir=audio_dir)
+        try:
+            robot = build_robot(config, profile, source=mic, speaker=speaker, recorder=recorder,
+                                gesture_mode=condition.gesture_mode, with_ears=needs_ears,
+                                brain=make_brain(config, profile), out_dir=audio_dir)
+        except DeviceError as exc:  # the generic hint names --out, which `study run` doesn't have
+            raise DeviceError(str(exc).replace("use --out FILE.wav", "pass --speaker none to record the voices "
+                                               "instead")) from None
         return robot, mic
 
     async def _inputs(self, condition: Condition, timer: Timer) -> AsyncIterator[tuple[str, Path | None]]:

@@ -183,3 +183,14 @@ async def test_voice_mode_listens_after_a_press_and_again_after_silence() -> Non
     session._press_needed = True  # nobody spoke: the next listen waits for a press again
     with pytest.raises(StopAsyncIteration):
         await inputs.__anext__()  # the experimenter typed /end instead
+
+
+def test_run_without_a_speaker_names_the_study_option(tmp_path: Path, capsys) -> None:
+    from botson.devices import find_audio_device
+
+    if find_audio_device("default", "output") is not None:
+        pytest.skip("this machine has a speaker")
+    argv = ["study", "run", str(PAPER_STUDY), "--participant", "P97", "--text", "--data", str(tmp_path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "pass --speaker none to record the voices instead" in err and "--out" not in err
