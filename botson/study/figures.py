@@ -49,7 +49,10 @@ def draw_item_chart(caption: str, results: list[ItemResult], folder: Path) -> Pa
     ax.set_ylabel("participants")
     ax.yaxis.get_major_locator().set_params(integer=True)
     ax.set_title(caption, fontsize=10)
-    ax.legend(fontsize=8)
+    tallest = max((sum(1 for v in r.values.values() if v == p) for r in results for p in range(1, points + 1)),
+                  default=0)
+    ax.set_ylim(0, max(tallest, 1) * 1.3)  # headroom: the legend sits above the bars, never over them
+    ax.legend(fontsize=8, loc="upper left", ncols=len(results))
     fig.tight_layout()
     path = folder / _file_name(caption)
     fig.savefig(path)
