@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from botson.errors import AudioFormatError
+from botson.errors import AudioFormatError, OutputPathError
 
 SPEECH_RATE_HZ = 16000
 """Sample rate the ears work at."""
@@ -90,7 +90,9 @@ def read_wav(path: str | Path, rate_hz: int | None = SPEECH_RATE_HZ) -> Audio:
             width, channels, rate = wav.getsampwidth(), wav.getnchannels(), wav.getframerate()
             raw = wav.readframes(wav.getnframes())
     except (wave.Error, EOFError, OSError) as exc:
-        raise AudioFormatError(f"{path}: not a readable PCM WAV file ({exc})") from None
+        reason = f" ({exc})" if str(exc) else ""
+        raise AudioFormatError(f"{path}: not a readable PCM WAV file{reason}; convert it with "
+                               f"`sox '{path}' -b 16 -c 1 -r 16000 out.wav`") from None
     samples = _decode_frames(raw, width, channels)
     if len(samples) == 0:
         raise AudioFormatError(f"{path}: the WAV file holds no audio")
@@ -101,10 +103,14 @@ def read_wav(path: str | Path, rate_hz: int | None = SPEECH_RATE_HZ) -> Audio:
 def write_wav(path: str | Path, audio: Audio) -> Path:
     """Write mono 16-bit PCM; creates the parent folder."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with wave.open(str(path), "wb") as wav:
-        wav.setnchannels(1)
-        wav.setsampwidth(2)
-        wav.setframerate(audio.sample_rate_hz)
-        wav.writeframes(audio.samples.astype("<i2").tobytes())
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "wb") as file, wave.open(file, "wb") as wav:
+            wav.setnchannels(1)
+            wav.setsampwidth(2)
+            wav.setframerate(audio.sample_rate_hz)
+            wav.writeframes(audio.samples.astype("<i2").tobytes())
+    except OSError as exc:
+        raise OutputPathError(f"cannot write the WAV file {path} ({exc.strerror or exc}); "
+                              "give a writable file path") from None
     return path

@@ -21,3 +21,7 @@ class DeviceError(BotsonError):
 
 class AudioFormatError(BotsonError):
     """A WAV file is unreadable, empty or not audio."""
+
+
+class OutputPathError(BotsonError):
+    """A file or folder Botson was asked to write can't be written."""

@@ -118,3 +118,17 @@ def test_output_piped_into_head_is_no_traceback(tmp_path):
     done = subprocess.run(f"{sys.executable} -m botson.cli.main doctor | head -1", shell=True, text=True,
                           capture_output=True, cwd=tmp_path, timeout=60)
     assert "Traceback" not in done.stderr and done.stdout.count("\n") == 1
+
+
+def test_speak_to_an_unwritable_path_is_one_line(tmp_path):
+    done = botson("speak", "hello", "--voice", "espeak", "--out", "/proc/botson.wav", cwd=tmp_path)
+    assert done.returncode == 2 and "cannot write the WAV file /proc/botson.wav" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_listen_to_an_empty_wav_says_how_to_fix_it(tmp_path):
+    empty = tmp_path / "empty.wav"
+    empty.write_bytes(b"")
+    done = botson("listen", "--wav", str(empty), "--json", cwd=tmp_path)
+    assert done.returncode == 2 and "not a readable PCM WAV file" in done.stderr and "sox" in done.stderr
+    assert "()" not in done.stderr and "Traceback" not in done.stderr
