@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sqlite3
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,6 +129,10 @@ def withdraw_cli(args: argparse.Namespace) -> int:
     participant = study.check_participant(args.participant)
     path = database_path(study, args.data)
     result = withdraw(path, study.name, participant)
+    if result.total_rows == 0 and result.audio_files == 0:
+        print(f"botson: warning: no data for {participant} in {study.name} at {path}: nothing was deleted; "
+              "check the participant ID and --data", file=sys.stderr)
+        return 1
     detail = ", ".join(f"{table} {n}" for table, n in result.rows.items())
     print(f"withdrew {participant} from {study.name}: deleted {result.total_rows} rows ({detail or 'no data'}) "
           f"and {result.audio_files} audio files from {path}")
