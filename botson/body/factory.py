@@ -46,12 +46,25 @@ def _baud(uri: str) -> int:
         raise ConfigError(f"body.uri = {uri!r}: baud must be a number") from None
 
 
+GESTURE_SOURCES = ("firmware", "host")
+
+
+def _streams_host_gestures(uri: str) -> bool:
+    """?gestures=host streams the host's gesture files (as the sim body plays them); default: the firmware's tables."""
+    value = parse_qs(urlsplit(uri).query).get("gestures", ["firmware"])[0]
+    if value not in GESTURE_SOURCES:
+        raise ConfigError(f"body.uri = {uri!r}: gestures= allowed values are {', '.join(GESTURE_SOURCES)}")
+    return value == "host"
+
+
 def check_uri(uri: str) -> str:
     """The URI's scheme if make_body would accept the URI (nothing is opened), else ConfigError naming it."""
     scheme = _scheme(uri.strip())
     if scheme == "serial":
         serial_port(uri)
         _baud(uri)
+    if scheme in ("serial", "firmware-sim"):
+        _streams_host_gestures(uri)
     return scheme
 
 
@@ -66,7 +79,8 @@ def make_body(uri: str, bus: EventBus, seed: int | None = None) -> Body:
     if scheme == "serial":
         from botson.body.serial_body import SerialBody
 
-        return SerialBody(bus, port=serial_port(uri), baud=_baud(uri), seed=seed)
+        return SerialBody(bus, port=serial_port(uri), baud=_baud(uri), seed=seed,
+                          stream_builtins=_streams_host_gestures(uri))
     from botson.body.firmware_sim_body import FirmwareSimBody
 
-    return FirmwareSimBody(bus, seed=seed)
+    return FirmwareSimBody(bus, seed=seed, stream_builtins=_streams_host_gestures(uri))

@@ -196,3 +196,18 @@ async def test_a_stalled_stream_trips_the_board_watchdog(board: FakeBoard) -> No
     assert any(isinstance(e, StageError) and "watchdog" in e.message for e in events)
     assert [e.gesture for e in events if isinstance(e, GestureDone)] == ["sad"]
     await body.close()
+
+
+async def test_gestures_host_in_the_uri_streams_the_sim_bodys_gesture_files(board: FakeBoard) -> None:
+    from botson.body.factory import make_body
+
+    body = make_body(f"serial://{board.port}?gestures=host", EventBus())
+    assert isinstance(body, SerialBody) and body.stream_builtins
+    body.banner_timeout_s = 3
+    await body.start()
+    assert await body.play("greeting", seed=5)
+    assert await body.wait_idle(15)
+    assert any(line.startswith("KF ") for line in board.received())
+    assert not any(line.startswith("PLAY") for line in board.received())
+    await body.close()
+    assert not make_body(f"serial://{board.port}", EventBus()).stream_builtins  # type: ignore[attr-defined]
