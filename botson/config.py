@@ -101,6 +101,11 @@ class EarsConfig:
     """Transcribe during pauses while the person speaks, so the transcript is ready at the end of speech."""
     vad_noise_gate_db: float = 6.0
     """Speech must stand this far above the tracked noise floor (steady noise never holds a turn open); 0 disables."""
+    short_end_silence_ms: int = 0
+    """Adaptive end of turn: a shorter end silence used when the eager transcript reads as finished
+    (ends in . ? or !, 2+ words, last word not 'and', 'the', 'um'...); 0 takes the profile's (0 there: off)."""
+    adaptive_end: bool = True
+    """Allow the adaptive end (needs eager_transcribe); false always waits the full end silence."""
 
 
 @dataclass(frozen=True)
@@ -197,6 +202,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.whisper_threads": (0, None, "0 (automatic) or more"),
     "ears.stt_timeout_s": (1e-9, None, "more than 0 seconds"),
     "ears.vad_noise_gate_db": (0, None, "0 (off) or more"),
+    "ears.short_end_silence_ms": (0, None, "0 (the profile's) or more"),
     "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
     "body.seed": (-1, 65535, "-1 (random) or 0 to 65535"),
     "trigger.gpio_pin": (0, 27, "0 to 27 (BCM numbering)"),

@@ -438,9 +438,11 @@ def _build_ears(config: Config, profile: Profile, source: AudioSource | None) ->
     """Mic (or the given source), endpointer with the profile's end silence, and recogniser.
 
     The ears' own factory links eager transcription in (ears.eager_transcribe): the
-    utterance is transcribed during the end silence, so the text is ready when it ends.
+    utterance is transcribed during the end silence, so the text is ready when it ends;
+    with the profile's short_end_silence_ms a turn that reads as finished ends sooner.
     """
     from botson.ears import make_hearing
 
-    hearing = make_hearing(config.ears, profile.end_silence_ms, source=source)
+    hearing = make_hearing(config.ears, profile.end_silence_ms, source=source,
+                           short_end_silence_ms=profile.short_end_silence_ms)
     return Ears(source=hearing.source, endpointer=hearing.endpointer, stt=hearing.stt)

@@ -35,6 +35,8 @@ class Profile:
     """Replies are held to about this many words."""
     end_silence_ms: int = 500
     """Silence that ends the person's turn."""
+    short_end_silence_ms: int = 0
+    """Silence that ends a turn whose eager transcript reads as finished (adaptive end); 0: always end_silence_ms."""
     fallback_sentiment: str = "serious"
     """Used when the model gives no usable sentiment."""
     voice: str = "piper"
@@ -106,7 +108,7 @@ def _validate(profile: Profile, origin: str) -> None:
             f"allowed values are {', '.join(profile.sentiment_names)}"
         )
     _validate_sentiments(profile, origin)
-    for key in ("end_silence_ms", "word_budget"):
+    for key in ("end_silence_ms", "short_end_silence_ms", "word_budget"):
         low = 1 if key == "word_budget" else 0
         if getattr(profile, key) < low:
             raise ConfigError(f"profile {origin}: {key} = {getattr(profile, key)}: allowed values are {low} or more")

@@ -18,15 +18,23 @@ def make_source(config: EarsConfig, wav: str | None = None, realtime: bool = Tru
     return SoundDeviceMic(config.mic)
 
 
-def make_endpointer(config: EarsConfig, end_silence_ms: int) -> Endpointer:
-    """The endpointer from the ears section; end_silence_ms is used when ears.end_silence_ms is 0."""
+def make_endpointer(config: EarsConfig, end_silence_ms: int, short_end_silence_ms: int = 0) -> Endpointer:
+    """The endpointer from the ears section; the given silences are used where the ears' own are 0."""
     from botson.ears.vad import make_vad
 
     return Endpointer(
         make_vad(config), end_silence_ms=config.end_silence_ms or end_silence_ms,
         min_speech_ms=config.min_speech_ms, max_utterance_ms=config.max_utterance_ms,
         no_speech_timeout_ms=config.no_speech_timeout_ms, pre_roll_ms=config.pre_roll_ms,
+        short_end_silence_ms=adaptive_short_ms(config, short_end_silence_ms),
     )
+
+
+def adaptive_short_ms(config: EarsConfig, short_end_silence_ms: int) -> int:
+    """The short end silence of the adaptive end, or 0 when it is off (or eager transcription is)."""
+    if not (config.adaptive_end and config.eager_transcribe):
+        return 0
+    return config.short_end_silence_ms or short_end_silence_ms
 
 
 @dataclass
@@ -39,12 +47,13 @@ class Hearing:
 
 
 def make_hearing(config: EarsConfig, end_silence_ms: int, source: AudioSource | None = None,
-                 wav: str | None = None, stt: SpeechToText | None = None) -> Hearing:
+                 wav: str | None = None, stt: SpeechToText | None = None,
+                 short_end_silence_ms: int = 0) -> Hearing:
     """Everything the ears need, from config: the endpointer feeds pauses to the eager transcriber."""
     from botson.ears.eager import EagerTranscriber
     from botson.ears.stt import make_stt
 
-    endpointer = make_endpointer(config, end_silence_ms)
+    endpointer = make_endpointer(config, end_silence_ms, short_end_silence_ms)
     recogniser = stt or make_stt(config)
     if config.eager_transcribe:
         recogniser = EagerTranscriber(recogniser).attach(endpointer)

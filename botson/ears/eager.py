@@ -8,11 +8,16 @@ later) transcribe() finds the same audio and returns the result that was
 computed (or is finishing) during the silence. If the person spoke again, the
 snapshot is a prefix of the final audio: with reuse_prefix only the rest is
 transcribed and the texts joined; otherwise the whole utterance is.
+
+Adaptive end: attached to an endpointer with a short end silence, turn_finished()
+tells it whether the newest pause transcript reads as a finished turn
+(looks_finished), so the turn can end before the full end silence.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import re
 import threading
 from dataclasses import dataclass
 
@@ -26,6 +31,14 @@ WORKERS = 2
 """Snapshots that may run at once (the newest must not wait for a stale one)."""
 MIN_REST_MS = 300
 """A remainder shorter than this after a reused prefix holds no words: skip it."""
+OPEN_ENDINGS = frozenset({
+    "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
+    "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
+    "about", "into", "onto", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
+})
+"""Last words that promise more (conjunctions, prepositions, articles, fillers): the turn is not finished."""
+MIN_FINISHED_WORDS = 2
+"""A shorter transcript is too little to call a finished turn."""
 
 
 @dataclass
@@ -39,8 +52,10 @@ class _Snapshot:
 class EagerTranscriber:
     """Wraps a recogniser; transcribes during pauses and reuses the work when the turn ends."""
 
-    def __init__(self, stt: SpeechToText, reuse_prefix: bool = False) -> None:
+    def __init__(self, stt: SpeechToText, reuse_prefix: bool = False, wait_for_text: bool = False) -> None:
         self.stt = stt
+        self.wait_for_text = wait_for_text
+        """turn_finished() waits for the pause transcript instead of answering False (faster-than-real-time eval)."""
         self.name = f"eager-{stt.name}"
         self.reuse_prefix = reuse_prefix
         self._pool = concurrent.futures.ThreadPoolExecutor(WORKERS, thread_name_prefix="eager-stt")
@@ -50,9 +65,24 @@ class EagerTranscriber:
         """How the last transcribe() was served: 'exact', 'prefix' or 'none' (for measurement)."""
 
     def attach(self, endpointer: Endpointer) -> EagerTranscriber:
-        """Have the endpointer report pauses to this transcriber."""
+        """Have the endpointer report pauses to this transcriber (and ask it whether a turn is finished)."""
         endpointer.on_pause = self.on_pause
+        if endpointer.short_end_silence_ms:
+            endpointer.turn_finished = self.turn_finished
         return self
+
+    def turn_finished(self) -> bool:
+        """True when the newest pause transcript is ready and reads as a finished turn."""
+        with self._lock:
+            newest = self._snapshots[-1] if self._snapshots else None
+        if newest is None or newest.future.cancelled():
+            return False
+        if not (newest.future.done() or self.wait_for_text):
+            return False
+        try:
+            return looks_finished(newest.future.result())
+        except Exception:  # noqa: BLE001 - a failed pause transcript just means: wait the full silence
+            return False
 
     def on_pause(self, audio: Audio) -> None:
         """Start transcribing the utterance so far; drop older snapshots not started yet."""
@@ -92,6 +122,15 @@ class EagerTranscriber:
     def close(self) -> None:
         """Stop the worker thread."""
         self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def looks_finished(text: str) -> bool:
+    """True for a transcript that ends a turn: terminal . ? or !, 2+ words, last word not an open ending."""
+    text = text.strip()
+    if not text.endswith((".", "?", "!")) or text.endswith(("..", "\u2026")):
+        return False
+    words = re.findall(r"[a-z0-9']+", text.lower())
+    return len(words) >= MIN_FINISHED_WORDS and words[-1] not in OPEN_ENDINGS
 
 
 def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:

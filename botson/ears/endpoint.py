@@ -2,7 +2,9 @@
 
 QUIET waits for a voiced frame. STARTING collects voiced audio until there is
 min_speech_ms of it (a click or cough falls back to QUIET). SPEAKING and
-STOPPING follow the speech until end_silence_ms of silence ends the turn. The
+STOPPING follow the speech until end_silence_ms of silence ends the turn, or
+short_end_silence_ms when turn_finished() says the words so far make a finished
+turn (the adaptive end: eager transcription supplies that judgement). The
 pre-roll keeps the first syllable; max_utterance_ms ends a turn even in steady
 noise; no_speech_timeout_ms gives up when nobody speaks.
 """
@@ -62,6 +64,7 @@ class Endpointer:
         max_utterance_ms: int = 15000,
         no_speech_timeout_ms: int = 8000,
         pre_roll_ms: int = 300,
+        short_end_silence_ms: int = 0,
     ) -> None:
         self.vad = vad
         self.end_silence_ms = end_silence_ms
@@ -69,18 +72,26 @@ class Endpointer:
         self.max_utterance_ms = max_utterance_ms
         self.no_speech_timeout_ms = no_speech_timeout_ms
         self.pre_roll_ms = pre_roll_ms
+        self.short_end_silence_ms = max(TAIL_MS, short_end_silence_ms) if 0 < short_end_silence_ms < end_silence_ms else 0
+        """Silence that ends a turn the turn_finished check accepts; 0: always the full end silence."""
+        self.turn_finished: Callable[[], bool] | None = None
+        """Polled once a frame from short_end_silence_ms of silence on: True ends the turn early."""
+        self.ended_early = False
+        """True when the last turn ended at the short end silence (for measurement)."""
         self.on_pause: Callable[[Audio], None] | None = None
         """Called with the utterance so far when a pause reaches pause_hook_ms (eager transcription).
 
         The audio is exactly what listen() returns if the person says nothing more."""
-        self.pause_hook_ms = max(TAIL_MS, (end_silence_ms // 2) // FRAME_MS * FRAME_MS)
+        self.pause_hook_ms = _pause_hook_ms(end_silence_ms, self.short_end_silence_ms)
         """How long a pause must last before on_pause fires: half the end silence, so short
-        pauses inside a sentence don't start work that the next words make useless."""
+        pauses inside a sentence don't start work that the next words make useless; TAIL_MS
+        with an adaptive end, so the transcript is ready by the short end silence."""
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
         base_ms = float(getattr(source, "position_ms", 0.0))
         t = _Turn(position_ms=base_ms)
+        self.ended_early = False
         pre_roll: deque[np.ndarray] = deque(maxlen=max(1, self.pre_roll_ms // FRAME_MS))
         kept: list[np.ndarray] = []
         frames = source.frames()
@@ -141,7 +152,16 @@ class Endpointer:
             return True
         if self.on_pause and t.silent_run_ms == self.pause_hook_ms:
             self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
+        if t.state is State.STOPPING and self._ends_early(t.silent_run_ms):
+            self.ended_early = True
+            return True
         return False
+
+    def _ends_early(self, silent_run_ms: float) -> bool:
+        """True when the short end silence has passed and the words so far make a finished turn."""
+        if self.turn_finished is None or not self.short_end_silence_ms:
+            return False
+        return silent_run_ms >= self.short_end_silence_ms and self.turn_finished()
 
     @staticmethod
     def _audio_so_far(kept: list[np.ndarray], silent_run_ms: float) -> Audio:
@@ -162,6 +182,13 @@ class Endpointer:
             speech_end_at_ms=t.last_voiced_at_ms,
             detected_at_ms=detected,
         )
+
+
+def _pause_hook_ms(end_silence_ms: int, short_end_silence_ms: int) -> int:
+    """When on_pause fires: TAIL_MS with an adaptive end, else half the end silence (whole frames)."""
+    if short_end_silence_ms:
+        return TAIL_MS
+    return max(TAIL_MS, (end_silence_ms // 2) // FRAME_MS * FRAME_MS)
 
 
 async def _aclose(frames: object) -> None:

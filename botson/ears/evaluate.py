@@ -11,6 +11,11 @@ utterance is fed to the endpointer faster than real time. Reported per row:
                   modelled from recognition_ms: the pause snapshot starts pause_hook_ms (half
                   the end silence) after the last voiced frame, so it has the other half as head start
                   (use --realtime to measure it instead, at real speed)
+With --adaptive SHORT,... each transcribed end silence also gets adaptive rows: the
+turn ends after SHORT ms of silence when the eager pause transcript reads as a
+finished turn. Faster than real time the endpointer waits for that transcript (as
+if whisper were instant); end_delay_real_ms then puts whisper's own time back:
+an early end comes no sooner than pause_hook_ms + recognition time.
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ class Trial:
     end_error_ms: float = 0.0
     start_error_ms: float = 0.0
     cut_off: bool = False
+    ended_early: bool = False
+    real_delay_ms: float = 0.0
     exact_snapshot: bool = False
     text: str = ""
     recognition_ms: float | None = None
@@ -58,6 +65,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--whisper-model", default="tiny.en", help="tiny.en, base, or a CTranslate2 folder")
     parser.add_argument("--limit", type=int, default=0, help="only the first N utterances")
     parser.add_argument("--realtime", action="store_true", help="play in real time and measure eager transcription")
+    parser.add_argument("--adaptive", default="none",
+                        help="short end silences for adaptive-end rows at each --transcribe-at silence "
+                             "(comma-separated, or 'none')")
 
 
 def _ints(text: str) -> list[int]:
@@ -83,12 +93,19 @@ async def _evaluate(args: argparse.Namespace, folder: Path, items: list[Item]) -
     stt = _load_stt(config) if transcribe_at else None
     rows = []
     for condition in args.conditions.split(","):
-        for silence_ms in sorted(set(_ints(args.end_silence_ms) + transcribe_at)):
+        for silence_ms, short_ms in _settings(args, transcribe_at):
             with_stt = stt if silence_ms in transcribe_at else None
-            trials = [await _trial(folder, item, condition, silence_ms, config, with_stt, args.realtime)
+            trials = [await _trial(folder, item, condition, (silence_ms, short_ms), config, with_stt, args.realtime)
                       for item in items]
-            rows.append(_summary(condition, silence_ms, trials))
+            rows.append(_summary(condition, silence_ms, trials, short_ms))
     return rows
+
+
+def _settings(args: argparse.Namespace, transcribe_at: list[int]) -> list[tuple[int, int]]:
+    """(end silence, short end silence or 0) of every row, fixed rows first."""
+    fixed = [(ms, 0) for ms in sorted(set(_ints(args.end_silence_ms) + transcribe_at))]
+    adaptive = [(ms, short) for ms in sorted(transcribe_at) for short in _ints(args.adaptive) if short < ms]
+    return fixed + adaptive
 
 
 def _load_stt(config: EarsConfig) -> Any:
@@ -101,16 +118,18 @@ def _load_stt(config: EarsConfig) -> Any:
     return stt
 
 
-async def _trial(folder: Path, item: Item, condition: str, silence_ms: int, config: EarsConfig, stt: Any,
-                 realtime: bool) -> Trial:
-    """Endpoint one file; transcribe when a recogniser is given."""
+async def _trial(folder: Path, item: Item, condition: str, silences_ms: tuple[int, int], config: EarsConfig,
+                 stt: Any, realtime: bool) -> Trial:
+    """Endpoint one file (end silence, adaptive short silence or 0); transcribe when a recogniser is given."""
     from botson.ears.sources import WavSource
 
+    silence_ms, short_ms = silences_ms
     source = WavSource(folder / item.files[condition], realtime=realtime)
-    endpointer = _endpointer(config, silence_ms)
+    endpointer = _endpointer(config, silence_ms, short_ms)
     snapshots: list[int] = []
     endpointer.on_pause = lambda audio: snapshots.append(len(audio.samples))
-    eager = _eager(stt, endpointer) if (realtime and stt) else None
+    timed = _Timed(stt) if stt is not None else None
+    eager = _eager(timed, endpointer, not realtime) if (timed and (realtime or short_ms)) else None
     utterance = await endpointer.listen(source, lambda _event: None)
     if utterance is None:
         return Trial(item, detected=False)
@@ -118,28 +137,56 @@ async def _trial(folder: Path, item: Item, condition: str, silence_ms: int, conf
         item, detected=True, end_delay_ms=source.position_ms - item.speech_end_ms,
         end_error_ms=utterance.end_audio_ms - item.speech_end_ms,
         start_error_ms=utterance.start_audio_ms - item.speech_start_ms,
-        cut_off=utterance.end_audio_ms < item.phrases_ms[-1][0],
+        cut_off=utterance.end_audio_ms < item.phrases_ms[-1][0], ended_early=endpointer.ended_early,
         exact_snapshot=bool(snapshots) and snapshots[-1] == len(utterance.audio.samples),
     )
+    trial.real_delay_ms = _real_delay_ms(trial, endpointer, timed, len(utterance.audio.samples), realtime)
     if stt is not None:
         await _recognise(trial, eager or stt, utterance, silence_ms - endpointer.pause_hook_ms,
-                         eager is not None)
+                         realtime and eager is not None)
     return trial
 
 
-def _endpointer(config: EarsConfig, silence_ms: int) -> Any:
+class _Timed:
+    """A recogniser that remembers how long each audio length took (ms), for the adaptive end's real delay."""
+
+    def __init__(self, stt: Any) -> None:
+        self.stt = stt
+        self.name = stt.name
+        self.took_ms: dict[int, float] = {}
+
+    def transcribe(self, audio: Any) -> str:
+        """Transcribe and time it."""
+        from botson.events import now_ms
+
+        start = now_ms()
+        text: str = self.stt.transcribe(audio)
+        self.took_ms[len(audio.samples)] = now_ms() - start
+        return text
+
+
+def _real_delay_ms(trial: Trial, endpointer: Any, timed: _Timed | None, samples: int, realtime: bool) -> float:
+    """The end delay with whisper's time put back: an early end waits for the pause transcript."""
+    if realtime or not trial.ended_early or timed is None or samples not in timed.took_ms:
+        return trial.end_delay_ms
+    silence_ms = trial.end_delay_ms - trial.end_error_ms
+    ready_ms = endpointer.pause_hook_ms + timed.took_ms[samples]
+    return trial.end_error_ms + min(float(endpointer.end_silence_ms), max(silence_ms, ready_ms))
+
+
+def _endpointer(config: EarsConfig, silence_ms: int, short_ms: int = 0) -> Any:
     """The endpointer under test."""
     from botson.ears import make_endpointer
 
-    return make_endpointer(EarsConfig(**{**config.__dict__, "end_silence_ms": silence_ms}), silence_ms)
+    return make_endpointer(EarsConfig(**{**config.__dict__, "end_silence_ms": silence_ms}), silence_ms, short_ms)
 
 
-def _eager(stt: Any, endpointer: Any) -> Any:
+def _eager(stt: Any, endpointer: Any, wait_for_text: bool = False) -> Any:
     """An eager transcriber on the endpointer (keeps the measuring hook too)."""
     from botson.ears.eager import EagerTranscriber
 
     measuring = endpointer.on_pause
-    eager = EagerTranscriber(stt).attach(endpointer)
+    eager = EagerTranscriber(stt, wait_for_text=wait_for_text).attach(endpointer)
 
     def both(audio: Any) -> None:
         measuring(audio)
@@ -171,8 +218,8 @@ def _stats(values: list[float]) -> dict[str, float | None]:
     return {"median": None if median is None else round(median, 1), "p95": None if p95 is None else round(p95, 1)}
 
 
-def _summary(condition: str, silence_ms: int, trials: list[Trial]) -> dict[str, Any]:
-    """One row of the report."""
+def _summary(condition: str, silence_ms: int, trials: list[Trial], short_ms: int = 0) -> dict[str, Any]:
+    """One row of the report (short_ms: the adaptive end's short silence, 0 for a fixed end)."""
     heard = [t for t in trials if t.detected]
     transcribed = [t for t in heard if t.recognition_ms is not None]
     multi = [t for t in heard if len(t.item.phrases_ms) > 1]
@@ -183,6 +230,10 @@ def _summary(condition: str, silence_ms: int, trials: list[Trial]) -> dict[str, 
         "end_error_ms": _stats([t.end_error_ms for t in heard]),
         "start_error_ms": _stats([t.start_error_ms for t in heard]),
     }
+    if short_ms:
+        row["short_end_silence_ms"] = short_ms
+        row["ended_early"] = sum(t.ended_early for t in heard)
+        row["end_delay_real_ms"] = _stats([t.real_delay_ms for t in heard])
     if transcribed:
         pairs = [(t.item.text, t.text) for t in transcribed] + [(t.item.text, "") for t in trials if not t.detected]
         row["wer"] = round(wer(pairs), 3)
@@ -202,12 +253,15 @@ def _table(rows: list[dict[str, Any]], folder: Path, count: int) -> str:
     """A readable table, one row per condition and end silence."""
     head = (f"hearing test set: {count} utterances from {folder}\n"
             f"{'condition':<9} {'silence':>7} {'heard':>6} {'cut-offs':>9} {'end delay ms':>14} "
-            f"{'WER':>6} {'recognition ms':>15} {'eager ready ms':>15}")
+            f"{'WER':>6} {'recognition ms':>15} {'eager ready ms':>15} {'adaptive: early, real delay':>28}")
     lines = [head, "             (delays and times: median / p95)"]
     for r in rows:
         wer_text = f"{100 * r['wer']:.1f}%" if "wer" in r else "-"
+        silence = f"{r['short_end_silence_ms']}/{r['end_silence_ms']}" if "short_end_silence_ms" in r \
+            else str(r["end_silence_ms"])
+        adaptive = f"{r['ended_early']:>3}  {_fmt(r['end_delay_real_ms'])}" if "ended_early" in r else "-"
         lines.append(
-            f"{r['condition']:<9} {r['end_silence_ms']:>7} {r['detected']:>3}/{r['utterances']:<2} "
+            f"{r['condition']:<9} {silence:>7} {r['detected']:>3}/{r['utterances']:<2} "
             f"{r['false_cutoffs']:>4}/{r['with_pauses']:<4} {_fmt(r['end_delay_ms']):>14} {wer_text:>6} "
-            f"{_fmt(r.get('recognition_ms')):>15} {_fmt(r.get('eager_ready_ms')):>15}")
+            f"{_fmt(r.get('recognition_ms')):>15} {_fmt(r.get('eager_ready_ms')):>15} {adaptive:>28}")
     return "\n".join(lines)

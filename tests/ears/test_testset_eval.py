@@ -83,3 +83,14 @@ def test_word_error_rate() -> None:
     assert word_errors("a b c", "a x c d") == 2
     assert wer([("a b", "a b"), ("c d", "")]) == 0.5
     assert percentile([1.0, 2.0, 3.0], 50) == 2.0 and percentile([], 95) is None
+
+
+def test_eval_ears_adaptive_rows(small_set: tuple[Path, list[Item]], capsys: pytest.CaptureFixture[str]) -> None:
+    folder, _ = small_set
+    assert main(["eval", "ears", "--dir", str(folder), "--json", "--conditions", "clean", "--end-silence-ms",
+                 "800", "--transcribe-at", "800", "--adaptive", "400"]) == 0
+    fixed, adaptive = json.loads(capsys.readouterr().out)
+    assert "short_end_silence_ms" not in fixed and adaptive["short_end_silence_ms"] == 400
+    assert adaptive["ended_early"] >= 1, "a finished sentence ends at the short silence"
+    assert adaptive["end_delay_ms"]["median"] < fixed["end_delay_ms"]["median"]
+    assert "wer" in adaptive and adaptive["end_delay_real_ms"]["median"] is not None
