@@ -180,7 +180,8 @@ class Brain:
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self._emit_sentence(sentence, reply, turn)
-        repaired = [*parsed.repaired, *dropped, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
+        repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []
+        repaired = [*parsed.repaired, *dropped, *repeats, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
         return [*out, *self._close(text, reply, repaired, reader.raw, model, turn)]
 
     def _emit_sentence(self, sentence: str, reply: _Reply, turn: int) -> list[Event]:

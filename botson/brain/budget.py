@@ -33,6 +33,8 @@ class WordBudget:
         self.budget_words = budget_words
         self.spoken: list[str] = []
         self.held: list[str] = []
+        self.repeats = 0
+        """Sentences dropped because the reply had already said them."""
 
     def take(self, sentence: str) -> str | None:
         """The text to speak now for this sentence, or None when it is held for later.
@@ -40,6 +42,9 @@ class WordBudget:
         A first sentence far over the budget (a model stuck in a loop) is cut at
         the last comma within the budget, or at the budget itself; the rest is held.
         """
+        if _normalised(sentence) in {_normalised(s) for s in self.spoken + self.held}:
+            self.repeats += 1  # small models loop: say a sentence once
+            return None
         spoken_words = sum(word_count(s) for s in self.spoken)
         limit = self.budget_words * BUDGET_SLACK
         if self.held or (self.spoken and spoken_words + word_count(sentence) > limit):
@@ -66,6 +71,11 @@ def asks_for_more(text: str) -> bool:
         words.pop()
     phrase = " ".join(words)
     return phrase in _CUES or (phrase.startswith(("yes ", "sure ", "okay ", "ok ")) and len(words) <= 3)
+
+
+def _normalised(sentence: str) -> str:
+    """A sentence compared without case, punctuation or spacing."""
+    return " ".join(re.sub(r"[^\w ]", " ", sentence.lower()).split())
 
 
 def _cut(sentence: str, budget_words: int) -> tuple[str, str]:

@@ -134,3 +134,15 @@ async def test_paper_placeholder_is_never_spoken():
     events = await _events(Brain(load_profile("paper"), [ScriptedBackend().say('{"Sentiment": "sad", "Response": "x"}')]), "hi")
     spoken = [e.text for e in events if isinstance(e, ReplySentence)]
     assert spoken and "x" not in spoken and "placeholder reply" in events[-1].repaired
+
+
+async def test_a_looping_model_says_each_sentence_once():
+    """SmolLM2 sometimes repeats one sentence; the robot says it once and notes the repair."""
+    looped = "I'm glad to hear you're enjoying your trip. " * 3 + "I'm GLAD to hear you're enjoying your trip!"
+    backend = ScriptedBackend().say(_reply("happy", looped))
+    events = await _events(Brain(BOTSON, [backend]), "Do you remember my name?")
+    spoken = [e.text for e in events if isinstance(e, ReplySentence)]
+    assert spoken == ["I'm glad to hear you're enjoying your trip."]
+    done = events[-1]
+    assert done.text == "I'm glad to hear you're enjoying your trip."
+    assert "3 repeated sentences dropped" in done.repaired
