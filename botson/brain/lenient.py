@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 import json
 import re
+from collections import deque
+from collections.abc import Iterator
 from typing import Any
 
 _FENCE = re.compile(r"```[A-Za-z0-9_-]*\s*\n?(.*?)(?:```|$)", re.DOTALL)
@@ -21,11 +23,8 @@ def strip_fences(text: str) -> tuple[str, bool]:
     return match.group(1).strip(), True
 
 
-def object_span(text: str) -> tuple[int, int, bool] | None:
-    """(start, end, closed) of the first {...} object, quotes respected; unclosed runs to the end."""
-    start = text.find("{")
-    if start < 0:
-        return None
+def _brace_depths(text: str, start: int = 0) -> Iterator[tuple[int, int, str]]:
+    """(index, brace depth after it, open quote) for each character, braces inside strings ignored."""
     depth, quote, i = 0, "", start
     while i < len(text):
         ch = text[i]
@@ -36,33 +35,27 @@ def object_span(text: str) -> tuple[int, int, bool] | None:
                 quote = ""
         elif ch == '"':
             quote = ch
-        elif ch == "{":
-            depth += 1
-        elif ch == "}":
-            depth -= 1
-            if depth == 0:
-                return start, i + 1, True
+        elif ch in "{}":
+            depth += 1 if ch == "{" else -1
+        yield i, depth, quote
         i += 1
+
+
+def object_span(text: str) -> tuple[int, int, bool] | None:
+    """(start, end, closed) of the first {...} object, quotes respected; unclosed runs to the end."""
+    start = text.find("{")
+    if start < 0:
+        return None
+    for i, depth, quote in _brace_depths(text, start):
+        if depth == 0 and not quote and text[i] == "}":
+            return start, i + 1, True
     return start, len(text), False
 
 
 def _close_truncated(text: str) -> str:
     """Close a string and braces a reply was cut off inside."""
-    quote, depth, i = "", 0, 0
-    while i < len(text):
-        ch = text[i]
-        if quote:
-            if ch == "\\":
-                i += 1
-            elif ch == quote:
-                quote = ""
-        elif ch == '"':
-            quote = ch
-        elif ch == "{":
-            depth += 1
-        elif ch == "}":
-            depth -= 1
-        i += 1
+    last = deque(_brace_depths(text), maxlen=1)
+    _, depth, quote = last[0] if last else (0, 0, "")
     body = text.rstrip().rstrip("\\")
     if quote:
         body += quote
