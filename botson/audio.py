@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import wave
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,16 +101,23 @@ def read_wav(path: str | Path, rate_hz: int | None = SPEECH_RATE_HZ) -> Audio:
     return audio.resampled(rate_hz) if rate_hz else audio
 
 
+def wav_bytes(audio: Audio) -> bytes:
+    """The audio as a mono 16-bit PCM WAV file, in memory (for files and for HTTP uploads)."""
+    buffer = io.BytesIO()
+    with wave.open(buffer, "wb") as wav:
+        wav.setnchannels(1)
+        wav.setsampwidth(2)
+        wav.setframerate(audio.sample_rate_hz)
+        wav.writeframes(audio.samples.astype("<i2").tobytes())
+    return buffer.getvalue()
+
+
 def write_wav(path: str | Path, audio: Audio) -> Path:
     """Write mono 16-bit PCM; creates the parent folder."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "wb") as file, wave.open(file, "wb") as wav:
-            wav.setnchannels(1)
-            wav.setsampwidth(2)
-            wav.setframerate(audio.sample_rate_hz)
-            wav.writeframes(audio.samples.astype("<i2").tobytes())
+        path.write_bytes(wav_bytes(audio))
     except OSError as exc:
         raise OutputPathError(f"cannot write the WAV file {path} ({exc.strerror or exc}); "
                               "give a writable file path") from None

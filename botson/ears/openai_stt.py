@@ -2,26 +2,13 @@
 
 from __future__ import annotations
 
-import io
 import os
-import wave
 
-from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.audio import SPEECH_RATE_HZ, Audio, wav_bytes
 from botson.config import EarsConfig
 from botson.ears.google import RecognitionError
 
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
-
-
-def wav_bytes(audio: Audio) -> bytes:
-    """The audio as a 16-bit mono WAV file in memory."""
-    buffer = io.BytesIO()
-    with wave.open(buffer, "wb") as wav:
-        wav.setnchannels(1)
-        wav.setsampwidth(2)
-        wav.setframerate(audio.sample_rate_hz)
-        wav.writeframes(audio.samples.astype("<i2").tobytes())
-    return buffer.getvalue()
 
 
 class OpenAISTT:
