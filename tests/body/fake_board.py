@@ -98,7 +98,11 @@ class FakeBoard:
 
     # the board
     def _run(self) -> None:
-        """Read lines, reset on open, end motions on time."""
+        """Read lines, reset on open, end motions on time.
+
+        A read that does not fail means a host holds the slave open (with no
+        host the master reads EIO), even when its first bytes are already here.
+        """
         pending = b""
         while not self._stop.is_set():
             master = self._master
@@ -112,7 +116,7 @@ class FakeBoard:
                 self._host_open = False
                 time.sleep(0.02)
                 continue
-            if not ready and not self._host_open:
+            if not self._host_open:
                 self._on_open()
             pending += data
             while b"\n" in pending:
