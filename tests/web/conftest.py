@@ -23,9 +23,15 @@ def live() -> Iterator[LiveRobot]:
     robot.close()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
-    """Debian's Chromium, headless, driven by Playwright."""
+    """Debian's Chromium, headless, driven by Playwright; one per module.
+
+    Sync Playwright keeps an asyncio loop running in this thread while it is
+    open; scoped to a module, it is gone before any asyncio test collected
+    after the web tests starts (session-wide, those failed with "cannot be
+    called from a running event loop").
+    """
     if not os.access(CHROMIUM, os.X_OK):
         pytest.skip(f"{CHROMIUM} is not installed (scripts/setup.sh installs it)")
     from playwright.sync_api import sync_playwright
