@@ -17,6 +17,8 @@ import botson.cli
 from botson import __version__
 from botson.errors import BotsonError
 
+CONFIG_HELP = "path to botson.toml (default: $BOTSON_CONFIG or ./botson.toml)"
+
 
 def _command_modules() -> list[str]:
     """Modules of botson.cli that define register()."""
@@ -28,14 +30,28 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every registered sub-command."""
     parser = argparse.ArgumentParser(prog="botson", description="Botson, a low-cost LLM-powered social robot.")
     parser.add_argument("--version", action="version", version=f"botson {__version__}")
-    parser.add_argument("--config", help="path to botson.toml (default: $BOTSON_CONFIG or ./botson.toml)")
+    parser.add_argument("--config", help=CONFIG_HELP)
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in _command_modules():
         module = importlib.import_module(f"botson.cli.{name}")
         register = getattr(module, "register", None)
         if register:
             register(subparsers)
+    _accept_config_anywhere(parser)
     return parser
+
+
+def _accept_config_anywhere(parser: argparse.ArgumentParser) -> None:
+    """Let --config also follow a sub-command (`botson chat --config lab.toml`), at any depth.
+
+    SUPPRESS as default: a sub-command without it keeps the value given before it.
+    """
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in set(action.choices.values()):
+                if "--config" not in sub._option_string_actions:
+                    sub.add_argument("--config", default=argparse.SUPPRESS, help=CONFIG_HELP)
+                _accept_config_anywhere(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

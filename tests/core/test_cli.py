@@ -40,6 +40,15 @@ def test_config_typo_is_one_line_and_non_zero(tmp_path):
     assert "Traceback" not in done.stderr
 
 
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_config_is_read_before_or_after_the_sub_command(tmp_path, where):
+    lab = tmp_path / "lab.toml"
+    lab.write_text("[brain]\nbackend = \"gpt5\"\n")
+    args = ["--config", str(lab), "chat"] if where == "before" else ["chat", "--config", str(lab)]
+    done = botson(*args, stdin="hi\n")
+    assert done.returncode == 2 and "unknown key 'brain.backend'" in done.stderr and "model" in done.stderr
+
+
 def test_unknown_profile_is_one_line(tmp_path):
     done = botson("chat", "--profile", "papr", cwd=tmp_path, stdin="hi\n")
     assert done.returncode == 2 and "papr" in done.stderr and "paper" in done.stderr
