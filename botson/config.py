@@ -106,6 +106,9 @@ class EarsConfig:
     (ends in . ? or !, 2+ words, last word not 'and', 'the', 'um'...); 0 takes the profile's (0 there: off)."""
     adaptive_end: bool = True
     """Allow the adaptive end (needs eager_transcribe); false always waits the full end silence."""
+    speculative_reply: bool = True
+    """Start the reply on the eager pause transcript during the end silence, shown only once the end
+    is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""
 
 
 @dataclass(frozen=True)

@@ -4,25 +4,36 @@ The Robot knows only the organ interfaces. Every stage emits timestamped events
 on one bus; timings are read back from those events, never measured aside.
 The gesture starts the moment the sentiment is known, and each sentence is
 spoken while the next one is synthesised.
+
+Speculative reply (ears.speculative_reply): when the eager pause transcript is
+ready during the end silence, the brain starts replying to it at once and the
+first sentences are synthesised, but nothing reaches the bus, the body or the
+speaker. When the end of speech is confirmed on the same audio with the same
+text, what was held is released (gesture, then voice) and the reply goes on
+live; if the person spoke again, it is dropped and leaves the brain unchanged.
 """
 
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
 import importlib
 import random
 import uuid
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from botson.audio import Audio, write_wav
 from botson.body.base import Body
-from botson.brain.brain import Brain
+from botson.brain.brain import Brain, PendingReply
 from botson.config import Config
 from botson.ears.base import AudioSource, SpeechToText, Utterance
+from botson.ears.eager import EagerTranscriber
 from botson.events import (
     AudioEnded,
     AudioStarted,
@@ -57,6 +68,8 @@ WARM_UP_LLM_S = 30.0
 """Longest wait for an in-process model's warm-up token, seconds."""
 GESTURE_WAIT_S = 12.0
 """Longest wait for a gesture to finish at the end of a turn, seconds."""
+SEQUENTIAL_PROFILES = frozenset({"paper"})
+"""Profiles that reproduce the paper's sequential loop: never a speculative reply."""
 
 TIMING_EVENTS = {
     "speech_end_detected": "speech_ended",
@@ -80,12 +93,14 @@ class TurnResult:
     repaired: list[str] = field(default_factory=list)
     audio_path: str = ""
     timings_ms: dict[str, float] = field(default_factory=dict)
+    speculation: str = ""
+    """'used': the reply started during the end silence; 'dropped': one was started and thrown away; '' none."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the demo's and chat's --json output)."""
         return {"turn": self.turn, "transcript": self.transcript, "reply": self.reply,
                 "sentiment": self.sentiment, "gesture": self.gesture, "repaired": self.repaired,
-                "audio_path": self.audio_path, "timings_ms": self.timings_ms}
+                "audio_path": self.audio_path, "timings_ms": self.timings_ms, "speculation": self.speculation}
 
 
 @dataclass
@@ -98,7 +113,14 @@ class Ears:
 
 
 class TurnClock:
-    """Collects one turn's events and turns them into the timing table."""
+    """Collects one turn's events and turns them into the timing table.
+
+    Each stage is the first event of its kind, at the time it really happened, in
+    ms after the last voiced frame. Work done ahead of the end of speech keeps its
+    real time when it is used (a speculative reply's transcript, first token and
+    sentiment can come before 'speech_end_detected'); what the person sees or hears
+    (gesture, first audio) is held back and can never come before it.
+    """
 
     def __init__(self, turn: int, zero_ms: float) -> None:
         self.turn = turn
@@ -137,7 +159,18 @@ class Robot:
         """The trigger run() waits on (the web page's push-to-talk presses it)."""
         self._clock: TurnClock | None = None
         self._random = random.Random()
+        self.speculative = self._can_speculate()
+        """Spoken turns start the reply on the pause transcript during the end silence."""
+        if self.speculative and ears is not None:
+            ears.endpointer.hook_pauses_early()  # the pause transcript must be ready before the end
         bus.listen(self._see)
+
+    def _can_speculate(self) -> bool:
+        """True when ears.speculative_reply is on, eager transcription runs, and the profile is not sequential."""
+        return (self.config.ears.speculative_reply and self.ears is not None
+                and isinstance(self.ears.stt, EagerTranscriber)
+                and hasattr(self.ears.endpointer, "hook_pauses_early")
+                and self.profile.name not in SEQUENTIAL_PROFILES)
 
     def _see(self, event: Event) -> None:
         """Feed the current turn's clock."""
@@ -203,22 +236,48 @@ class Robot:
         turn = self.turn
         self._clock = TurnClock(turn, now_ms())
         self.bus.emit(ListeningStarted(turn=turn))
-        utterance = await self.ears.endpointer.listen(self.ears.source, self.bus.emit, turn)
-        if utterance is None:
-            await self._speak_only(NOTHING_HEARD_TEXT, turn)
-            return None
-        return await self._answer_utterance(utterance, turn)
+        speculator = Speculator(self, turn) if self.speculative else None
+        try:
+            utterance = await self._listen(turn, speculator)
+            if utterance is None:
+                await self._speak_only(NOTHING_HEARD_TEXT, turn)
+                return None
+            return await self._answer_utterance(utterance, turn, speculator)
+        finally:
+            if speculator:
+                await speculator.discard()
 
-    async def _answer_utterance(self, utterance: Utterance, turn: int) -> TurnResult:
-        """Transcribe the utterance, then reply."""
+    async def _listen(self, turn: int, speculator: Speculator | None) -> Utterance | None:
+        """The endpointer's next utterance; a speculator watches the eager pause transcripts meanwhile."""
+        assert self.ears is not None
+        eager = self.ears.stt if isinstance(self.ears.stt, EagerTranscriber) else None
+        if eager and speculator:
+            eager.watcher = speculator
+        try:
+            return await self.ears.endpointer.listen(self.ears.source, self.bus.emit, turn)
+        finally:
+            if eager and speculator:
+                eager.watcher = None
+                speculator.stop_listening()
+
+    async def _answer_utterance(self, utterance: Utterance, turn: int,
+                                speculator: Speculator | None = None) -> TurnResult:
+        """Transcribe the utterance, then reply (with the speculative reply when it was made for this audio)."""
         if self._clock:
             self._clock.zero_ms = utterance.speech_end_at_ms
         text = await self._transcribe(utterance.audio, turn)
-        self.bus.emit(Transcript(turn=turn, text=text,
-                                 recognition_ms=round(now_ms() - utterance.detected_at_ms, 1)))
+        speculation = await speculator.take(utterance.audio, text) if speculator else None
+        ready_ms = speculation.text_ready_at_ms if speculation else now_ms()
+        self.bus.emit(Transcript(turn=turn, text=text, at_ms=ready_ms,
+                                 recognition_ms=round(max(0.0, ready_ms - utterance.detected_at_ms), 1)))
+        if speculation:
+            return await speculation.use()
         if not text:
-            return await self._reply(None, turn, NOT_UNDERSTOOD_TEXT)
-        return await self._reply(text, turn)
+            result = await self._reply(None, turn, NOT_UNDERSTOOD_TEXT)
+        else:
+            result = await self._reply(text, turn)
+        result.speculation = "dropped" if speculator and speculator.dropped else ""
+        return result
 
     async def _transcribe(self, audio: Audio, turn: int) -> str:
         """Speech-to-text in a thread; a failing recogniser yields '' and an error event."""
@@ -251,29 +310,10 @@ class Robot:
 
     async def _reply(self, text: str | None, turn: int, fixed_reply: str = "") -> TurnResult:
         """Think, speak and gesture, overlapped; then log the turn."""
-        voice = VoicePipeline(self.tts, self.speaker, self.bus, turn, self.ears)
-        voice.start()
-        result = TurnResult(turn=turn, transcript=text or "")
-        gesture_task: asyncio.Task[bool] | None = None
+        out = ReplyOutput(self, turn, text or "")
         async for event in self._think(text, turn, fixed_reply):
-            self.bus.emit(event)
-            if isinstance(event, SentimentKnown) and gesture_task is None:
-                result.gesture = self._gesture_for(event.sentiment)
-                gesture_task = asyncio.create_task(self._play_gesture(result.gesture, turn))
-            elif isinstance(event, ReplySentence):
-                voice.say(event.text)
-            elif isinstance(event, ReplyDone):
-                result.reply, result.sentiment, result.repaired = event.text, event.sentiment, event.repaired
-        audio = await voice.finish()
-        if gesture_task:
-            await gesture_task
-            await self.body.wait_idle(GESTURE_WAIT_S)
-        result.audio_path = self._save_reply_audio(audio, turn)
-        done_at = now_ms()
-        result.timings_ms = self._clock.timings_ms(done_at) if self._clock else {}
-        self.bus.emit(TurnDone(turn=turn, at_ms=done_at, timings_ms=result.timings_ms,
-                               audio_path=result.audio_path))
-        return result
+            out.take(event)
+        return await out.finish()
 
     async def _think(self, text: str | None, turn: int, fixed_reply: str) -> AsyncIterator[Event]:
         """The brain's events, or a fixed reply with the fallback sentiment."""
@@ -335,6 +375,197 @@ class Robot:
             backend.close()
 
 
+class ReplyOutput:
+    """One reply's way out: the bus, the voice and the body. A held one shows nothing until release()."""
+
+    def __init__(self, robot: Robot, turn: int, transcript: str, held: bool = False) -> None:
+        self.robot, self.turn = robot, turn
+        self.result = TurnResult(turn=turn, transcript=transcript)
+        self._held: list[Event] | None = [] if held else None
+        self._sentiment: str | None = None
+        self._gesture_task: asyncio.Task[bool] | None = None
+        self.voice = VoicePipeline(robot.tts, robot.speaker, self.emit, turn, robot.ears, held=held)
+        self.voice.start()
+
+    @property
+    def held(self) -> bool:
+        """True until release(): events wait in a buffer, the voice synthesises but does not play."""
+        return self._held is not None
+
+    def emit(self, event: Event) -> None:
+        """To the bus, or into the buffer while held."""
+        if self._held is None:
+            self.robot.bus.emit(event)
+        else:
+            self._held.append(event)
+
+    def take(self, event: Event) -> None:
+        """One brain event: emitted; the sentiment starts the gesture, a sentence goes to the voice."""
+        self.emit(event)
+        if isinstance(event, SentimentKnown) and self._sentiment is None:
+            self._sentiment = event.sentiment
+            if not self.held:
+                self._start_gesture()
+        elif isinstance(event, ReplySentence):
+            self.voice.say(event.text)
+        elif isinstance(event, ReplyDone):
+            self.result.reply, self.result.sentiment = event.text, event.sentiment
+            self.result.repaired = event.repaired
+
+    def release(self) -> None:
+        """Show what was held: its events on the bus (in order, at their real times), the gesture, the voice."""
+        held, self._held = self._held or [], None
+        for event in held:
+            self.robot.bus.emit(event)
+        if self._sentiment is not None:
+            self._start_gesture()
+        self.voice.release()
+
+    def _start_gesture(self) -> None:
+        """The gesture for the reply's sentiment, in a task of its own."""
+        self.result.gesture = self.robot._gesture_for(self._sentiment or "")
+        self._gesture_task = asyncio.create_task(self.robot._play_gesture(self.result.gesture, self.turn))
+
+    async def finish(self) -> TurnResult:
+        """Wait for the voice and the gesture, save the audio, time the turn and announce TurnDone."""
+        robot = self.robot
+        audio = await self.voice.finish()
+        if self._gesture_task:
+            await self._gesture_task
+            await robot.body.wait_idle(GESTURE_WAIT_S)
+        self.result.audio_path = robot._save_reply_audio(audio, self.turn)
+        done_at = now_ms()
+        self.result.timings_ms = robot._clock.timings_ms(done_at) if robot._clock else {}
+        robot.bus.emit(TurnDone(turn=self.turn, at_ms=done_at, timings_ms=self.result.timings_ms,
+                                audio_path=self.result.audio_path))
+        return self.result
+
+    async def cancel(self) -> None:
+        """Throw a held reply away: its voice stops, its buffer is never shown."""
+        self._held = []
+        await self.voice.cancel()
+
+
+class Speculation:
+    """A reply started on a pause transcript during the end silence, held back until the end is confirmed."""
+
+    def __init__(self, robot: Robot, audio: Audio, text: str, turn: int) -> None:
+        self.audio, self.text = audio, text
+        self.text_ready_at_ms = now_ms()
+        """When the pause transcript this reply answers was ready (the turn's transcript time if used)."""
+        self.failed = False
+        """A backend failed before the end: the turn replies afresh rather than use this."""
+        self.pending: PendingReply = robot.brain.speculate(text, turn)
+        self.out = ReplyOutput(robot, turn, text, held=True)
+        self._task = asyncio.create_task(self._run())
+
+    async def _run(self) -> None:
+        """Feed the brain's events to the held output (live once released); stop at a failure while held."""
+        async for event in self.pending.events:
+            if isinstance(event, StageError) and self.out.held:
+                self.failed = True
+                return
+            self.out.take(event)
+
+    def fits(self, audio: Audio, text: str) -> bool:
+        """True when the utterance is exactly the snapshot's audio, with the same transcript, and nothing failed."""
+        return (not self.failed and bool(text) and text == self.text
+                and len(audio.samples) == len(self.audio.samples)
+                and bool(np.array_equal(audio.samples, self.audio.samples)))
+
+    async def use(self) -> TurnResult:
+        """Release what was held, finish the reply live, commit it to the brain, end the turn."""
+        self.out.release()
+        await self._task
+        self.pending.commit()
+        self.out.result.speculation = "used"
+        return await self.out.finish()
+
+    async def drop(self) -> None:
+        """Stop the reply (its stream closed, which stops the backend) and show nothing of it."""
+        self._task.cancel()
+        with contextlib.suppress(asyncio.CancelledError, Exception):
+            await self._task
+        await self.pending.abort()
+        await self.out.cancel()
+
+
+class Speculator:
+    """Watches one turn's pause transcripts (an eager PauseWatcher) and keeps the speculation for the newest."""
+
+    def __init__(self, robot: Robot, turn: int) -> None:
+        self.robot, self.turn = robot, turn
+        self.current: Speculation | None = None
+        self._generation = 0
+        """Bumped by every pause, resumption and the end: a transcript of an older one is stale."""
+        self._listening = True
+        self._waiters: set[asyncio.Task[None]] = set()
+        """Tasks waiting for a pause transcript."""
+        self._drops: set[asyncio.Task[None]] = set()
+        """Speculations being stopped in the background."""
+        self.dropped = 0
+        """Speculations started this turn and thrown away."""
+
+    def pause_transcribing(self, audio: Audio, text: concurrent.futures.Future[str]) -> None:
+        """A pause snapshot is being transcribed: speculate on it when its text is ready, if still current."""
+        self._generation += 1
+        _keep(self._waiters, asyncio.create_task(self._when_ready(audio, text, self._generation)))
+
+    def speech_resumed(self) -> None:
+        """The person spoke again: the pending transcripts and the current speculation are stale."""
+        self._generation += 1
+        self._drop_current()
+
+    def stop_listening(self) -> None:
+        """The endpointer returned: no new speculation from here on."""
+        self._listening = False
+        self._generation += 1
+
+    async def _when_ready(self, audio: Audio, future: concurrent.futures.Future[str], generation: int) -> None:
+        """Wait for the pause transcript (in the loop); start the speculation if nothing happened since."""
+        try:
+            text = (await asyncio.shield(asyncio.wrap_future(future))).strip()
+        except (Exception, asyncio.CancelledError):  # noqa: BLE001 - no speculation; the turn goes on as usual
+            return
+        if generation != self._generation or not self._listening or not text:
+            return
+        self._drop_current()
+        self.current = Speculation(self.robot, audio, text, self.turn)
+
+    def _drop_current(self) -> None:
+        """Drop the current speculation in the background."""
+        stale, self.current = self.current, None
+        if stale is not None:
+            self.dropped += 1
+            _keep(self._drops, asyncio.create_task(stale.drop()))
+
+    async def take(self, audio: Audio, text: str) -> Speculation | None:
+        """The speculation made for this utterance and transcript, or None (any other is dropped)."""
+        speculation, self.current = self.current, None
+        if speculation is not None and speculation.fits(audio, text):
+            return speculation
+        if speculation is not None:
+            self.dropped += 1
+            await speculation.drop()
+        return None
+
+    async def discard(self) -> None:
+        """End of the turn: drop anything left and wait for the background work to stop."""
+        self._listening = False
+        self._drop_current()
+        for waiter in self._waiters:
+            waiter.cancel()  # shielded: the eager transcriber's own future is not cancelled
+        tasks = [*self._waiters, *self._drops]
+        if tasks:
+            await asyncio.gather(*tasks, return_exceptions=True)
+
+
+def _keep(tasks: set[asyncio.Task[None]], task: asyncio.Task[None]) -> None:
+    """Hold a reference to a background task until it is done (the loop keeps only weak ones)."""
+    tasks.add(task)
+    task.add_done_callback(tasks.discard)
+
+
 async def _first_delta(stream: Any) -> None:
     """Read one delta of a backend stream, then close it."""
     try:
@@ -345,15 +576,20 @@ async def _first_delta(stream: Any) -> None:
 
 
 class VoicePipeline:
-    """Synthesises sentence N+1 while sentence N plays; mutes the ears while speaking."""
+    """Synthesises sentence N+1 while sentence N plays; mutes the ears while speaking.
 
-    def __init__(self, tts: TextToSpeech, speaker: Speaker, bus: EventBus, turn: int,
-                 ears: Ears | None) -> None:
-        self.tts, self.speaker, self.bus, self.turn, self.ears = tts, speaker, bus, turn, ears
+    A held pipeline synthesises but plays nothing until release() (a speculative reply)."""
+
+    def __init__(self, tts: TextToSpeech, speaker: Speaker, emit: Callable[[Event], object], turn: int,
+                 ears: Ears | None, held: bool = False) -> None:
+        self.tts, self.speaker, self.emit, self.turn, self.ears = tts, speaker, emit, turn, ears
         self._texts: asyncio.Queue[str | None] = asyncio.Queue()
         self._audio: asyncio.Queue[tuple[str, Audio] | None] = asyncio.Queue(maxsize=2)
         self._spoken: list[Audio] = []
         self._tasks: list[asyncio.Task[None]] = []
+        self._released = asyncio.Event()
+        if not held:
+            self._released.set()
 
     def start(self) -> None:
         """Start the synthesis and playback workers."""
@@ -363,6 +599,16 @@ class VoicePipeline:
         """Queue a sentence."""
         if text.strip():
             self._texts.put_nowait(text)
+
+    def release(self) -> None:
+        """Let a held pipeline play what it synthesised, and the rest as it comes."""
+        self._released.set()
+
+    async def cancel(self) -> None:
+        """Stop both workers; nothing more is synthesised or played (a dropped speculative reply)."""
+        for task in self._tasks:
+            task.cancel()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
 
     async def finish(self) -> Audio | None:
         """Wait until everything queued was spoken; the whole reply's audio."""
@@ -376,30 +622,31 @@ class VoicePipeline:
             try:
                 audio = await asyncio.to_thread(self.tts.synthesize, text)
             except Exception as exc:  # noqa: BLE001 - skip the sentence, keep talking
-                self.bus.emit(StageError(turn=self.turn, stage="voice", message=str(exc)))
+                self.emit(StageError(turn=self.turn, stage="voice", message=str(exc)))
                 continue
             if len(audio.samples):
                 await self._audio.put((text, audio))
         await self._audio.put(None)
 
     async def _play(self) -> None:
-        """Audio queue → speaker, muting the mic meanwhile."""
+        """Audio queue → speaker (once released), muting the mic meanwhile."""
+        await self._released.wait()
         while (item := await self._audio.get()) is not None:
             text, audio = item
             self._mute(True)
 
             def started(sentence: str = text) -> None:
-                self.bus.emit(AudioStarted(turn=self.turn, text=sentence))
+                self.emit(AudioStarted(turn=self.turn, text=sentence))
 
             try:
                 completed = await self.speaker.play(audio, on_start=started)
             except Exception as exc:  # noqa: BLE001 - a vanished speaker must not end the conversation
-                self.bus.emit(StageError(turn=self.turn, stage="speaker", message=str(exc)))
+                self.emit(StageError(turn=self.turn, stage="speaker", message=str(exc)))
                 completed = False
             finally:
                 self._mute(False)
             self._spoken.append(audio)
-            self.bus.emit(AudioEnded(turn=self.turn, stopped=not completed))
+            self.emit(AudioEnded(turn=self.turn, stopped=not completed))
 
     def _mute(self, muted: bool) -> None:
         """The robot must not hear itself."""

@@ -53,6 +53,8 @@ class BenchTurn:
     """Stage → ms after the last voiced frame of the person's speech."""
     cpu_ms: float
     """CPU time of the whole process during the turn (listening included), milliseconds."""
+    speculation: str = ""
+    """'used', 'dropped' or '' (see TurnResult.speculation)."""
 
 
 @dataclass
@@ -149,7 +151,7 @@ async def _streaming_turn(robot: Robot, mic: Any, audio: Any, said: str, log: Ev
     if result is None:
         return BenchTurn("streaming", robot.turn, said, "", "", "", {}, cpu_ms)
     return BenchTurn("streaming", result.turn, said, result.transcript, result.reply, result.sentiment,
-                     log.timings_ms(result.turn), cpu_ms)
+                     log.timings_ms(result.turn), cpu_ms, result.speculation)
 
 
 async def _paper_turn(paper: PaperPipeline, mic: Any, audio: Any, said: str, log: EventLog,
@@ -167,7 +169,7 @@ async def _paper_turn(paper: PaperPipeline, mic: Any, audio: Any, said: str, log
 
 
 def _pipeline_report(turns: list[BenchTurn]) -> dict[str, Any]:
-    """Per-turn rows, median/p95 per stage, CPU, and how often the gesture led the voice."""
+    """Per-turn rows, median/p95 per stage, CPU, how often the gesture led the voice and speculation was used."""
     timed = [t.timings_ms for t in turns if t.timings_ms]
     leads = [t["gesture_lead"] for t in timed if "gesture_lead" in t]
     return {
@@ -176,6 +178,7 @@ def _pipeline_report(turns: list[BenchTurn]) -> dict[str, Any]:
         "cpu_ms_per_turn": summarize([{"cpu_ms": t.cpu_ms} for t in turns]).get("cpu_ms", {}),
         "gesture_not_after_voice": f"{sum(1 for lead in leads if lead >= 0)}/{len(leads)}",
         "heard": f"{len(timed)}/{len(turns)}",
+        "speculative_reply_used": f"{sum(1 for t in turns if t.speculation == 'used')}/{len(turns)}",
     }
 
 
@@ -214,6 +217,8 @@ class BenchSetup:
     end_silence_ms: int
     engines: dict[str, str] = field(default_factory=dict)
     load_s: float = 0.0
+    speculative_reply: bool = False
+    """The streaming robot started its reply during the end silence (the paper's loop never does)."""
 
 
 def describe_setup(robot: Robot, config: Config, profile: Profile, model: str, load_s: float) -> BenchSetup:
@@ -223,4 +228,4 @@ def describe_setup(robot: Robot, config: Config, profile: Profile, model: str, l
                "brain": robot.brain.backends[0].name if robot.brain.backends else "",
                "tts": robot.tts.name, "body": robot.body.name, "speaker": robot.speaker.name}
     end_silence_ms = getattr(robot.ears.endpointer, "end_silence_ms", 0)
-    return BenchSetup(model, profile.name, int(end_silence_ms), engines, round(load_s, 2))
+    return BenchSetup(model, profile.name, int(end_silence_ms), engines, round(load_s, 2), robot.speculative)

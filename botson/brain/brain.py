@@ -6,6 +6,11 @@ profile's word budget (see budget.py). Backends are tried in order; one that
 fails before saying anything hands over to the next, one that fails mid-reply
 has what it said finished. When every backend fails the robot apologises with
 the fallback (serious) gesture. respond() never raises.
+
+A reply changes the brain (its exchange goes into the history, text over the
+budget is held for the next turn) only when it is used: respond() applies the
+changes when its stream ends; speculate() streams a reply whose changes wait
+for commit(), so a speculative reply that is thrown away leaves no trace.
 """
 
 from __future__ import annotations
@@ -68,6 +73,10 @@ class _Reply:
     sentiment: str | None = None
     first_token: bool = False
     errors: list[str] = field(default_factory=list)
+    exchange: tuple[str, str] | None = None
+    """(user text, assistant JSON) for the history, once the reply is closed."""
+    held_next: _Held | None = None
+    """Text the budget held back, offered in the next turn."""
 
     @property
     def started(self) -> bool:
@@ -98,9 +107,27 @@ class Brain:
         return self.history.fit(self.prompt, user, context_tokens, reply_tokens(self.profile))
 
     async def respond(self, text: str, turn: int = 0) -> AsyncIterator[Event]:
-        """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises."""
-        held, self._held = self._held, None
+        """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises.
+
+        The history and the held text change when the stream has ended."""
         reply = _Reply(WordBudget(self.profile.word_budget))
+        async for event in self._respond(text, turn, reply):
+            yield event
+        self._apply(reply)
+
+    def speculate(self, text: str, turn: int = 0) -> PendingReply:
+        """A reply that changes nothing in the brain until its commit() (a speculative reply)."""
+        return PendingReply(self, text, turn)
+
+    def _apply(self, reply: _Reply) -> None:
+        """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
+        self._held = reply.held_next
+        if reply.exchange:
+            self.history.add(*reply.exchange)
+
+    async def _respond(self, text: str, turn: int, reply: _Reply) -> AsyncIterator[Event]:
+        """The events of one reply; what it would change in the brain is written into reply only."""
+        held = self._held
         if held and asks_for_more(text):
             for event in self._continue(text, held, reply, turn):
                 yield event
@@ -190,21 +217,21 @@ class Brain:
         return [ReplySentence(turn=turn, text=spoken)] if spoken else []
 
     def _hold(self, reply: _Reply) -> list[str]:
-        """Keep what the budget held for the next turn; the note for ReplyDone.repaired."""
+        """Note what the budget held for the next turn (applied with the reply); the note for ReplyDone.repaired."""
         if not reply.budget.held:
             return []
-        self._held = _Held(reply.budget.held_text, reply.sentiment or self.profile.fallback_sentiment)
-        return [f"held {word_count(self._held.text)} words for the next turn"]
+        reply.held_next = _Held(reply.budget.held_text, reply.sentiment or self.profile.fallback_sentiment)
+        return [f"held {word_count(reply.held_next.text)} words for the next turn"]
 
     def _close(self, text: str, reply: _Reply, repaired: list[str], raw: str, model: str,
                turn: int) -> list[Event]:
-        """The offer to go on (when text is held) and ReplyDone; the exchange goes into the history."""
+        """The offer to go on (when text is held) and ReplyDone; the exchange is noted for the history."""
         spoken = " ".join(reply.budget.spoken)
         sentiment = reply.sentiment or self.profile.fallback_sentiment
-        self.history.add(text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
+        reply.exchange = (text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
         out: list[Event] = []
         said = spoken
-        if self._held:
+        if reply.held_next:
             out.append(ReplySentence(turn=turn, text=OFFER_MORE))
             said = f"{spoken} {OFFER_MORE}"
         out.append(ReplyDone(turn=turn, text=said, sentiment=sentiment, repaired=repaired, raw=raw, model=model))
@@ -229,6 +256,47 @@ class Brain:
         return [*out, ReplySentence(turn=turn, text=APOLOGY_TEXT),
                 ReplyDone(turn=turn, text=APOLOGY_TEXT, sentiment=sentiment, model="apology",
                           repaired=["all backends failed", *reply.errors])]
+
+
+class PendingReply:
+    """A reply streamed without touching the brain: commit() makes its changes, abort() stops it.
+
+    Used for the speculative reply during the end silence: the stream may be
+    committed before or after it has ended; the changes are made once both
+    have happened. A reply never committed leaves the history and held text as they were.
+    """
+
+    def __init__(self, brain: Brain, text: str, turn: int) -> None:
+        self.brain, self.text, self.turn = brain, text, turn
+        self._reply = _Reply(WordBudget(brain.profile.word_budget))
+        self._ended = False
+        self._committed = False
+        self.events: AsyncGenerator[Event, None] = self._stream()
+        """The reply's events (as Brain.respond yields them)."""
+
+    async def _stream(self) -> AsyncGenerator[Event, None]:
+        """The brain's events; the changes are made at the end if the reply was committed."""
+        async for event in self.brain._respond(self.text, self.turn, self._reply):
+            yield event
+        self._ended = True
+        self._apply_if_ready()
+
+    def commit(self) -> None:
+        """Use this reply: its exchange and held text go into the brain once its stream has ended."""
+        self._committed = True
+        self._apply_if_ready()
+
+    async def abort(self) -> None:
+        """Throw the reply away: close its stream (which closes the backend's) and change nothing."""
+        self._committed = False
+        with contextlib.suppress(Exception):
+            await self.events.aclose()
+
+    def _apply_if_ready(self) -> None:
+        """Make the changes once, when the reply is both committed and complete."""
+        if self._committed and self._ended:
+            self._committed = False
+            self.brain._apply(self._reply)
 
 
 def _describe(exc: BaseException) -> str:

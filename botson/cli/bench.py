@@ -39,6 +39,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--tokens-per-s", type=float, default=60.0, help="reference model's token rate")
     parser.add_argument("--llm-threads", type=int, default=1,
                         help="embedded model's CPU threads (default 1: fastest on 2 shared cores; 0: brain.threads)")
+    parser.add_argument("--no-speculative", action="store_true",
+                        help="streaming robot without the speculative reply during the end silence")
     parser.add_argument("--idle-s", type=float, default=10.0, help="seconds of idle-CPU measurement (0: skip)")
     only = parser.add_mutually_exclusive_group()
     only.add_argument("--paper-only", "--paper", dest="paper_only", action="store_true",
@@ -103,6 +105,8 @@ async def _run_pipelines(args: argparse.Namespace, base_url: str) -> dict[str, A
     config = bench_config(config, args.model, base_url, args.llm_threads)
     if args.end_silence_ms:
         config = replace(config, ears=replace(config.ears, end_silence_ms=args.end_silence_ms))
+    if args.no_speculative:
+        config = replace(config, ears=replace(config.ears, speculative_reply=False))
     profile = load_profile(config.profile)
     loaded0 = time.monotonic()
     mic = FakeMic(realtime=True)
@@ -120,7 +124,8 @@ def format_report(report: dict[str, Any]) -> str:
     """The report for a terminal: per-turn rows, then median and p95 per stage."""
     setup = report["setup"]
     lines = [f"botson bench: model {setup['model']}, profile {setup['profile']}, "
-             f"end silence {setup['end_silence_ms']} ms, engines loaded in {setup['load_s']} s",
+             f"end silence {setup['end_silence_ms']} ms, speculative reply "
+             f"{'on' if setup.get('speculative_reply') else 'off'}, engines loaded in {setup['load_s']} s",
              "  " + ", ".join(f"{k} {v}" for k, v in setup["engines"].items())]
     for name in ("streaming", "paper"):
         if name in report:
@@ -142,8 +147,9 @@ def _pipeline_lines(name: str, part: dict[str, Any]) -> list[str]:
     """One pipeline's table."""
     keys = [k for k, _ in STAGE_LABELS]
     head = "  turn " + "".join(f"{k[:10]:>11}" for k in keys) + "     cpu  said"
+    used = f", speculative reply used {part['speculative_reply_used']}" if "speculative_reply_used" in part else ""
     lines = [f"{name} pipeline (ms after the end of speech; heard {part['heard']}, "
-             f"gesture no later than voice {part['gesture_not_after_voice']})", head]
+             f"gesture no later than voice {part['gesture_not_after_voice']}{used})", head]
     for turn in part["turns"]:
         t = turn["timings_ms"]
         cells = "".join(f"{t[k]:>11.0f}" if k in t else f"{'-':>11}" for k in keys)

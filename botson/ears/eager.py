@@ -9,6 +9,10 @@ computed (or is finishing) during the silence. If the person spoke again, the
 snapshot is a prefix of the final audio: with reuse_prefix only the rest is
 transcribed and the texts joined; otherwise the whole utterance is.
 
+A watcher (the orchestrator's speculative reply) can follow the pause transcripts:
+pause_transcribing(audio, future) as each starts, speech_resumed() when the person
+speaks again after a pause. Both are called on the endpointer's (event loop's) thread.
+
 Adaptive end: attached to an endpointer with a short end silence, turn_finished()
 tells it whether the newest pause transcript reads as a finished turn
 (looks_finished), so the turn can end before the full end silence.
@@ -20,6 +24,7 @@ import concurrent.futures
 import re
 import threading
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -39,6 +44,18 @@ OPEN_ENDINGS = frozenset({
 """Last words that promise more (conjunctions, prepositions, articles, fillers): the turn is not finished."""
 MIN_FINISHED_WORDS = 2
 """A shorter transcript is too little to call a finished turn."""
+
+
+class PauseWatcher(Protocol):
+    """Follows the pause transcripts of one listen() (see EagerTranscriber.watcher)."""
+
+    def pause_transcribing(self, audio: Audio, text: concurrent.futures.Future[str]) -> None:
+        """A pause snapshot started transcribing; text resolves to its transcript."""
+        ...
+
+    def speech_resumed(self) -> None:
+        """The person spoke again after the pause: the snapshots so far are stale."""
+        ...
 
 
 @dataclass
@@ -63,10 +80,13 @@ class EagerTranscriber:
         self._lock = threading.Lock()
         self.last_reuse = "none"
         """How the last transcribe() was served: 'exact', 'prefix' or 'none' (for measurement)."""
+        self.watcher: PauseWatcher | None = None
+        """Told about each pause transcript and each resumption (None: nobody watches)."""
 
     def attach(self, endpointer: Endpointer) -> EagerTranscriber:
         """Have the endpointer report pauses to this transcriber (and ask it whether a turn is finished)."""
         endpointer.on_pause = self.on_pause
+        endpointer.on_resume = self.on_resume
         if endpointer.short_end_silence_ms:
             endpointer.turn_finished = self.turn_finished
         return self
@@ -95,6 +115,13 @@ class EagerTranscriber:
             self._snapshots = [s for s in self._snapshots if not s.future.cancelled()]
             future = self._pool.submit(self.stt.transcribe, audio)
             self._snapshots.append(_Snapshot(samples, future))
+        if self.watcher is not None:
+            self.watcher.pause_transcribing(audio, future)
+
+    def on_resume(self) -> None:
+        """The person spoke again after a pause: tell the watcher (the snapshots stay, as prefixes)."""
+        if self.watcher is not None:
+            self.watcher.speech_resumed()
 
     def transcribe(self, audio: Audio) -> str:
         """The transcript, reusing pause-time work when the audio matches it."""

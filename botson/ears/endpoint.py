@@ -4,8 +4,9 @@ QUIET waits for a voiced frame. STARTING collects voiced audio until there is
 min_speech_ms of it (a click or cough falls back to QUIET). SPEAKING and
 STOPPING follow the speech until end_silence_ms of silence ends the turn, or
 short_end_silence_ms when turn_finished() says the words so far make a finished
-turn (the adaptive end: eager transcription supplies that judgement). The
-pre-roll keeps the first syllable; max_utterance_ms ends a turn even in steady
+turn (the adaptive end: eager transcription supplies that judgement). on_pause
+reports the utterance so far at a pause, on_resume that the person spoke again
+after it (that snapshot is stale). The pre-roll keeps the first syllable; max_utterance_ms ends a turn even in steady
 noise; no_speech_timeout_ms gives up when nobody speaks.
 """
 
@@ -51,6 +52,8 @@ class _Turn:
     last_voiced_at_ms: float = 0.0
     voiced_ms: float = 0.0
     silent_run_ms: float = 0.0
+    paused: bool = False
+    """on_pause fired in the current silence (a voiced frame now makes that snapshot stale)."""
 
 
 class Endpointer:
@@ -86,6 +89,15 @@ class Endpointer:
         """How long a pause must last before on_pause fires: half the end silence, so short
         pauses inside a sentence don't start work that the next words make useless; TAIL_MS
         with an adaptive end, so the transcript is ready by the short end silence."""
+        self.on_resume: Callable[[], None] | None = None
+        """Called at the first voiced frame after on_pause fired: the pause's audio is no longer the utterance."""
+
+    def hook_pauses_early(self) -> None:
+        """Fire on_pause at TAIL_MS of silence, the earliest its audio equals the utterance listen() returns.
+
+        For the speculative reply: the pause transcript is then ready during the end
+        silence, not at its end. It costs a recogniser run on more in-sentence pauses."""
+        self.pause_hook_ms = TAIL_MS
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
@@ -124,6 +136,10 @@ class Endpointer:
                 pre_roll.append(frame)
                 return False
         kept.append(frame)
+        if voiced and t.paused:
+            t.paused = False
+            if self.on_resume:
+                self.on_resume()
         if voiced:
             t.voiced_ms += FRAME_MS
             t.silent_run_ms = 0.0
@@ -151,6 +167,7 @@ class Endpointer:
         if t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms:
             return True
         if self.on_pause and t.silent_run_ms == self.pause_hook_ms:
+            t.paused = True
             self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
         if t.state is State.STOPPING and self._ends_early(t.silent_run_ms):
             self.ended_early = True

@@ -58,5 +58,10 @@ def test_paper_pipeline_produces_the_same_kinds_of_timings(report: dict[str, Any
 def test_stage_order_holds_in_the_streaming_pipeline(report: dict[str, Any]) -> None:
     for turn in report["streaming"]["turns"]:
         t = turn["timings_ms"]
-        assert t["speech_end_detected"] <= t["transcript_ready"] <= t["first_token"] <= t["sentiment_known"]
-        assert t["sentiment_known"] <= t["gesture_start"] and t["first_audio"] <= t["turn_done"]
+        # A speculative reply's transcript and first token may come before the end is detected ...
+        assert t["transcript_ready"] <= t["first_token"] <= t["sentiment_known"] <= t["gesture_start"]
+        # ... but what the person sees and hears never does.
+        assert t["speech_end_detected"] <= t["gesture_start"] and t["speech_end_detected"] <= t["first_audio"]
+        assert t["first_audio"] <= t["turn_done"]
+        if turn["speculation"] != "used":
+            assert t["speech_end_detected"] <= t["transcript_ready"]
