@@ -70,10 +70,10 @@ def run_sim(args: argparse.Namespace) -> int:
     previous = signal.signal(signal.SIGTERM, _stop_on_sigterm)  # `kill`/`timeout` stop it as cleanly as Ctrl-C
     try:
         with FirmwareSim(pulses_path=args.pulses, eeprom_path=args.eeprom) as sim:
-            print(f"pty: {sim.port}", flush=True)
-            print(f"link: {sim.link}", flush=True)
-            print("open it at 115200 baud (the board boots when it is opened); Ctrl-C stops", flush=True)
-            try:
+            try:  # from the first line printed, Ctrl-C is the normal way out
+                print(f"pty: {sim.port}", flush=True)
+                print(f"link: {sim.link}", flush=True)
+                print("open it at 115200 baud (the board boots when it is opened); Ctrl-C stops", flush=True)
                 while sim.running:
                     time.sleep(0.2)
             except KeyboardInterrupt:
