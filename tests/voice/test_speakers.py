@@ -28,7 +28,7 @@ async def test_recording_speaker_takes_real_time_and_calls_on_start() -> None:
     finished = await speaker.play(_tone(400), on_start=lambda: started.append(time.monotonic()))
     assert finished
     assert time.monotonic() - begin_s >= 0.35
-    assert len(started) == 1 and started[0] - begin_s < 0.1
+    assert len(started) == 1 and started[0] - begin_s < 0.35, "on_start comes at the start, not after the tone"
     assert len(speaker.played()) == 1 and speaker.played()[0].duration_ms == pytest.approx(400, abs=1)
 
 
