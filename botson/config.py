@@ -129,6 +129,12 @@ class VoiceConfig:
     """Environment variable holding the speech API key (never the key itself)."""
     tts_timeout_s: float = 20.0
     """Longest wait for a network synthesizer, seconds."""
+    threads: int = 2
+    """onnxruntime intra-op threads for piper, spin-wait off; 0 takes onnxruntime's default (one per
+    core, spinning). 2 by measurement (python -m botson.voice.bench_threads, 2-core host, medians of
+    7 to 9 runs of 4 sentences, alone and beside 2 CPU hogs): 2 threads without spinning were fastest
+    or tied everywhere; at load 8 they took 34 to 48 % less time than the default and 12 to 33 % less
+    than 1 thread, at load 3 10 to 18 % less than the default; spinning gave the gain back under load."""
 
 
 @dataclass(frozen=True)
@@ -207,6 +213,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.vad_noise_gate_db": (0, None, "0 (off) or more"),
     "ears.short_end_silence_ms": (0, None, "0 (the profile's) or more"),
     "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
+    "voice.threads": (0, 64, "0 (onnxruntime's default) to 64"),
     "body.seed": (-1, 65535, "-1 (random) or 0 to 65535"),
     "trigger.gpio_pin": (0, 27, "0 to 27 (BCM numbering)"),
     "web.port": (0, 65535, "0 (any free port) to 65535"),
