@@ -15,9 +15,10 @@ void setup() {
   protocol_begin();
 }
 
+/* Each step reads the clock itself: a command (a gesture's plan) may take milliseconds, and the
+ * servos must be stepped at the time they are stepped, not at the time the pass began. */
 void loop() {
-  uint32_t now_ms = millis();
-  protocol_poll(now_ms);
-  engine_tick(now_ms);
+  protocol_poll(millis());
+  engine_tick(millis());
   trims_poll();
 }

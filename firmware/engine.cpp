@@ -39,10 +39,10 @@ void engine_begin(uint32_t now_ms) {
   servo_attach_all(true);
 }
 
-bool engine_play(uint8_t gesture, uint16_t seed, uint32_t now_ms, uint16_t *planned_ms) {
+bool engine_play(uint8_t gesture, uint16_t seed, uint16_t *planned_ms) {
   if (state == ST_GESTURE || state == ST_POSE || state == ST_STREAM) return false;
   set_moving(ST_GESTURE);
-  *planned_ms = player_start(gesture, seed, now_ms);
+  *planned_ms = player_start(gesture, seed);
   return true;
 }
 

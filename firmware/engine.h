@@ -1,7 +1,7 @@
 /* What the body is doing (idle, gesture, pose, stream, rest) and the rules for changing it.
  *
  *   engine_begin(now)                 idle at rest, servos attached
- *   engine_play(g, seed, now, &ms)    start gesture g; false = BUSY; ms = planned duration
+ *   engine_play(g, seed, &ms)         start gesture g now; false = BUSY; ms = planned duration
  *   engine_pose(ms, deg, now)         move to a pose; false = BUSY
  *   engine_kf(ms, deg, now)           queue a stream keyframe; false = BUSY
  *   engine_kf_end(now)                mark the stream's end; false = not streaming
@@ -15,7 +15,7 @@
 #include <stdint.h>
 
 void engine_begin(uint32_t now_ms);
-bool engine_play(uint8_t gesture, uint16_t seed, uint32_t now_ms, uint16_t *planned_ms);
+bool engine_play(uint8_t gesture, uint16_t seed, uint16_t *planned_ms);
 bool engine_pose(uint16_t duration_ms, const int16_t deg[], uint32_t now_ms);
 bool engine_kf(uint16_t duration_ms, const int16_t deg[], uint32_t now_ms);
 bool engine_kf_end(uint32_t now_ms);

@@ -45,11 +45,6 @@ void motion_move_to(const int16_t target_deg[], uint16_t duration_ms, uint32_t n
   span_ms = duration_ms;
 }
 
-void motion_track(const int16_t target_cdeg[]) {
-  for (uint8_t j = 0; j < JOINT_COUNT; j++) from_cdeg[j] = to_cdeg[j] = clamp_cdeg(j, target_cdeg[j]);
-  span_ms = 0;
-}
-
 void motion_hold() {
   for (uint8_t j = 0; j < JOINT_COUNT; j++) from_cdeg[j] = to_cdeg[j] = current_cdeg[j];
   span_ms = 0;

@@ -1,8 +1,7 @@
 /* Joint positions stepped toward their targets by millis(), within limits and speed.
  *
  *   motion_begin()              all joints at rest, pulses set
- *   motion_move_to(deg, ms)     linear move from where the joints are (targets clamped)
- *   motion_track(cdeg)          follow a moving target (oscillators), speed-limited
+ *   motion_move_to(deg, ms, t)  linear move from where the joints are, timed from t (targets clamped)
  *   motion_hold()               stop where the joints are
  *   motion_step(now_ms)         one step; true once the target is reached
  *   motion_at_rest()            every joint at 90
@@ -17,7 +16,6 @@
 
 void motion_begin(uint32_t now_ms);
 void motion_move_to(const int16_t target_deg[], uint16_t duration_ms, uint32_t now_ms);
-void motion_track(const int16_t target_cdeg[]);
 void motion_hold();
 bool motion_step(uint32_t now_ms);
 bool motion_at_rest();

@@ -71,20 +71,20 @@ static void send_ok_play(uint8_t g, uint16_t seed, uint16_t planned_ms) {
   Serial.print(F("\r\n"));
 }
 
-static void play(uint8_t g, uint16_t seed, uint32_t now_ms) {
+static void play(uint8_t g, uint16_t seed) {
   uint16_t planned_ms;
-  if (engine_play(g, seed, now_ms, &planned_ms)) send_ok_play(g, seed, planned_ms);
+  if (engine_play(g, seed, &planned_ms)) send_ok_play(g, seed, planned_ms);
   else reply(F("BUSY"));
 }
 
-static void cmd_play(char *tokens[], uint8_t n, uint32_t now_ms) {
+static void cmd_play(char *tokens[], uint8_t n) {
   if (n < 2 || n > 3) return reply(F("ERR unknown gesture"));
   int8_t g = player_find(tokens[1]);
   if (g < 0) return reply(F("ERR unknown gesture"));
   long seed = entropy;
   if (n == 3 && !parse_int(tokens[2], &seed)) return reply(F("ERR bad number"));
   if (seed < 0 || seed > 65535) return reply(F("ERR bad seed"));
-  play(g, (uint16_t)seed, now_ms);
+  play(g, (uint16_t)seed);
 }
 
 /* POSE and KF: <ms> and 7 angles, checked before anything moves. */
@@ -163,8 +163,8 @@ static void run_line(char *text, uint32_t now_ms) {
   char *tokens[MAX_TOKENS];
   uint8_t n = split(text, tokens);
   if (n == 0) return;
-  if (n == 1 && is_gesture_letter(tokens[0])) return play(tokens[0][0] - 'a', entropy, now_ms);
-  if (!strcmp(tokens[0], "PLAY")) cmd_play(tokens, n, now_ms);
+  if (n == 1 && is_gesture_letter(tokens[0])) return play(tokens[0][0] - 'a', entropy);
+  if (!strcmp(tokens[0], "PLAY")) cmd_play(tokens, n);
   else if (!strcmp(tokens[0], "POSE")) cmd_pose(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "KF")) cmd_kf(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "TRIM")) cmd_trim(tokens, n);

@@ -17,6 +17,7 @@ from botson.body.gesture import (
     Oscillator,
 )
 from botson.body.joints import REST_ANGLES, out_of_limits
+from botson.body.table import percent_range
 
 
 def _pair(value: Any, where: str, kind: type) -> tuple[Any, Any]:
@@ -81,12 +82,21 @@ def _move(spec: Any, where: str) -> Move:
     raise GestureError(f"{where}: a move needs 'to' or 'oscillate'")
 
 
+def _factor_range(value: Any, where: str) -> tuple[float, float]:
+    """An amplitude or timing range: plays draw a whole percent in it, 1..255 (the firmware's uint8)."""
+    low, high = _pair(value, where, float)
+    low_pct, high_pct = percent_range((low, high))
+    if low_pct > high_pct or low_pct < 1 or high_pct > 255:
+        raise GestureError(f"{where}: expected a range holding a whole percent within 0.01..2.55, got {value!r}")
+    return low, high
+
+
 def _bounds(spec: Any, where: str) -> Bounds:
     """The randomization bounds of a gesture."""
     spec = spec or {}
     return Bounds(
-        amplitude=_pair(spec.get("amplitude", [1, 1]), f"{where}.amplitude", float),
-        timing=_pair(spec.get("timing", [1, 1]), f"{where}.timing", float),
+        amplitude=_factor_range(spec.get("amplitude", [1, 1]), f"{where}.amplitude"),
+        timing=_factor_range(spec.get("timing", [1, 1]), f"{where}.timing"),
         mirror=bool(spec.get("mirror", False)),
     )
 

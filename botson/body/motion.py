@@ -52,3 +52,12 @@ def plan(start: Sequence[float], frames: Sequence[Keyframe]) -> list[Segment]:
 def total_s(segments: Sequence[Segment]) -> float:
     """How long a plan takes, seconds."""
     return math.fsum(s.duration_s for s in segments)
+
+
+def pose_at(segments: Sequence[Segment], t_s: float) -> tuple[float, ...]:
+    """Where a plan has the joints t_s seconds after its start (the last pose after its end)."""
+    for segment in segments:
+        if t_s < segment.duration_s:
+            return segment.at(t_s)
+        t_s -= segment.duration_s
+    return segments[-1].end

@@ -1,4 +1,4 @@
-"""Build the firmware ELF/HEX with arduino-mk and the simavr harness with cc; report flash/RAM use."""
+"""Build the firmware ELF/HEX with arduino-mk (gestures.h generated first) and the simavr harness with cc."""
 
 from __future__ import annotations
 
@@ -112,10 +112,19 @@ def memory_use(elf: Path) -> tuple[int, int]:
     return text + data, data + bss
 
 
+def generate_gestures(root: Path) -> None:
+    """Regenerate root/gestures.h from the host's gesture files (written only when its text changes)."""
+    from botson.firmware.gestures_h import write_header
+
+    with _build_lock(root):
+        write_header(root / "gestures.h")
+
+
 def build_firmware() -> FirmwareImage:
-    """Build (incrementally) the firmware for an Uno/Nano; the image and its memory use."""
+    """Build (incrementally) the firmware for an Uno/Nano, its gesture tables generated first."""
     _require(missing_build_tools())
     root = firmware_dir()
+    generate_gestures(root)
     _make(root)
     elf = root / "build-uno" / "botson_fw.elf"
     flash_bytes, ram_bytes = memory_use(elf)

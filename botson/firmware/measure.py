@@ -4,7 +4,7 @@
 
 Gesture timing compares each play's measured duration with its table's: the
 planned duration (`OK play ... ms=`, the table scaled by the seed's timing)
-and the nominal one (the table at 100 %). Durations are measured in simulated
+and the nominal one (the table at 100 %, fewest cycles). Durations are measured in simulated
 time from the pulses (first to last frame away from rest) and in wall time
 from OK to DONE.
 """
@@ -16,11 +16,10 @@ import statistics
 import time
 
 from botson.firmware.build import FLASH_BYTES, RAM_BYTES, build_firmware
+from botson.firmware.gestures_h import built_in_gestures, nominal_ms
 from botson.firmware.link import LineLink
 from botson.firmware.sim import FirmwareSim, PulseFrame
 
-NOMINAL_MS = {"greeting": 1700, "happy": 1400, "sad": 2500, "serious": 1800, "dance": 2400}
-"""Table durations at timing 100 % (firmware/gestures.h)."""
 REST_US = 1500.0
 MOVED_US = 3.0
 FRAME_MS = 20.0
@@ -76,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"STATUS round trip over {args.exchanges}: median {statistics.median(rtt):.1f} ms, "
               f"p95 {percentile(rtt, 0.95):.1f} ms, max {max(rtt):.1f} ms")
         print("gesture   seed  nominal planned  sim(ms) sim/planned  wall(ms)")
-        for name, nominal in NOMINAL_MS.items():
+        for gesture in built_in_gestures():
+            name, nominal = gesture.name, nominal_ms(gesture.table)
             for seed in range(1, args.seeds + 1):
                 planned, sim_ms, wall = time_gesture(sim, link, name, seed * 101)
                 print(f"{name:9} {seed * 101:5} {nominal:7} {planned:7} {sim_ms:8.0f} {sim_ms / planned:11.3f} {wall:9.0f}")

@@ -34,7 +34,7 @@ def test_each_letter_plays_its_gesture_on_time_and_returns_to_rest(idle_board: B
 def test_same_seed_same_plan_and_seeds_vary_it(idle_board: Board) -> None:
     link = idle_board.link
     plans = []
-    for seed in (42, 42, 7):
+    for seed in (42, 42, 7, 8):
         plans.append(link.command(f"PLAY greeting {seed}"))
         assert link.command("STOP") == "OK stop"
         idle_board.settle()
