@@ -1,7 +1,8 @@
 """A fake board on a pty pair that speaks protocol v1, with verbs for tests.
 
 It resets (prints READY) whenever the host opens the port, as a Nano does on
-DTR; unplug() makes the port vanish (the host's reads fail), replug() brings
+DTR: inotify reports every open of the pty slave (a pty has no DTR line, and
+guessing opens from the master's read errors raced under load); unplug() makes the port vanish (the host's reads fail), replug() brings
 it back at the same path. Gestures, poses and streamed keyframes take their
 time (scaled by time_scale) and end with DONE.
 """
@@ -9,8 +10,10 @@ time (scaled by time_scale) and end with DONE.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import select
+import struct
 import tempfile
 import threading
 import time
@@ -19,6 +22,29 @@ from pathlib import Path
 
 GESTURE_S = {"greeting": 0.6, "happy": 0.5, "sad": 0.8, "serious": 0.7, "dance": 0.9}
 """How long the fake's built-in gestures take, seconds (before time_scale)."""
+IN_OPEN = 0x20
+IN_NONBLOCK = os.O_NONBLOCK
+_libc = ctypes.CDLL(None, use_errno=True)
+
+
+def watch_opens(path: str) -> int:
+    """An inotify descriptor that becomes readable each time someone opens path."""
+    fd = _libc.inotify_init1(IN_NONBLOCK)
+    if fd < 0 or _libc.inotify_add_watch(fd, path.encode(), IN_OPEN) < 0:
+        raise OSError(ctypes.get_errno(), f"inotify on {path}")
+    return fd
+
+
+def count_opens(fd: int) -> int:
+    """How many open events are waiting on an inotify descriptor (consumes them)."""
+    opens = 0
+    with contextlib.suppress(BlockingIOError):
+        data = os.read(fd, 4096)
+        while len(data) >= 16:
+            _wd, mask, _cookie, length = struct.unpack_from("iIII", data)
+            opens += bool(mask & IN_OPEN)
+            data = data[16 + length:]
+    return opens
 
 
 class FakeBoard:
@@ -39,6 +65,7 @@ class FakeBoard:
         self._received: list[str] = []
         self._sent: list[str] = []
         self._master: int | None = None
+        self._watch: int | None = None
         self._host_open = False
         self._banner_due = 0.0
         self._motion = ""
@@ -67,12 +94,14 @@ class FakeBoard:
         """Pull the USB cable: the pty goes away and the path disappears."""
         with self._lock:
             master, self._master = self._master, None
+            watch, self._watch = self._watch, None
             self._host_open = False
             self._motion = ""
             self._queue.clear()
         Path(self.port).unlink(missing_ok=True)
-        if master is not None:
-            os.close(master)
+        for fd in (master, watch):
+            if fd is not None:
+                os.close(fd)
 
     def replug(self) -> None:
         """Plug the cable back in: a fresh pty at the same path."""
@@ -91,33 +120,30 @@ class FakeBoard:
         master, slave = os.openpty()
         name = os.ttyname(slave)
         os.close(slave)
+        watch = watch_opens(name)
         with self._lock:
-            self._master = master
+            self._master, self._watch = master, watch
         Path(self.port).unlink(missing_ok=True)
         os.symlink(name, self.port)
 
     # the board
     def _run(self) -> None:
-        """Read lines, reset on open, end motions on time.
-
-        A read that does not fail means a host holds the slave open (with no
-        host the master reads EIO), even when its first bytes are already here.
-        """
+        """Read lines, reset on each open of the port, end motions on time."""
         pending = b""
         while not self._stop.is_set():
-            master = self._master
-            if master is None:
+            master, watch = self._master, self._watch
+            if master is None or watch is None:
                 time.sleep(0.02)
                 continue
             try:
-                ready, _, _ = select.select([master], [], [], 0.01)
-                data = os.read(master, 1024) if ready else b""
-            except OSError:
-                self._host_open = False
+                ready, _, _ = select.select([master, watch], [], [], 0.01)
+                if watch in ready and count_opens(watch):
+                    self._on_open()
+                    pending = b""
+                data = os.read(master, 1024) if master in ready else b""
+            except OSError:  # no host holds the port (EIO), or it was just unplugged
                 time.sleep(0.02)
                 continue
-            if not self._host_open:
-                self._on_open()
             pending += data
             while b"\n" in pending:
                 raw, pending = pending.split(b"\n", 1)

@@ -29,8 +29,8 @@ def test_a_full_queue_answers_busy(idle_board: Board) -> None:
 def test_watchdog_returns_to_rest_when_the_stream_stalls(idle_board: Board) -> None:
     link = idle_board.link
     assert link.command("KF 300 90 90 90 90 40 140 90") == "OK kf"
+    last_kf_s = time.monotonic()  # before sending: the board can't have it earlier (a late OK would shorten the gap)
     assert link.command("KF 300 90 90 90 90 140 40 90") == "OK kf"
-    last_kf_s = time.monotonic()
     assert link.wait_for("ERR watchdog", REST_WAIT_S) == "ERR watchdog"
     assert time.monotonic() - last_kf_s >= 0.45, "the watchdog fired before 500 ms"
     assert link.wait_for("DONE ", REST_WAIT_S) == "DONE rest"
