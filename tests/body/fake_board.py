@@ -66,7 +66,6 @@ class FakeBoard:
         self._sent: list[str] = []
         self._master: int | None = None
         self._watch: int | None = None
-        self._host_open = False
         self._banner_due = 0.0
         self._motion = ""
         self._motion_end = 0.0
@@ -95,7 +94,6 @@ class FakeBoard:
         with self._lock:
             master, self._master = self._master, None
             watch, self._watch = self._watch, None
-            self._host_open = False
             self._motion = ""
             self._queue.clear()
         Path(self.port).unlink(missing_ok=True)
@@ -152,7 +150,6 @@ class FakeBoard:
 
     def _on_open(self) -> None:
         """The host opened the port: DTR resets the board."""
-        self._host_open = True
         self.resets += 1
         self._motion = ""
         self._queue.clear()
