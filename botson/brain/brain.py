@@ -271,6 +271,7 @@ class PendingReply:
         self._reply = _Reply(WordBudget(brain.profile.word_budget))
         self._ended = False
         self._committed = False
+        self._applied = False
         self.events: AsyncGenerator[Event, None] = self._stream()
         """The reply's events (as Brain.respond yields them)."""
 
@@ -294,8 +295,8 @@ class PendingReply:
 
     def _apply_if_ready(self) -> None:
         """Make the changes once, when the reply is both committed and complete."""
-        if self._committed and self._ended:
-            self._committed = False
+        if self._committed and self._ended and not self._applied:
+            self._applied = True
             self.brain._apply(self._reply)
 
 

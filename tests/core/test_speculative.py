@@ -225,3 +225,74 @@ async def test_typed_turns_and_the_paper_profile_never_speculate(espeak: Any) ->
                   ears=robot.ears)
     assert robot.speculative and not paper.speculative
     await robot.close()
+
+
+LONG = ("Rome was founded long ago on seven hills by the river. It grew from a small town into a great empire. "
+        "Its roads and laws spread across Europe and beyond. Many of its old buildings still stand today. "
+        "People visit the Colosseum every single day of the year.")
+
+
+async def test_a_pending_reply_changes_the_brain_only_when_committed() -> None:
+    profile = load_profile("botson")
+    backend = ScriptedBackend().say(json.dumps({"Sentiment": "serious", "Response": LONG}))
+    brain = Brain(profile, [backend])
+    _ = [e async for e in brain.respond("tell me about Rome", 1)]
+    assert len(brain.history.exchanges) == 1 and brain._held is not None  # text held for "yes please"
+    held = brain._held
+    # Thrown away (even after its whole stream): the history and the held text are as they were.
+    dropped = brain.speculate("yes please", 2)
+    _ = [e async for e in dropped.events]
+    await dropped.abort()
+    assert len(brain.history.exchanges) == 1 and brain._held is held
+    # Committed before its stream ends: the changes are made when it ends, once.
+    used = brain.speculate("yes please", 2)
+    used.commit()
+    assert len(brain.history.exchanges) == 1
+    events = [e async for e in used.events]
+    used.commit()
+    assert events[-1].model == "held" and len(brain.history.exchanges) == 2
+    assert brain.history.exchanges[-1][0]["content"] == "yes please"
+    assert len(backend.requests) == 1
+
+
+class _CountingServer:
+    """Wraps the llama.cpp server: counts the chunks it makes after the consumer asked it to stop."""
+
+    def __init__(self, server: Any) -> None:
+        self.server = server
+        self.chunks = 0
+        self.after_stop = 0
+        self.returned = False
+
+    def handle_chat_completions(self, request: Any, on_chunk: Any) -> Any:
+        """The real call, with each chunk counted (and those after on_chunk said stop)."""
+        stopped = False
+
+        def counted(chunk: Any) -> bool:
+            nonlocal stopped
+            self.chunks += 1
+            self.after_stop += stopped
+            stopped = bool(on_chunk(chunk))
+            return stopped
+
+        try:
+            return self.server.handle_chat_completions(request, counted)
+        finally:
+            self.returned = True
+
+
+async def test_a_dropped_speculation_stops_the_embedded_model() -> None:
+    from botson.brain.embedded import EmbeddedBackend
+
+    backend = EmbeddedBackend(seed=7, temperature=0.2)
+    server = backend._server = _CountingServer(backend._server)  # type: ignore[assignment]
+    brain = Brain(load_profile("botson"), [backend])
+    pending = brain.speculate("Tell me a very long story about a dragon and a castle.", 1)
+    assert (await anext(pending.events)).kind == "first_token"
+    await pending.abort()
+    freed = await asyncio.to_thread(backend._lock.acquire, timeout=60)
+    assert freed and server.returned, "the llama.cpp call ended: the next request does not wait behind it"
+    backend._lock.release()
+    assert server.after_stop == 0 and server.chunks < 60, server.chunks  # a whole reply is up to 130
+    assert brain.history.exchanges == []
+    backend.close()
