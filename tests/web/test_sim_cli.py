@@ -42,5 +42,10 @@ def test_botson_sim_serves_the_page_and_prints_its_address(tmp_path: Path) -> No
         assert "<svg" in httpx.get(url, timeout=10).text
     finally:
         process.send_signal(signal.SIGINT)
-        code = process.wait(30)
+        try:
+            code = process.wait(30)
+        except subprocess.TimeoutExpired:
+            process.kill()  # never leave a robot running after the test
+            process.wait()
+            raise
     assert code in (0, 130), "".join(seen)
