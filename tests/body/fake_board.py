@@ -118,6 +118,7 @@ class FakeBoard:
         master, slave = os.openpty()
         name = os.ttyname(slave)
         os.close(slave)
+        os.set_blocking(master, False)  # select says readable (HUP) and the host opens: a blocking read would hang
         watch = watch_opens(name)
         with self._lock:
             self._master, self._watch = master, watch
@@ -139,6 +140,8 @@ class FakeBoard:
                     self._on_open()
                     pending = b""
                 data = os.read(master, 1024) if master in ready else b""
+            except BlockingIOError:
+                data = b""
             except OSError:  # no host holds the port (EIO), or it was just unplugged
                 time.sleep(0.02)
                 continue
