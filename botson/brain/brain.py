@@ -208,6 +208,8 @@ class Brain:
             for sentence in split_sentences(parsed.response):
                 out += self._emit_sentence(sentence, reply, turn)
         repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []
+        if reply.budget.repeated_clauses:
+            repeats.append(f"{reply.budget.repeated_clauses} repeated clauses dropped")
         repaired = [*parsed.repaired, *dropped, *repeats, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
         return [*out, *self._close(text, reply, repaired, reader.raw, model, turn)]
 

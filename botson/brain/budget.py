@@ -35,6 +35,8 @@ class WordBudget:
         self.held: list[str] = []
         self.repeats = 0
         """Sentences dropped because the reply had already said them."""
+        self.repeated_clauses = 0
+        """Clauses dropped because their sentence had already said them."""
 
     def take(self, sentence: str) -> str | None:
         """The text to speak now for this sentence, or None when it is held for later.
@@ -45,6 +47,8 @@ class WordBudget:
         if _normalised(sentence) in {_normalised(s) for s in self.spoken + self.held}:
             self.repeats += 1  # small models loop: say a sentence once
             return None
+        sentence, looped = without_repeated_clauses(sentence)
+        self.repeated_clauses += looped
         spoken_words = sum(word_count(s) for s in self.spoken)
         limit = self.budget_words * BUDGET_SLACK
         if self.held or (self.spoken and spoken_words + word_count(sentence) > limit):
@@ -71,6 +75,33 @@ def asks_for_more(text: str) -> bool:
         words.pop()
     phrase = " ".join(words)
     return phrase in _CUES or (phrase.startswith(("yes ", "sure ", "okay ", "ok ")) and len(words) <= 3)
+
+
+def without_repeated_clauses(sentence: str) -> tuple[str, int]:
+    """The sentence with clauses it already said dropped, and how many ("I'm sorry, no, I'm sorry, no." → once).
+
+    Small models loop inside a sentence too. A repeated clause of 2+ words starts
+    a dropped run (one-word repeats then go with it), so "No, no, that's fine"
+    and the like are left alone.
+    """
+    clauses = re.split(r"(?<=[,;])\s+", sentence.strip())
+    kept: list[str] = []
+    seen: set[str] = set()
+    dropping = False
+    for clause in clauses:
+        key = _normalised(clause)
+        cut_short = dropping and any(seen_key.startswith(key) for seen_key in seen)  # the loop cut mid-clause
+        dropping = cut_short or (key in seen and (dropping or len(key.split()) >= 2))
+        if dropping:
+            continue
+        seen.add(key)
+        kept.append(clause)
+    if len(kept) == len(clauses):
+        return sentence, 0
+    text = " ".join(kept).rstrip(",; ")
+    ending = re.search(r"[.!?…]+$", sentence.strip())
+    ending_text = ending.group(0) if ending else "."
+    return text + ("" if text.endswith(ending_text) else ending_text), len(clauses) - len(kept)
 
 
 def _normalised(sentence: str) -> str:

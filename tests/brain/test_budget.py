@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from botson.brain.budget import WordBudget, asks_for_more
+from botson.brain.budget import WordBudget, asks_for_more, without_repeated_clauses
 from botson.brain.history import History, approx_tokens
 from botson.brain.prompt import prompt_messages, split_preprompt
 from botson.profile import load_profile
@@ -26,11 +26,17 @@ def test_budget_always_speaks_the_first_sentence():
 
 
 def test_run_on_first_sentence_is_cut_at_a_comma():
-    """A model stuck in a loop is cut near the budget, at a comma; the rest is held."""
+    """A first sentence far over the budget is cut near it, at a comma; the rest is held."""
     budget = WordBudget(10)
-    spoken = budget.take("I'm sorry, " * 30 + "I'm")
-    assert spoken is not None and spoken.endswith("sorry.") and len(spoken.split()) <= 10
-    assert budget.held_text.startswith("I'm sorry,")
+    spoken = budget.take(", ".join(f"clause number {i}" for i in range(30)))
+    assert spoken is not None and spoken.endswith("number 2.") and len(spoken.split()) <= 10
+    assert budget.held_text.startswith("clause number 3,")
+
+
+def test_a_model_stuck_in_a_loop_says_it_once():
+    budget = WordBudget(10)
+    assert budget.take("I'm sorry, " * 30 + "I'm") == "I'm sorry."
+    assert budget.held_text == ""
 
 
 @pytest.mark.parametrize("text", ["yes", "Yes please.", "go on", "Tell me more!", "okay, Botson", "sure thing"])
@@ -43,6 +49,23 @@ def test_asks_for_more(text):
 def test_does_not_ask_for_more(text):
     """A new question moves on."""
     assert not asks_for_more(text)
+
+
+def test_a_sentence_that_loops_is_said_once():
+    budget = WordBudget(30)
+    looped = "I'm sorry, I'm not allowed to do that, I'm sorry, I'm not allowed to do that."
+    assert budget.take(looped) == "I'm sorry, I'm not allowed to do that."
+    assert budget.repeated_clauses == 2
+
+
+@pytest.mark.parametrize(("text", "said"), [
+    ("No, no, that is fine.", "No, no, that is fine."),
+    ("I like cats, dogs, and birds, I like cats, dogs!", "I like cats, dogs, and birds!"),
+    ("Hello there, my friend.", "Hello there, my friend."),
+    ("", ""),
+])
+def test_only_repeated_clauses_of_two_words_or_more_are_dropped(text, said):
+    assert without_repeated_clauses(text)[0] == said
 
 
 def test_history_drops_oldest_turns_never_the_prompt():
