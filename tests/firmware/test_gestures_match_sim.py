@@ -88,7 +88,16 @@ def play_on_board(board: Board, name: str, seed: int) -> tuple[str, list[PulseFr
     ok = link.command(f"PLAY {name} {seed}")
     assert link.wait_for("DONE ", GESTURE_WAIT_S) == f"DONE {name}"
     board.frames_after_now(count=3)
-    return ok, board.sim.pulses()[seen:]
+    frames = board.sim.pulses()[seen:]
+    # The pulse file can lag the board: frames still moving at the start are the last play's tail,
+    # written after `seen` was read. The board rests between plays, so this one starts after a rest frame.
+    first_rest = next((i for i, frame in enumerate(frames) if not is_moving(frame)), 0)
+    return ok, frames[first_rest:]
+
+
+def is_moving(frame: PulseFrame) -> bool:
+    """True when some joint's pulse is away from the 1500 us rest."""
+    return any(u is not None and abs(u - 1500) > 3 for u in frame.us)
 
 
 def test_the_checked_in_header_is_generated_from_the_gesture_files() -> None:
@@ -111,7 +120,7 @@ def test_board_and_sim_follow_the_same_trajectory(idle_board: Board, name: str, 
     segments = plan(REST_ANGLES, bundled()[name].keyframes(seed))
     ok, frames = play_on_board(idle_board, name, seed)
     assert ok.startswith(f"OK play {name} {seed} ")
-    moving = [f for f in frames if any(u is not None and abs(u - 1500) > 3 for u in f.us)]
+    moving = [f for f in frames if is_moving(f)]
     samples = joint_samples(frames)
     start_ms = best_start_ms(samples, segments, moving[0].t_ms)
     errors = errors_deg(samples, segments, start_ms)
