@@ -84,7 +84,7 @@ def without_repeated_clauses(sentence: str) -> tuple[str, int]:
     a dropped run (one-word repeats then go with it), so "No, no, that's fine"
     and the like are left alone.
     """
-    clauses = re.split(r"(?<=[,;])\s+", sentence.strip())
+    clauses = _clauses(_without_stutter(sentence.strip()))
     kept: list[str] = []
     seen: set[str] = set()
     dropping = False
@@ -97,11 +97,36 @@ def without_repeated_clauses(sentence: str) -> tuple[str, int]:
         seen.add(key)
         kept.append(clause)
     if len(kept) == len(clauses):
-        return sentence, 0
+        return _without_stutter(sentence), 0
     text = " ".join(kept).rstrip(",; ")
     ending = re.search(r"[.!?…]+$", sentence.strip())
     ending_text = ending.group(0) if ending else "."
     return text + ("" if text.endswith(ending_text) else ending_text), len(clauses) - len(kept)
+
+
+ABBREVIATIONS = frozenset({"mr", "mrs", "ms", "dr", "st", "prof", "mt", "vs", "etc", "e.g", "i.e", "no", "jr", "sr"})
+"""Words whose full stop does not end a clause."""
+
+
+def _clauses(text: str) -> list[str]:
+    """The text split after each , ; . ! or ? (not after "Dr." and the like)."""
+    clauses: list[str] = []
+    for piece in re.split(r"(?<=[,;.!?])\s+", text):
+        last_word = clauses[-1].split()[-1].lower().rstrip(".") if clauses and clauses[-1].endswith(".") else ""
+        if last_word in ABBREVIATIONS:
+            clauses[-1] += " " + piece
+        else:
+            clauses.append(piece)
+    return clauses
+
+
+STUTTER = re.compile(r"\b(\w+)(?:[- ]\1\b){3,}", re.IGNORECASE)
+"""A word said 4+ times in a row ("happy-happy-happy-happy…"): a small model's token loop."""
+
+
+def _without_stutter(text: str) -> str:
+    """A word looped 4+ times in a row, said once."""
+    return STUTTER.sub(r"\1", text)
 
 
 def _normalised(sentence: str) -> str:

@@ -63,6 +63,10 @@ def test_a_sentence_that_loops_is_said_once():
     ("I like cats, dogs, and birds, I like cats, dogs!", "I like cats, dogs, and birds!"),
     ("Hello there, my friend.", "Hello there, my friend."),
     ("", ""),
+    ("I'm sorry. I'm sorry. I'm sorry.", "I'm sorry."),
+    ("A word for happy is a " + "-".join(["happy"] * 60), "A word for happy is a happy"),
+    ("Dr. Smith is here, Dr. Smith is here.", "Dr. Smith is here."),
+    ("It is very very good.", "It is very very good."),
 ])
 def test_only_repeated_clauses_of_two_words_or_more_are_dropped(text, said):
     assert without_repeated_clauses(text)[0] == said
