@@ -84,7 +84,8 @@ def without_repeated_clauses(sentence: str) -> tuple[str, int]:
     a dropped run (one-word repeats then go with it), so "No, no, that's fine"
     and the like are left alone.
     """
-    clauses = _clauses(_without_stutter(sentence.strip()))
+    unlooped = _without_stutter(sentence)
+    clauses = _clauses(unlooped.strip())
     kept: list[str] = []
     seen: set[str] = set()
     dropping = False
@@ -97,7 +98,7 @@ def without_repeated_clauses(sentence: str) -> tuple[str, int]:
         seen.add(key)
         kept.append(clause)
     if len(kept) == len(clauses):
-        return _without_stutter(sentence), 0
+        return unlooped, 0
     text = " ".join(kept).rstrip(",; ")
     ending = re.search(r"[.!?…]+$", sentence.strip())
     ending_text = ending.group(0) if ending else "."
