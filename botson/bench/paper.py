@@ -13,6 +13,7 @@ import asyncio
 from dataclasses import dataclass, field
 
 from botson.brain.brain import Brain
+from botson.conversation import GESTURE_WAIT_S, Robot
 from botson.ears.base import SpeechToText
 from botson.ears.endpoint import Endpointer, make_vad
 from botson.events import (
@@ -26,7 +27,6 @@ from botson.events import (
     TurnDone,
     now_ms,
 )
-from botson.orchestrator import GESTURE_WAIT_S, Robot
 
 PAPER_END_SILENCE_MS = 1000
 """The paper's end of speech: 'silent for at least one second'."""

@@ -20,8 +20,8 @@ from botson.bench.paper import PaperPipeline
 from botson.bench.stats import summarize
 from botson.bench.utterances import ensure_bench_utterances, load_utterance
 from botson.config import Config
+from botson.conversation import Robot
 from botson.events import Event, SpeechEnded
-from botson.orchestrator import Robot
 from botson.profile import Profile
 
 STAGES = {

@@ -1,7 +1,7 @@
-"""What a body promises the orchestrator: play a gesture, rest, say when it's done.
+"""What a body promises the turn loop: play a gesture, rest, say when it's done.
 
 Every body (simulated, the real firmware over serial, the firmware in simavr,
-none at all) has these verbs, so the orchestrator can't tell them apart.
+none at all) has these verbs, so the turn loop can't tell them apart.
 """
 
 from __future__ import annotations

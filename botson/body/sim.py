@@ -27,7 +27,7 @@ def next_seed(base: int | None, plays: int) -> int:
 
 
 class SimBody:
-    """A body that exists only in software, indistinguishable from the serial body to the orchestrator."""
+    """A body that exists only in software, indistinguishable from the serial body to the turn loop."""
 
     def __init__(
         self,

@@ -96,8 +96,8 @@ async def _run_pipelines(args: argparse.Namespace, base_url: str) -> dict[str, A
     from botson.bench.brains import bench_config, make_bench_brain
     from botson.bench.runner import BenchOptions, describe_setup, run_bench
     from botson.config import load_config
+    from botson.conversation import build_robot
     from botson.ears.sources import FakeMic
-    from botson.orchestrator import build_robot
     from botson.profile import load_profile
     from botson.voice.speakers import RecordingSpeaker
 

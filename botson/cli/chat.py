@@ -26,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
 
 async def _chat(args: argparse.Namespace) -> int:
     """Build a text-only robot and loop over lines of input."""
-    from botson.orchestrator import build_robot
+    from botson.conversation import build_robot
     from botson.record.sqlite import Recorder
     from botson.voice.speakers import RecordingSpeaker
 

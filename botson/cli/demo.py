@@ -35,9 +35,9 @@ def run(args: argparse.Namespace) -> int:
 async def _demo(args: argparse.Namespace) -> list[dict[str, Any]]:
     """Play each utterance into a fake mic and let the robot answer."""
     from botson.config import data_dir
+    from botson.conversation import build_robot
     from botson.demo import DEMO_UTTERANCES, ensure_utterances, utterance_audio
     from botson.ears.sources import FakeMic
-    from botson.orchestrator import build_robot
     from botson.record.sqlite import Recorder
     from botson.voice.speakers import RecordingSpeaker
 

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
 async def _live(args: argparse.Namespace, config: Any, profile: Any) -> int:
     """The live loop beside the web page."""
-    from botson.orchestrator import build_robot
+    from botson.conversation import build_robot
     from botson.record.sqlite import Recorder
     from botson.trigger import make_trigger
 

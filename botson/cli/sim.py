@@ -42,7 +42,7 @@ async def _sim(args: argparse.Namespace, config: Any, profile: Any) -> None:
     """The robot (sim body, voice to files, the mic if there is one) and its page."""
     from botson.cli.common import output_folder
     from botson.config import data_dir
-    from botson.orchestrator import build_robot
+    from botson.conversation import build_robot
     from botson.record.sqlite import Recorder
     from botson.voice.speakers import RecordingSpeaker
     from botson.web.server import WebServer

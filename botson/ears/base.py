@@ -49,7 +49,7 @@ class Utterance:
 
 
 class SpeechToText(Protocol):
-    """Audio to text; blocking (the orchestrator runs it in a thread)."""
+    """Audio to text; blocking (the turn loop runs it in a thread)."""
 
     name: str
 

@@ -148,8 +148,8 @@ class Session:
     def _build_robot(self, condition: Condition, recorder: Any) -> tuple[Any, Any]:
         """The condition's agent: its config overrides, a fake mic for scripted WAVs, the study's audio rule."""
         from botson.config import load_config
+        from botson.conversation import build_robot
         from botson.ears.sources import FakeMic
-        from botson.orchestrator import build_robot
         from botson.profile import load_profile
         from botson.voice.speakers import RecordingSpeaker
 

@@ -1,4 +1,4 @@
-"""What the voice promises the orchestrator: a synthesizer and a speaker."""
+"""What the voice promises the turn loop: a synthesizer and a speaker."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from botson.audio import Audio
 
 
 class TextToSpeech(Protocol):
-    """Text to audio; blocking (the orchestrator runs it in a thread)."""
+    """Text to audio; blocking (the turn loop runs it in a thread)."""
 
     name: str
 

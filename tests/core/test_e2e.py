@@ -5,10 +5,10 @@ import pytest
 from botson.audio import read_wav
 from botson.body.sim import SimBody
 from botson.config import load_config
+from botson.conversation import build_robot
 from botson.demo import DEMO_UTTERANCES, ensure_utterances
 from botson.ears.sources import FakeMic
 from botson.events import EventBus
-from botson.orchestrator import build_robot
 from botson.profile import load_profile
 from botson.record.sqlite import Recorder
 from botson.voice.speakers import RecordingSpeaker

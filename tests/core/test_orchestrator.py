@@ -5,8 +5,8 @@ import pytest
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain
 from botson.config import Config, VoiceConfig
+from botson.conversation import Robot
 from botson.events import EventBus
-from botson.orchestrator import Robot
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
 from botson.voice.tts import make_tts

@@ -21,11 +21,11 @@ from botson.body.sim import SimBody
 from botson.brain.brain import Brain
 from botson.brain.scripted import ScriptedBackend
 from botson.config import Config, EarsConfig
+from botson.conversation import Ears, Robot
 from botson.ears.eager import EagerTranscriber
 from botson.ears.endpoint import Endpointer, WebrtcVad
 from botson.ears.sources import FakeMic
 from botson.events import EventBus
-from botson.orchestrator import Ears, Robot
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
 

@@ -10,8 +10,8 @@ from typing import Any, TypeVar
 
 from botson.body.sim import SimBody
 from botson.config import load_config
+from botson.conversation import Robot, build_robot
 from botson.events import Event, EventBus
-from botson.orchestrator import Robot, build_robot
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
 from botson.web.server import WebServer

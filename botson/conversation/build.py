@@ -1,0 +1,56 @@
+"""Build a Robot from config: every organ made once (models load here), any of them overridable."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from botson.body.base import Body
+from botson.brain.brain import Brain
+from botson.config import Config
+from botson.conversation.robot import GESTURE_MODES, Ears, Robot
+from botson.ears.base import AudioSource
+from botson.events import EventBus
+from botson.profile import Profile
+from botson.record.sqlite import Recorder
+from botson.voice.base import Speaker
+
+
+def build_robot(config: Config, profile: Profile, *, source: AudioSource | None = None,
+                speaker: Speaker | None = None, body: Body | None = None, bus: EventBus | None = None,
+                recorder: Recorder | None = None, gesture_mode: str = "sentiment",
+                out_dir: Path | None = None, with_ears: bool = True, brain: Brain | None = None) -> Robot:
+    """Build every organ from config (models load here, once); pass an organ to override it."""
+    from botson.body.factory import make_body
+    from botson.voice.speakers import make_speaker
+    from botson.voice.tts import make_tts
+
+    if gesture_mode not in GESTURE_MODES:
+        raise ValueError(f"gesture_mode {gesture_mode!r}: allowed values are {', '.join(GESTURE_MODES)}")
+    bus = bus or EventBus()
+    if recorder:
+        recorder.attach(bus)
+    ears = _build_ears(config, profile, source) if with_ears else None
+    if brain is None:
+        from botson.brain.factory import make_brain
+
+        brain = make_brain(config, profile)
+    return Robot(
+        config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
+        speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
+        bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
+        out_dir=out_dir,
+    )
+
+
+def _build_ears(config: Config, profile: Profile, source: AudioSource | None) -> Ears:
+    """Mic (or the given source), endpointer with the profile's end silence, and recogniser.
+
+    The ears' own factory links eager transcription in (ears.eager_transcribe): the
+    utterance is transcribed during the end silence, so the text is ready when it ends;
+    with the profile's short_end_silence_ms a turn that reads as finished ends sooner.
+    """
+    from botson.ears import make_hearing
+
+    hearing = make_hearing(config.ears, profile.end_silence_ms, source=source,
+                           short_end_silence_ms=profile.short_end_silence_ms)
+    return Ears(source=hearing.source, endpointer=hearing.endpointer, stt=hearing.stt)

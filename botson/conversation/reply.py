@@ -1,0 +1,87 @@
+"""One reply's way out: the bus, the voice and the body, overlapped; a held one shows nothing yet."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import TYPE_CHECKING
+
+from botson.conversation.result import TurnResult
+from botson.conversation.voice_out import VoicePipeline
+from botson.events import Event, ReplyDone, ReplySentence, SentimentKnown, TurnDone, now_ms
+
+if TYPE_CHECKING:
+    from botson.conversation.robot import Robot
+
+GESTURE_WAIT_S = 12.0
+"""Longest wait for a gesture to finish at the end of a turn, seconds."""
+
+
+class ReplyOutput:
+    """One reply's way out: the bus, the voice and the body. A held one shows nothing until release()."""
+
+    def __init__(self, robot: Robot, turn: int, transcript: str, held: bool = False) -> None:
+        self.robot, self.turn = robot, turn
+        self.result = TurnResult(turn=turn, transcript=transcript)
+        self._held: list[Event] | None = [] if held else None
+        self._sentiment: str | None = None
+        self._gesture_task: asyncio.Task[bool] | None = None
+        self.voice = VoicePipeline(robot.tts, robot.speaker, self.emit, turn, robot.mic_to_mute(), held=held)
+        self.voice.start()
+
+    @property
+    def held(self) -> bool:
+        """True until release(): events wait in a buffer, the voice synthesises but does not play."""
+        return self._held is not None
+
+    def emit(self, event: Event) -> None:
+        """To the bus, or into the buffer while held."""
+        if self._held is None:
+            self.robot.bus.emit(event)
+        else:
+            self._held.append(event)
+
+    def take(self, event: Event) -> None:
+        """One brain event: emitted; the sentiment starts the gesture, a sentence goes to the voice."""
+        self.emit(event)
+        if isinstance(event, SentimentKnown) and self._sentiment is None:
+            self._sentiment = event.sentiment
+            if not self.held:
+                self._start_gesture()
+        elif isinstance(event, ReplySentence):
+            self.voice.say(event.text)
+        elif isinstance(event, ReplyDone):
+            self.result.reply, self.result.sentiment = event.text, event.sentiment
+            self.result.repaired = event.repaired
+
+    def release(self) -> None:
+        """Show what was held: its events on the bus (in order, at their real times), the gesture, the voice."""
+        held, self._held = self._held or [], None
+        for event in held:
+            self.robot.bus.emit(event)
+        if self._sentiment is not None:
+            self._start_gesture()
+        self.voice.release()
+
+    def _start_gesture(self) -> None:
+        """The gesture for the reply's sentiment, in a task of its own."""
+        self.result.gesture = self.robot.gesture_for(self._sentiment or "")
+        self._gesture_task = asyncio.create_task(self.robot.play_gesture(self.result.gesture, self.turn))
+
+    async def finish(self) -> TurnResult:
+        """Wait for the voice and the gesture, save the audio, time the turn and announce TurnDone."""
+        robot = self.robot
+        audio = await self.voice.finish()
+        if self._gesture_task:
+            await self._gesture_task
+            await robot.body.wait_idle(GESTURE_WAIT_S)
+        self.result.audio_path = robot.save_reply_audio(audio, self.turn)
+        done_at = now_ms()
+        self.result.timings_ms = robot.clock.timings_ms(done_at) if robot.clock else {}
+        robot.bus.emit(TurnDone(turn=self.turn, at_ms=done_at, timings_ms=self.result.timings_ms,
+                                audio_path=self.result.audio_path))
+        return self.result
+
+    async def cancel(self) -> None:
+        """Throw a held reply away: its voice stops, its buffer is never shown."""
+        self._held = []
+        await self.voice.cancel()

@@ -1,0 +1,254 @@
+"""One Botson: its organs wired to one bus, the reply path, and a turn-taking strategy over them.
+
+The Robot knows only the organ interfaces. Every stage emits timestamped events
+on one bus; timings are read back from those events, never measured aside.
+The gesture starts the moment the sentiment is known, and each sentence is
+spoken while the next one is synthesised (botson.conversation.reply).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import importlib
+import random
+import uuid
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from botson.audio import Audio, write_wav
+from botson.body.base import Body
+from botson.brain.brain import Brain
+from botson.config import Config
+from botson.conversation.reply import ReplyOutput
+from botson.conversation.result import TurnClock, TurnResult
+from botson.conversation.turns.base import TurnTaking
+from botson.conversation.voice_out import Mutable
+from botson.ears.base import AudioSource, SpeechToText
+from botson.events import (
+    ConversationStarted,
+    Event,
+    EventBus,
+    ReplyDone,
+    ReplySentence,
+    SentimentKnown,
+    StageError,
+    Transcript,
+    now_ms,
+)
+from botson.profile import Profile
+from botson.record.sqlite import Recorder
+from botson.voice.base import Speaker, TextToSpeech
+
+GestureMode = Literal["sentiment", "off", "random"]
+GESTURE_MODES = ("sentiment", "off", "random")
+WARM_UP_TEXT = "Hello."
+WARM_UP_AUDIO_MS = 500
+"""Audio run through the recogniser at start (first inferences allocate and are slow)."""
+REMOTE_KINDS = ("openai", "azure")
+"""Backends that talk through the openai SDK, whose import is warmed at start."""
+OPENAI_WARM_MODULES = ("openai", "openai.resources.chat.completions", "openai.types.chat", "openai._streaming")
+"""The SDK imports these lazily on the first request: import them before the first turn."""
+WARM_UP_LLM_S = 30.0
+"""Longest wait for an in-process model's warm-up token, seconds."""
+
+TurnTakingFactory = Callable[["Robot"], TurnTaking]
+
+
+@dataclass
+class Ears:
+    """The hearing half: a source of frames, an endpointer and a recogniser."""
+
+    source: AudioSource
+    endpointer: Any
+    stt: SpeechToText
+
+
+class Robot:
+    """One Botson: organs wired to one bus, the reply path, and the turn-taking strategy that uses them."""
+
+    def __init__(self, config: Config, profile: Profile, brain: Brain, tts: TextToSpeech,
+                 speaker: Speaker, body: Body, bus: EventBus, recorder: Recorder | None = None,
+                 ears: Ears | None = None, gesture_mode: GestureMode = "sentiment",
+                 out_dir: Path | None = None, turn_taking: TurnTakingFactory | None = None) -> None:
+        self.config, self.profile, self.brain, self.tts = config, profile, brain, tts
+        self.speaker, self.body, self.bus, self.recorder, self.ears = speaker, body, bus, recorder, ears
+        self.gesture_mode = gesture_mode
+        self.out_dir = out_dir
+        self.conversation_id = ""
+        self.turn = 0
+        self._turn_lock = asyncio.Lock()
+        """One turn at a time: a typed message waits while the robot listens or speaks."""
+        self.trigger: Any = None
+        """The trigger run() waits on (the web page's push-to-talk presses it)."""
+        self.clock: TurnClock | None = None
+        """The current turn's clock (its timing table)."""
+        self._random = random.Random()
+        if turn_taking is None:
+            from botson.conversation.turns.half_duplex import HalfDuplex
+
+            turn_taking = HalfDuplex
+        self.turn_taking: TurnTaking = turn_taking(self)
+        bus.listen(self._see)
+
+    @property
+    def speculative(self) -> bool:
+        """Spoken turns start the reply on the pause transcript during the end silence."""
+        return self.turn_taking.speculative
+
+    def _see(self, event: Event) -> None:
+        """Feed the current turn's clock."""
+        if self.clock:
+            self.clock.see(event)
+
+    def mic_to_mute(self) -> Mutable | None:
+        """The mic the voice mutes while speaking, or None when the strategy keeps listening."""
+        return self.ears.source if self.ears is not None and self.turn_taking.mutes_mic else None
+
+    async def start(self) -> None:
+        """Connect the body and warm the engines (models are loaded when the Robot is built)."""
+        await self.body.start()
+        await asyncio.to_thread(self._warm_up)
+        await self._warm_local_models()
+
+    async def _warm_local_models(self) -> None:
+        """One constrained token from each in-process model, so its pre-prompt is already in the KV cache."""
+        from botson.brain.brain import reply_schema
+
+        for backend in self.brain.backends:
+            if backend.name.startswith("embedded"):
+                hello = self.brain.messages_for(WARM_UP_TEXT, backend.context_tokens)  # caches the pre-prompt
+                with contextlib.suppress(Exception):
+                    await asyncio.wait_for(_first_delta(backend.stream(hello, reply_schema(self.profile), 1)),
+                                           timeout=WARM_UP_LLM_S)
+
+    def _warm_up(self) -> None:
+        """Run the recogniser and the voice once, so the first turn is not the slow, cold one."""
+        with contextlib.suppress(Exception):  # a warm-up failure shows up again in the turn
+            self.tts.synthesize(WARM_UP_TEXT)
+        if self.ears is not None:
+            with contextlib.suppress(Exception):
+                self.ears.stt.transcribe(Audio.silence(WARM_UP_AUDIO_MS))
+        if any(backend.name.split(":")[0] in REMOTE_KINDS for backend in self.brain.backends):
+            with contextlib.suppress(ImportError):  # 1-2 s, then 0.4 s more on the first request
+                for module in OPENAI_WARM_MODULES:
+                    importlib.import_module(module)
+
+    async def new_conversation(self, tags: dict[str, str] | None = None) -> str:
+        """A new conversation from the pre-prompt (the paper's button press)."""
+        if self.recorder and self.conversation_id:
+            self.recorder.end_conversation()
+        self.brain.new_conversation()
+        self.conversation_id = uuid.uuid4().hex[:12]
+        self.turn = 0
+        if self.recorder:
+            self.recorder.start_conversation(self.conversation_id, self.profile.name,
+                                             self.brain.backends[0].name if self.brain.backends else "",
+                                             self.body.name, tags)
+        self.bus.emit(ConversationStarted(conversation_id=self.conversation_id))
+        return self.conversation_id
+
+    async def begin_turn(self) -> int:
+        """The next turn's number, with its clock started (and a conversation, if none is open)."""
+        if not self.conversation_id:
+            await self.new_conversation()
+        self.turn += 1
+        self.clock = TurnClock(self.turn, now_ms())
+        return self.turn
+
+    async def hear_and_reply(self) -> TurnResult | None:
+        """Listen for one utterance on the mic and answer it; None when nobody spoke."""
+        if self.ears is None:
+            raise RuntimeError("this robot has no ears (built for text only)")
+        async with self._turn_lock:
+            return await self.turn_taking.hear_and_reply()
+
+    async def reply_to_text(self, text: str) -> TurnResult:
+        """Answer typed text (the mic replaced by a keyboard, the web page or a script)."""
+        async with self._turn_lock:
+            turn = await self.begin_turn()
+            self.bus.emit(Transcript(turn=turn, text=text))
+            return await self.reply(text, turn)
+
+    async def speak_only(self, text: str, turn: int) -> None:
+        """Say a fixed line with no LLM (nothing heard)."""
+        self.clock = TurnClock(turn, now_ms())
+        await self.reply(None, turn, text)
+
+    async def reply(self, text: str | None, turn: int, fixed_reply: str = "") -> TurnResult:
+        """Think, speak and gesture, overlapped; then log the turn."""
+        out = ReplyOutput(self, turn, text or "")
+        async for event in self._think(text, turn, fixed_reply):
+            out.take(event)
+        return await out.finish()
+
+    async def _think(self, text: str | None, turn: int, fixed_reply: str) -> AsyncIterator[Event]:
+        """The brain's events, or a fixed reply with the fallback sentiment."""
+        if text is None:
+            sentiment = self.profile.fallback_sentiment
+            fixed: list[Event] = [SentimentKnown(turn=turn, sentiment=sentiment),
+                                  ReplySentence(turn=turn, text=fixed_reply),
+                                  ReplyDone(turn=turn, text=fixed_reply, sentiment=sentiment)]
+            for event in fixed:
+                yield event
+            return
+        async for event in self.brain.respond(text, turn):
+            yield event
+
+    def gesture_for(self, sentiment: str) -> str:
+        """The gesture to play for a sentiment under this robot's gesture mode ('' for none)."""
+        if self.gesture_mode == "off":
+            return ""
+        if self.gesture_mode == "random":
+            return self._random.choice([s.gesture for s in self.profile.sentiments])
+        return self.profile.gesture_for(sentiment)
+
+    async def play_gesture(self, gesture: str, turn: int) -> bool:
+        """Start a gesture; an unplugged or failing body never ends the turn."""
+        if not gesture:
+            return False
+        seed = self.config.body.seed if self.config.body.seed >= 0 else None
+        try:
+            return await self.body.play(gesture, seed=seed, turn=turn)
+        except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
+            self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+            return False
+
+    def save_reply_audio(self, audio: Audio | None, turn: int) -> str:
+        """Write the turn's spoken reply as WAV when an output folder is set."""
+        if audio is None or self.out_dir is None:
+            return ""
+        name = f"{self.conversation_id}-turn{turn:02d}.wav"
+        return str(write_wav(self.out_dir / name, audio))
+
+    async def run(self, trigger: Any) -> None:
+        """The live loop: a press starts a conversation; it lasts until nobody speaks."""
+        self.trigger = trigger
+        while await trigger.wait():
+            await self.new_conversation()
+            while await self.hear_and_reply() is not None:
+                pass
+
+    async def close(self) -> None:
+        """Stop everything and release devices."""
+        await self.turn_taking.close()
+        if self.recorder:
+            self.recorder.end_conversation()
+        with contextlib.suppress(Exception):
+            await self.body.close()
+        self.speaker.close()
+        if self.ears:
+            self.ears.source.close()
+        for backend in self.brain.backends:
+            backend.close()
+
+
+async def _first_delta(stream: Any) -> None:
+    """Read one delta of a backend stream, then close it."""
+    try:
+        async for _delta in stream:
+            break
+    finally:
+        await stream.aclose()

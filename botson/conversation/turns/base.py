@@ -1,0 +1,26 @@
+"""What every turn-taking strategy does for the robot: hear one spoken turn and answer it."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol
+
+if TYPE_CHECKING:
+    from botson.conversation.result import TurnResult
+
+
+class TurnTaking(Protocol):
+    """One way of taking turns (the paper's half-duplex, full-duplex with barge-in, a realtime server)."""
+
+    name: str
+    mutes_mic: bool
+    """True when the mic is muted while the robot speaks (it cannot be interrupted)."""
+    speculative: bool
+    """True when the reply may start on the pause transcript, before the end of the turn is confirmed."""
+
+    async def hear_and_reply(self) -> TurnResult | None:
+        """Listen for one utterance and answer it; None when nobody spoke."""
+        ...
+
+    async def close(self) -> None:
+        """Stop whatever the strategy runs in the background."""
+        ...

@@ -1,0 +1,107 @@
+"""The paper's turn-taking: listen until the end of the turn, then answer with the mic muted.
+
+With ears.speculative_reply the reply starts on the eager pause transcript during
+the end silence and is shown only once the end is confirmed on the same audio.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import TYPE_CHECKING
+
+from botson.audio import Audio
+from botson.conversation.result import TurnResult
+from botson.conversation.speculation import Speculator
+from botson.ears.base import Utterance
+from botson.ears.eager import EagerTranscriber
+from botson.events import ListeningStarted, StageError, Transcript, now_ms
+
+if TYPE_CHECKING:
+    from botson.conversation.robot import Robot
+
+NOTHING_HEARD_TEXT = "I didn't hear anything. Press the button when you want to talk."
+NOT_UNDERSTOOD_TEXT = "Sorry, I didn't catch that. Could you say it again?"
+SEQUENTIAL_PROFILES = frozenset({"paper"})
+"""Profiles that reproduce the paper's sequential loop: never a speculative reply."""
+
+
+class HalfDuplex:
+    """Hear a whole turn, then speak with the mic muted: the robot cannot be interrupted."""
+
+    name = "half-duplex"
+    mutes_mic = True
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.speculative = can_speculate(robot)
+        """Spoken turns start the reply on the pause transcript during the end silence."""
+        if self.speculative and robot.ears is not None:
+            robot.ears.endpointer.hook_pauses_early()  # the pause transcript must be ready before the end
+
+    async def hear_and_reply(self) -> TurnResult | None:
+        """One spoken turn (the robot's turn lock held)."""
+        robot = self.robot
+        turn = await robot.begin_turn()
+        robot.bus.emit(ListeningStarted(turn=turn))
+        speculator = Speculator(robot, turn) if self.speculative else None
+        try:
+            utterance = await self._listen(turn, speculator)
+            if utterance is None:
+                await robot.speak_only(NOTHING_HEARD_TEXT, turn)
+                return None
+            return await self.answer(utterance, turn, speculator)
+        finally:
+            if speculator:
+                await speculator.discard()
+
+    async def close(self) -> None:
+        """Nothing runs between turns."""
+
+    async def _listen(self, turn: int, speculator: Speculator | None) -> Utterance | None:
+        """The endpointer's next utterance; a speculator watches the eager pause transcripts meanwhile."""
+        ears = self.robot.ears
+        assert ears is not None
+        eager = ears.stt if isinstance(ears.stt, EagerTranscriber) else None
+        if eager and speculator:
+            eager.watcher = speculator
+        try:
+            return await ears.endpointer.listen(ears.source, self.robot.bus.emit, turn)
+        finally:
+            if eager and speculator:
+                eager.watcher = None
+                speculator.stop_listening()
+
+    async def answer(self, utterance: Utterance, turn: int, speculator: Speculator | None = None) -> TurnResult:
+        """Transcribe the utterance, then reply (with the speculative reply when it was made for this audio)."""
+        robot = self.robot
+        if robot.clock:
+            robot.clock.zero_ms = utterance.speech_end_at_ms
+        text = await self._transcribe(utterance.audio, turn)
+        speculation = await speculator.take(utterance.audio, text) if speculator else None
+        ready_ms = speculation.text_ready_at_ms if speculation else now_ms()
+        robot.bus.emit(Transcript(turn=turn, text=text, at_ms=ready_ms,
+                                  recognition_ms=round(max(0.0, ready_ms - utterance.detected_at_ms), 1)))
+        if speculation:
+            return await speculation.use()
+        result = await robot.reply(text, turn) if text else await robot.reply(None, turn, NOT_UNDERSTOOD_TEXT)
+        result.speculation = "dropped" if speculator and speculator.dropped else ""
+        return result
+
+    async def _transcribe(self, audio: Audio, turn: int) -> str:
+        """Speech-to-text in a thread; a failing recogniser yields '' and an error event."""
+        ears = self.robot.ears
+        assert ears is not None
+        try:
+            return (await asyncio.to_thread(ears.stt.transcribe, audio)).strip()
+        except Exception as exc:  # noqa: BLE001 - the conversation goes on
+            self.robot.bus.emit(StageError(turn=turn, stage="ears", message=str(exc)))
+            return ""
+
+
+def can_speculate(robot: Robot) -> bool:
+    """True when ears.speculative_reply is on, eager transcription runs, and the profile is not sequential."""
+    ears = robot.ears
+    return (robot.config.ears.speculative_reply and ears is not None
+            and isinstance(ears.stt, EagerTranscriber)
+            and hasattr(ears.endpointer, "hook_pauses_early")
+            and robot.profile.name not in SEQUENTIAL_PROFILES)
