@@ -24,7 +24,7 @@ STAGE_MARKERS = (
     ("VAD and endpointer", ("webrtcvad", "vad.py", "endpoint.py", "sources.py")),
     ("simulated body", ("body/",)),
     ("reply parsing (brain)", ("brain/",)),
-    ("speaker pacing and voice pipeline", ("speakers.py", "orchestrator.py")),
+    ("speaker pacing and voice pipeline", ("speakers.py", "conversation/")),
     ("event loop and other", ("",)),
 )
 """(stage, substrings of a frame that mark it), most specific first."""

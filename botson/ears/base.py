@@ -1,4 +1,4 @@
-"""What the ears promise the orchestrator: a source of audio frames, an endpointer, a recogniser."""
+"""What the ears promise the turn loop: a source of audio frames, an endpointer, a recogniser."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ computed (or is finishing) during the silence. If the person spoke again, the
 snapshot is a prefix of the final audio: with reuse_prefix only the rest is
 transcribed and the texts joined; otherwise the whole utterance is.
 
-A watcher (the orchestrator's speculative reply) can follow the pause transcripts:
+A watcher (the turn loop's speculative reply) can follow the pause transcripts:
 pause_transcribing(audio, future) as each starts, speech_resumed() when the person
 speaks again after a pause. Both are called on the endpointer's (event loop's) thread.
 
