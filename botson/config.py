@@ -109,6 +109,10 @@ class EarsConfig:
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""
+    duplex: Literal["auto", "half", "full"] = "auto"
+    """'half': the mic is muted while the robot speaks (the paper's). 'full': it keeps listening and the
+    person can interrupt (barge-in); needs an echo-free mic (an echo canceller), else falls back to half.
+    'auto': full when the mic is echo-free and the profile is not the paper's."""
 
 
 @dataclass(frozen=True)
@@ -151,9 +155,12 @@ class BodyConfig:
 class TriggerConfig:
     """What starts a conversation."""
 
-    kind: Literal["keyboard", "gpio", "web", "always"] = "keyboard"
+    kind: Literal["keyboard", "gpio", "web", "always", "hands-free"] = "keyboard"
+    """'hands-free': Botson listens all the time; speaking to it starts a conversation."""
     gpio_pin: int = 17
     """BCM pin of the push-button (wired to ground, internal pull-up)."""
+    quiet_s: float = 20.0
+    """Hands-free: a conversation ends after this long with nobody speaking, seconds."""
 
 
 @dataclass(frozen=True)

@@ -164,6 +164,33 @@ class AudioEnded(Event):
 
 
 @dataclass(kw_only=True)
+class VoicePaused(Event):
+    """Someone started talking over the reply: the voice faded out (it resumes if that was only a noise)."""
+
+    kind: ClassVar[str] = "voice_paused"
+    onset_at_ms: float = 0.0
+    """Monotonic time of the first voiced frame of the overlap, milliseconds."""
+
+
+@dataclass(kw_only=True)
+class VoiceResumed(Event):
+    """The overlap was a noise (too short to be speech): the reply goes on where it paused."""
+
+    kind: ClassVar[str] = "voice_resumed"
+
+
+@dataclass(kw_only=True)
+class ReplyInterrupted(Event):
+    """The person talked over the reply (barge-in): it was cut, and only what was heard counts as said."""
+
+    kind: ClassVar[str] = "reply_interrupted"
+    spoken: str = ""
+    """The reply up to the cut: whole sentences played, then the words of the cut one in proportion to its audio."""
+    reaction_ms: float = 0.0
+    """From the person's first voiced frame to the robot's audio fading to silence, milliseconds."""
+
+
+@dataclass(kw_only=True)
 class TurnDone(Event):
     """The turn is over: reply spoken and gesture done."""
 

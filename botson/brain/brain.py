@@ -77,6 +77,8 @@ class _Reply:
     """(user text, assistant JSON) for the history, once the reply is closed."""
     held_next: _Held | None = None
     """Text the budget held back, offered in the next turn."""
+    turn: int = 0
+    """The turn this reply answers (an interrupted reply amends its own exchange)."""
 
     @property
     def started(self) -> bool:
@@ -110,7 +112,7 @@ class Brain:
         """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises.
 
         The history and the held text change when the stream has ended."""
-        reply = _Reply(WordBudget(self.profile.word_budget))
+        reply = _Reply(WordBudget(self.profile.word_budget), turn=turn)
         async for event in self._respond(text, turn, reply):
             yield event
         self._apply(reply)
@@ -123,7 +125,17 @@ class Brain:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
         if reply.exchange:
-            self.history.add(*reply.exchange)
+            self.history.add(*reply.exchange, turn=reply.turn)
+
+    def note_interrupted(self, turn: int, text: str, spoken: str, sentiment: str) -> None:
+        """The person cut this turn's reply: the history keeps only what they heard of it.
+
+        Nothing heard: the exchange is left out (the turn loop answers these words with the next ones)."""
+        self._held = None
+        if not spoken:
+            self.history.drop_turn(turn)
+            return
+        self.history.amend_or_add(turn, text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
 
     async def _respond(self, text: str, turn: int, reply: _Reply) -> AsyncIterator[Event]:
         """The events of one reply; what it would change in the brain is written into reply only."""
@@ -270,7 +282,7 @@ class PendingReply:
 
     def __init__(self, brain: Brain, text: str, turn: int) -> None:
         self.brain, self.text, self.turn = brain, text, turn
-        self._reply = _Reply(WordBudget(brain.profile.word_budget))
+        self._reply = _Reply(WordBudget(brain.profile.word_budget), turn=turn)
         self._ended = False
         self._committed = False
         self._applied = False

@@ -22,15 +22,32 @@ class History:
 
     def __init__(self) -> None:
         self.exchanges: list[tuple[Message, Message]] = []
+        self._last_turn = -1
+        """The turn of the newest exchange (-1: unknown)."""
 
-    def add(self, user_text: str, assistant_text: str) -> None:
+    def add(self, user_text: str, assistant_text: str, turn: int = -1) -> None:
         """Append one exchange."""
         self.exchanges.append(({"role": "user", "content": user_text},
                                {"role": "assistant", "content": assistant_text}))
+        self._last_turn = turn
+
+    def amend_or_add(self, turn: int, user_text: str, assistant_text: str) -> None:
+        """Replace the reply of this turn's exchange if it is the newest one, else append the exchange."""
+        if self.exchanges and turn >= 0 and self._last_turn == turn:
+            self.exchanges[-1] = (self.exchanges[-1][0], {"role": "assistant", "content": assistant_text})
+            return
+        self.add(user_text, assistant_text, turn)
+
+    def drop_turn(self, turn: int) -> None:
+        """Forget this turn's exchange if it is the newest one."""
+        if self.exchanges and turn >= 0 and self._last_turn == turn:
+            self.exchanges.pop()
+            self._last_turn = -1
 
     def clear(self) -> None:
         """Forget everything: a new conversation starts from the pre-prompt."""
         self.exchanges = []
+        self._last_turn = -1
 
     def fit(self, prompt: list[Message], user: Message, context_tokens: int, reply_tokens: int) -> list[Message]:
         """Prompt, as many of the latest exchanges as fit, then the new utterance."""

@@ -15,7 +15,7 @@ def register(subparsers: Any) -> None:
     """Add `botson run`."""
     parser = subparsers.add_parser("run", help="the live robot: press, speak, hear Botson answer")
     add_robot_options(parser)
-    parser.add_argument("--trigger", choices=["keyboard", "gpio", "web", "always"], help="what starts a conversation")
+    parser.add_argument("--trigger", choices=["keyboard", "gpio", "web", "always", "hands-free"], help="what starts a conversation")
     parser.add_argument("--no-web", action="store_true", help="don't serve the web page")
     parser.set_defaults(func=run)
 

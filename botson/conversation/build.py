@@ -8,6 +8,7 @@ from botson.body.base import Body
 from botson.brain.brain import Brain
 from botson.config import Config
 from botson.conversation.robot import GESTURE_MODES, Ears, Robot
+from botson.conversation.turns.choose import turn_taking_for
 from botson.ears.base import AudioSource
 from botson.events import EventBus
 from botson.profile import Profile
@@ -30,6 +31,7 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
     if recorder:
         recorder.attach(bus)
     ears = _build_ears(config, profile, source) if with_ears else None
+    turn_taking = turn_taking_for(config, profile, ears.source if ears else None)
     if brain is None:
         from botson.brain.factory import make_brain
 
@@ -38,7 +40,7 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
         config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
         speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
-        out_dir=out_dir,
+        out_dir=out_dir, turn_taking=turn_taking,
     )
 
 

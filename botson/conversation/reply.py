@@ -7,7 +7,16 @@ from typing import TYPE_CHECKING
 
 from botson.conversation.result import TurnResult
 from botson.conversation.voice_out import VoicePipeline
-from botson.events import Event, ReplyDone, ReplySentence, SentimentKnown, TurnDone, now_ms
+from botson.events import (
+    Event,
+    ReplyDone,
+    ReplyInterrupted,
+    ReplySentence,
+    SentimentKnown,
+    TurnDone,
+    now_ms,
+)
+from botson.voice.speakers import FADE_MS
 
 if TYPE_CHECKING:
     from botson.conversation.robot import Robot
@@ -27,6 +36,8 @@ class ReplyOutput:
         self._gesture_task: asyncio.Task[bool] | None = None
         self.voice = VoicePipeline(robot.tts, robot.speaker, self.emit, turn, robot.mic_to_mute(), held=held)
         self.voice.start()
+        if not held:
+            robot.current_output = self
 
     @property
     def held(self) -> bool:
@@ -61,6 +72,7 @@ class ReplyOutput:
         if self._sentiment is not None:
             self._start_gesture()
         self.voice.release()
+        self.robot.current_output = self
 
     def _start_gesture(self) -> None:
         """The gesture for the reply's sentiment, in a task of its own."""
@@ -69,12 +81,33 @@ class ReplyOutput:
 
     async def finish(self) -> TurnResult:
         """Wait for the voice and the gesture, save the audio, time the turn and announce TurnDone."""
-        robot = self.robot
         audio = await self.voice.finish()
         if self._gesture_task:
             await self._gesture_task
-            await robot.body.wait_idle(GESTURE_WAIT_S)
-        self.result.audio_path = robot.save_reply_audio(audio, self.turn)
+            await self.robot.body.wait_idle(GESTURE_WAIT_S)
+        return self._done(audio)
+
+    async def cut(self, onset_at_ms: float, paused_at_ms: float) -> TurnResult:
+        """Barge-in: the voice is cut, the body eases to rest, and only what was heard counts as said."""
+        robot = self.robot
+        await self.voice.interrupt()
+        if self._gesture_task:
+            await self._gesture_task
+        await robot.play_rest(self.turn)
+        spoken = self.voice.spoken_text()
+        sentiment = self.result.sentiment or self._sentiment or robot.profile.fallback_sentiment
+        robot.brain.note_interrupted(self.turn, self.result.transcript, spoken, sentiment)
+        self.result.reply, self.result.sentiment, self.result.interrupted = spoken, sentiment, True
+        reaction_ms = round(paused_at_ms + FADE_MS - onset_at_ms, 1)
+        self.emit(ReplyInterrupted(turn=self.turn, spoken=spoken, reaction_ms=reaction_ms))
+        return self._done(self.voice.audio_so_far())
+
+    def _done(self, audio: object) -> TurnResult:
+        """Save the reply's audio, time the turn and announce TurnDone."""
+        robot = self.robot
+        if robot.current_output is self:
+            robot.current_output = None
+        self.result.audio_path = robot.save_reply_audio(audio, self.turn)  # type: ignore[arg-type]
         done_at = now_ms()
         self.result.timings_ms = robot.clock.timings_ms(done_at) if robot.clock else {}
         robot.bus.emit(TurnDone(turn=self.turn, at_ms=done_at, timings_ms=self.result.timings_ms,

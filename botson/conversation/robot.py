@@ -13,7 +13,7 @@ import contextlib
 import importlib
 import random
 import uuid
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncGenerator, Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -54,6 +54,9 @@ OPENAI_WARM_MODULES = ("openai", "openai.resources.chat.completions", "openai.ty
 WARM_UP_LLM_S = 30.0
 """Longest wait for an in-process model's warm-up token, seconds."""
 
+HANDS_FREE_FIRST_WAIT_MS = 24 * 3600 * 1000
+"""Hands-free, between conversations: wait this long for someone to speak, milliseconds."""
+
 TurnTakingFactory = Callable[["Robot"], TurnTaking]
 
 
@@ -85,6 +88,8 @@ class Robot:
         """The trigger run() waits on (the web page's push-to-talk presses it)."""
         self.clock: TurnClock | None = None
         """The current turn's clock (its timing table)."""
+        self.current_output: ReplyOutput | None = None
+        """The reply being shown right now (a barge-in cuts it)."""
         self._random = random.Random()
         if turn_taking is None:
             from botson.conversation.turns.half_duplex import HalfDuplex
@@ -158,12 +163,15 @@ class Robot:
         self.clock = TurnClock(self.turn, now_ms())
         return self.turn
 
-    async def hear_and_reply(self) -> TurnResult | None:
-        """Listen for one utterance on the mic and answer it; None when nobody spoke."""
+    async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
+        """Listen for one utterance on the mic and answer it; None when nobody spoke.
+
+        With no_speech_ms (hands-free) the wait for speech lasts that long and ends silently;
+        without, the ears' timeout applies and the robot says it heard nothing."""
         if self.ears is None:
             raise RuntimeError("this robot has no ears (built for text only)")
         async with self._turn_lock:
-            return await self.turn_taking.hear_and_reply()
+            return await self.turn_taking.hear_and_reply(no_speech_ms)
 
     async def reply_to_text(self, text: str) -> TurnResult:
         """Answer typed text (the mic replaced by a keyboard, the web page or a script)."""
@@ -180,11 +188,15 @@ class Robot:
     async def reply(self, text: str | None, turn: int, fixed_reply: str = "") -> TurnResult:
         """Think, speak and gesture, overlapped; then log the turn."""
         out = ReplyOutput(self, turn, text or "")
-        async for event in self._think(text, turn, fixed_reply):
-            out.take(event)
+        events = self._think(text, turn, fixed_reply)
+        try:
+            async for event in events:
+                out.take(event)
+        finally:
+            await events.aclose()  # a cut reply closes the brain's stream, which stops the backend
         return await out.finish()
 
-    async def _think(self, text: str | None, turn: int, fixed_reply: str) -> AsyncIterator[Event]:
+    async def _think(self, text: str | None, turn: int, fixed_reply: str) -> AsyncGenerator[Event, None]:
         """The brain's events, or a fixed reply with the fallback sentiment."""
         if text is None:
             sentiment = self.profile.fallback_sentiment
@@ -194,8 +206,9 @@ class Robot:
             for event in fixed:
                 yield event
             return
-        async for event in self.brain.respond(text, turn):
-            yield event
+        async with contextlib.aclosing(self.brain.respond(text, turn)) as events:  # type: ignore[type-var]
+            async for event in events:
+                yield event
 
     def gesture_for(self, sentiment: str) -> str:
         """The gesture to play for a sentiment under this robot's gesture mode ('' for none)."""
@@ -216,6 +229,13 @@ class Robot:
             self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
             return False
 
+    async def play_rest(self, turn: int) -> None:
+        """Ease the body back to rest (its speed limit keeps it smooth); a failing body is reported."""
+        try:
+            await self.body.rest()
+        except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
+            self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+
     def save_reply_audio(self, audio: Audio | None, turn: int) -> str:
         """Write the turn's spoken reply as WAV when an output folder is set."""
         if audio is None or self.out_dir is None:
@@ -224,12 +244,24 @@ class Robot:
         return str(write_wav(self.out_dir / name, audio))
 
     async def run(self, trigger: Any) -> None:
-        """The live loop: a press starts a conversation; it lasts until nobody speaks."""
+        """The live loop: a press starts a conversation; it lasts until nobody speaks.
+
+        A hands-free trigger (one with quiet_s) starts each conversation at the first words
+        heard and ends it, silently, after quiet_s with nobody speaking."""
         self.trigger = trigger
+        quiet_s = getattr(trigger, "quiet_s", None)
         while await trigger.wait():
             await self.new_conversation()
-            while await self.hear_and_reply() is not None:
-                pass
+            await self.converse(quiet_s)
+
+    async def converse(self, quiet_s: float | None = None) -> int:
+        """Turns until nobody speaks (hands-free: wait for the first words, then quiet_s of quiet); turns taken."""
+        turns = 0
+        while True:
+            wait_ms = None if quiet_s is None else HANDS_FREE_FIRST_WAIT_MS if not turns else int(quiet_s * 1000)
+            if await self.hear_and_reply(wait_ms) is None:
+                return turns
+            turns += 1
 
     async def close(self) -> None:
         """Stop everything and release devices."""

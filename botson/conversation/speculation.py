@@ -57,7 +57,11 @@ class Speculation:
     async def use(self) -> TurnResult:
         """Release what was held, finish the reply live, commit it to the brain, end the turn."""
         self.out.release()
-        await self._task
+        try:
+            await self._task
+        except asyncio.CancelledError:  # cut by a barge-in: stop the backend too
+            await self.pending.abort()
+            raise
         self.pending.commit()
         self.out.result.speculation = "used"
         return await self.out.finish()

@@ -22,7 +22,9 @@ class Mutable(Protocol):
 class VoicePipeline:
     """Synthesises sentence N+1 while sentence N plays; mutes the mic (if given) while speaking.
 
-    A held pipeline synthesises but plays nothing until release() (a speculative reply)."""
+    A held pipeline synthesises but plays nothing until release() (a speculative reply).
+    In full duplex, pause() fades it out when someone starts talking over it, resume()
+    goes on mid-sentence after a mere noise, and interrupt() cuts it for good."""
 
     def __init__(self, tts: TextToSpeech, speaker: Speaker, emit: Callable[[Event], object], turn: int,
                  mic: Mutable | None, held: bool = False) -> None:
@@ -34,6 +36,16 @@ class VoicePipeline:
         self._released = asyncio.Event()
         if not held:
             self._released.set()
+        self._go = asyncio.Event()
+        """Clear while paused: playback waits."""
+        self._go.set()
+        self._interrupted = False
+        self._offset = 0
+        """Samples of the sentence being played that went out so far."""
+        self._between_sentences = True
+        """True while playback waits for the next sentence (an interrupt may cancel it there)."""
+        self._said: list[tuple[str, float]] = []
+        """Each sentence played, with the fraction of its audio that went out."""
 
     def start(self) -> None:
         """Start the synthesis and playback workers."""
@@ -58,6 +70,10 @@ class VoicePipeline:
         """Wait until everything queued was spoken; the whole reply's audio."""
         self._texts.put_nowait(None)
         await asyncio.gather(*self._tasks)
+        return self.audio_so_far()
+
+    def audio_so_far(self) -> Audio | None:
+        """The reply's audio as it went out so far (None before the first sentence)."""
         return Audio.concat(self._spoken) if self._spoken else None
 
     async def _synthesise(self) -> None:
@@ -72,25 +88,78 @@ class VoicePipeline:
                 await self._audio.put((text, audio))
         await self._audio.put(None)
 
+    def pause(self) -> None:
+        """Fade the voice out now and hold the rest (someone may be talking over it)."""
+        self._go.clear()
+        self.speaker.stop()
+
+    def resume(self) -> None:
+        """Go on where pause() stopped, mid-sentence."""
+        self._go.set()
+
+    async def interrupt(self) -> None:
+        """Cut the reply for good (barge-in): the voice fades out, nothing more is synthesised or played."""
+        self._interrupted = True
+        self._go.set()
+        self.speaker.stop()
+        self._tasks[0].cancel()  # synthesis
+        if self._between_sentences:
+            self._tasks[1].cancel()  # nothing is playing: don't wait for a sentence that won't come
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+
+    def spoken_text(self) -> str:
+        """What the person heard: the sentences played whole, then the cut one's words in proportion to its audio."""
+        words: list[str] = []
+        for text, fraction in self._said:
+            sentence = text.split()
+            words += sentence if fraction >= 1.0 else sentence[: round(len(sentence) * fraction)]
+        return " ".join(words)
+
     async def _play(self) -> None:
         """Audio queue → speaker (once released), muting the mic meanwhile."""
         await self._released.wait()
-        while (item := await self._audio.get()) is not None:
+        while not self._interrupted and (item := await self._audio.get()) is not None:
+            await self._go.wait()
+            if self._interrupted:
+                break
             text, audio = item
+            self._between_sentences = False
             self._mute(True)
-
-            def started(sentence: str = text) -> None:
-                self.emit(AudioStarted(turn=self.turn, text=sentence))
-
+            self._offset, stopped = 0, True
             try:
-                completed = await self.speaker.play(audio, on_start=started)
-            except Exception as exc:  # noqa: BLE001 - a vanished speaker must not end the conversation
-                self.emit(StageError(turn=self.turn, stage="speaker", message=str(exc)))
-                completed = False
-            finally:
+                stopped = await self._play_sentence(audio, text)
+            finally:  # a cancelled reply (barge-in) still records what went out
                 self._mute(False)
-            self._spoken.append(audio)
-            self.emit(AudioEnded(turn=self.turn, stopped=not completed))
+                self._said.append((text, self._offset / len(audio.samples)))
+                self._spoken.append(Audio(audio.samples[: self._offset], audio.sample_rate_hz))
+                self.emit(AudioEnded(turn=self.turn, stopped=stopped))
+                self._between_sentences = True
+
+    async def _play_sentence(self, audio: Audio, text: str) -> bool:
+        """Play one sentence, pausing and resuming as told (self._offset: samples out); True if stopped early."""
+        while True:
+            piece = Audio(audio.samples[self._offset:], audio.sample_rate_hz)
+            if await self._play_piece(piece, text if self._offset == 0 else ""):
+                self._offset = len(audio.samples)
+                return False
+            played = round(getattr(self.speaker, "played_s", 0.0) * audio.sample_rate_hz)
+            self._offset += min(len(piece.samples), played)
+            if self._go.is_set() and not self._interrupted:
+                return True  # stopped by something else than a pause (a failing speaker)
+            await self._go.wait()
+            if self._interrupted or self._offset >= len(audio.samples):
+                return True
+
+    async def _play_piece(self, audio: Audio, announce: str) -> bool:
+        """One playback; AudioStarted at its first sample when announce is the sentence. True if it ended."""
+        def started() -> None:
+            self.emit(AudioStarted(turn=self.turn, text=announce))
+
+        try:
+            return await self.speaker.play(audio, on_start=started if announce else None)
+        except Exception as exc:  # noqa: BLE001 - a vanished speaker must not end the conversation
+            self.emit(StageError(turn=self.turn, stage="speaker", message=str(exc)))
+            return False
 
     def _mute(self, muted: bool) -> None:
         """The robot must not hear itself."""

@@ -93,9 +93,12 @@ class WavSource:
 class FakeMic:
     """A microphone for tests: queue speech with play()/silence(); yields silence when idle; never ends until close()."""
 
-    def __init__(self, realtime: bool = False, name: str = "fake-mic") -> None:
+    def __init__(self, realtime: bool = False, name: str = "fake-mic", echo_free: bool = False) -> None:
         self.name = name
         self.realtime = realtime
+        self.echo_free = echo_free
+        """True: it hears only what play() queues, never the robot (a mic behind a perfect echo
+        canceller), so the robot may keep listening while it speaks (full duplex)."""
         self.position_ms = 0.0
         self._queue: deque[np.ndarray] = deque()
         self._pending = np.zeros(0, np.int16)

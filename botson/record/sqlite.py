@@ -20,6 +20,7 @@ from botson.events import (
     EventBus,
     GestureStarted,
     ReplyDone,
+    ReplyInterrupted,
     TurnDone,
 )
 
@@ -106,8 +107,10 @@ class Recorder:
         reply = next((e for e in reversed(events) if isinstance(e, ReplyDone)), None)
         gesture = next((e.gesture for e in events if isinstance(e, GestureStarted)), "")
         transcript = next((getattr(e, "text", "") for e in events if e.kind == "transcript"), "")
+        cut = next((e for e in events if isinstance(e, ReplyInterrupted)), None)
+        said = cut.spoken if cut else reply.text if reply else ""
         row = (self._conversation_id, done.turn, utc_now(), transcript,
-               reply.text if reply else "", reply.sentiment if reply else "", gesture,
+               said, reply.sentiment if reply else "", gesture,
                json.dumps(reply.repaired if reply else []), done.audio_path,
                json.dumps(done.timings_ms), reply.model if reply else "")
         with self._lock:

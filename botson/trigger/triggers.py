@@ -107,15 +107,36 @@ class GpioButtonTrigger(PressTrigger):
         super().close()
 
 
+class HandsFreeTrigger(PressTrigger):
+    """Always listening: each conversation starts when someone speaks and ends after quiet_s of quiet.
+
+    The robot's run loop reads quiet_s; a press (the web page, a test) is still accepted."""
+
+    name = "hands-free"
+
+    def __init__(self, quiet_s: float = 20.0) -> None:
+        super().__init__()
+        self.quiet_s = quiet_s
+
+    async def wait(self) -> bool:
+        """Go straight on listening, until closed."""
+        if self.closed:
+            return False
+        await asyncio.sleep(0)
+        return not self.closed
+
+
 def make_trigger(config: TriggerConfig) -> PressTrigger:
     """The trigger named by [trigger] kind."""
     if config.kind == "keyboard":
         return KeyboardTrigger()
     if config.kind == "gpio":
         return GpioButtonTrigger(config.gpio_pin)
+    if config.kind == "hands-free":
+        return HandsFreeTrigger(config.quiet_s)
     if config.kind in ("web", "always"):
         trigger = PressTrigger()
         if config.kind == "always":
             trigger.press()
         return trigger
-    raise ConfigError(f"trigger.kind = {config.kind!r}: allowed values are keyboard, gpio, web, always")
+    raise ConfigError(f"trigger.kind = {config.kind!r}: allowed values are keyboard, gpio, web, always, hands-free")

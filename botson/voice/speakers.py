@@ -18,6 +18,21 @@ from botson.voice.base import Speaker
 
 STEP_MS = 20
 """Granularity of playback pacing and of stop(), milliseconds."""
+FADE_MS = 20
+"""A stopped playback fades out over this long instead of clicking, milliseconds."""
+
+
+def fade_out(samples: np.ndarray) -> np.ndarray:
+    """The samples ramped linearly down to silence (the tail of a stopped playback)."""
+    ramp = np.linspace(1.0, 0.0, num=len(samples), endpoint=False) if len(samples) else np.zeros(0)
+    return (samples.astype(np.float32) * ramp).astype(np.int16)
+
+
+def with_fade(audio: Audio, played: int) -> Audio:
+    """What a playback stopped after `played` samples sent out: those samples, then FADE_MS faded."""
+    fade = audio.sample_rate_hz * FADE_MS // 1000
+    tail = fade_out(audio.samples[played : played + fade])
+    return Audio(np.concatenate([audio.samples[:played], tail]), audio.sample_rate_hz)
 
 
 class RecordingSpeaker:
@@ -31,9 +46,15 @@ class RecordingSpeaker:
         self._stop: asyncio.Event | None = None
         self.starts_ms: list[float] = []
         """Monotonic time at which each playback's first sample went out."""
+        self.stops_ms: list[float] = []
+        """Monotonic time at which each stopped playback's sound ended (its fade included)."""
+        self.played_s = 0.0
+        """How much of the last playback went out before it ended or was stopped, seconds."""
 
     async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
-        """'Play' the audio: on_start at the first sample; True if it ran to the end."""
+        """'Play' the audio: on_start at the first sample; True if it ran to the end.
+
+        A stopped playback records what went out and a FADE_MS fade-out, as a real speaker plays it."""
         from botson.events import now_ms
 
         stop = self._stop = asyncio.Event()
@@ -47,8 +68,13 @@ class RecordingSpeaker:
             played = await _paced(audio, stop)
         else:
             await asyncio.sleep(0)
+        self.played_s = played / audio.sample_rate_hz
+        if stop.is_set():
+            self._played.append(with_fade(audio, played))
+            self.stops_ms.append(now_ms() + FADE_MS)
+            return False
         self._played.append(Audio(audio.samples[:played], audio.sample_rate_hz))
-        return not stop.is_set()
+        return True
 
     def stop(self) -> None:
         """Stop the current playback at the next step."""
@@ -99,6 +125,10 @@ class SoundDeviceSpeaker:
         self._device = resolve_device(device, "output", self._sd)
         self.name = f"speaker:{device}"
         self._stop = threading.Event()
+        self._cursor = {"at": 0}
+        """Samples the output callback has sent to the device in the current playback."""
+        self.played_s = 0.0
+        """How much of the last playback went out before it ended or was stopped, seconds."""
 
     async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
         """Play to the end or until stop(); on_start fires when the first block goes to the device.
@@ -120,6 +150,7 @@ class SoundDeviceSpeaker:
             outcome = "lost"
         finally:
             await asyncio.to_thread(_close_quietly, stream)
+        self.played_s = min(len(samples), self._cursor["at"]) / rate
         if outcome == "lost":
             raise DeviceError(f"{self.name}: the device went away mid-playback")
         return outcome == "done"
@@ -128,7 +159,8 @@ class SoundDeviceSpeaker:
               done: asyncio.Future[str], on_start: Callable[[], None] | None) -> Any:
         """Start an output stream whose callback feeds samples; done gets 'done', 'stopped' or 'lost'."""
         sd = self._sd
-        cursor = {"at": 0}
+        cursor = self._cursor = {"at": 0}
+        fade = rate * FADE_MS // 1000
 
         def finish(outcome: str) -> None:
             if not done.done():
@@ -138,12 +170,13 @@ class SoundDeviceSpeaker:
             at = cursor["at"]
             if at == 0 and on_start:
                 loop.call_soon_threadsafe(on_start)
-            chunk = samples[at : at + frames]
+            stopping = self._stop.is_set()
+            chunk = fade_out(samples[at : at + min(frames, fade)]) if stopping else samples[at : at + frames]
             outdata[: len(chunk), 0] = chunk
             outdata[len(chunk) :, 0] = 0
-            cursor["at"] = at + frames
-            if self._stop.is_set() or cursor["at"] >= len(samples):
-                loop.call_soon_threadsafe(finish, "stopped" if self._stop.is_set() else "done")
+            cursor["at"] = at + (0 if stopping else frames)
+            if stopping or cursor["at"] >= len(samples):
+                loop.call_soon_threadsafe(finish, "stopped" if stopping else "done")
                 raise sd.CallbackStop
 
         try:
@@ -156,7 +189,7 @@ class SoundDeviceSpeaker:
         return stream
 
     def stop(self) -> None:
-        """Stop the current playback (barge-in)."""
+        """Stop the current playback (barge-in): the next block fades out, then silence."""
         self._stop.set()
 
     def close(self) -> None:

@@ -17,8 +17,8 @@ class TurnTaking(Protocol):
     speculative: bool
     """True when the reply may start on the pause transcript, before the end of the turn is confirmed."""
 
-    async def hear_and_reply(self) -> TurnResult | None:
-        """Listen for one utterance and answer it; None when nobody spoke."""
+    async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
+        """Listen for one utterance and answer it; None when nobody spoke (within no_speech_ms, silently, if given)."""
         ...
 
     async def close(self) -> None:

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from botson.audio import Audio
 from botson.conversation.result import TurnResult
 from botson.conversation.speculation import Speculator
-from botson.ears.base import Utterance
+from botson.ears.base import AudioSource, Utterance
 from botson.ears.eager import EagerTranscriber
 from botson.events import ListeningStarted, StageError, Transcript, now_ms
 
@@ -38,16 +38,19 @@ class HalfDuplex:
         if self.speculative and robot.ears is not None:
             robot.ears.endpointer.hook_pauses_early()  # the pause transcript must be ready before the end
 
-    async def hear_and_reply(self) -> TurnResult | None:
-        """One spoken turn (the robot's turn lock held)."""
+    async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
+        """One spoken turn (the robot's turn lock held); with no_speech_ms, nobody speaking ends it silently."""
         robot = self.robot
         turn = await robot.begin_turn()
         robot.bus.emit(ListeningStarted(turn=turn))
         speculator = Speculator(robot, turn) if self.speculative else None
         try:
-            utterance = await self._listen(turn, speculator)
+            utterance = await self._listen(turn, speculator, no_speech_ms)
             if utterance is None:
-                await robot.speak_only(NOTHING_HEARD_TEXT, turn)
+                if no_speech_ms is None:
+                    await robot.speak_only(NOTHING_HEARD_TEXT, turn)
+                else:
+                    robot.turn -= 1  # nobody spoke: no turn was taken
                 return None
             return await self.answer(utterance, turn, speculator)
         finally:
@@ -57,16 +60,26 @@ class HalfDuplex:
     async def close(self) -> None:
         """Nothing runs between turns."""
 
-    async def _listen(self, turn: int, speculator: Speculator | None) -> Utterance | None:
+    def listening_source(self) -> AudioSource:
+        """Where the next utterance is heard: the mic."""
+        assert self.robot.ears is not None
+        return self.robot.ears.source
+
+    async def _listen(self, turn: int, speculator: Speculator | None,
+                      no_speech_ms: int | None = None) -> Utterance | None:
         """The endpointer's next utterance; a speculator watches the eager pause transcripts meanwhile."""
         ears = self.robot.ears
         assert ears is not None
         eager = ears.stt if isinstance(ears.stt, EagerTranscriber) else None
         if eager and speculator:
             eager.watcher = speculator
+        usual_ms = ears.endpointer.no_speech_timeout_ms
+        if no_speech_ms is not None:
+            ears.endpointer.no_speech_timeout_ms = no_speech_ms
         try:
-            return await ears.endpointer.listen(ears.source, self.robot.bus.emit, turn)
+            return await ears.endpointer.listen(self.listening_source(), self.robot.bus.emit, turn)
         finally:
+            ears.endpointer.no_speech_timeout_ms = usual_ms
             if eager and speculator:
                 eager.watcher = None
                 speculator.stop_listening()
