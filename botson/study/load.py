@@ -132,6 +132,12 @@ def _study_table(r: _Reader, table: Any) -> dict[str, Any]:
     return head
 
 
+CONDITION_TRIGGERS = ("button", "hands-free")
+"""How a condition's conversation starts (left out: botson.toml's trigger)."""
+CONDITION_DUPLEX = ("half", "full", "auto")
+"""Whether the participant can interrupt the agent ('' keeps botson.toml's ears.duplex)."""
+
+
 def _conditions(r: _Reader, rows: Any) -> tuple[Condition, ...]:
     """The [[conditions]]: at least one, unique names, known gesture modes."""
     if not isinstance(rows, list) or not rows:
@@ -143,6 +149,10 @@ def _conditions(r: _Reader, rows: Any) -> tuple[Condition, ...]:
             raise r.fail(("conditions", i, "name"), f"condition '{c.name}' is defined twice")
         seen.add(c.name)
         r.choice(c.gesture_mode, GESTURE_MODES, ("conditions", i, "gesture_mode"), "gesture_mode")
+        if c.trigger:
+            r.choice(c.trigger, CONDITION_TRIGGERS, ("conditions", i, "trigger"), "trigger")
+        if c.duplex:
+            r.choice(c.duplex, CONDITION_DUPLEX, ("conditions", i, "duplex"), "duplex")
         _check_agent(r, c, ("conditions", i))
         _check_body(r, c.body, ("conditions", i, "body"))
     return conditions

@@ -38,6 +38,10 @@ class Condition:
     body: str = "sim://"
     """Body URI; none:// is the voice-only agent."""
     gesture_mode: str = "sentiment"
+    trigger: str = ""
+    """'button': each turn starts with a press (the paper's); 'hands-free': always listening; '' keeps botson.toml's."""
+    duplex: str = ""
+    """'half': no interrupting the agent; 'full': the participant can talk over it (barge-in); '' keeps botson.toml's."""
 
     def config_overrides(self) -> dict[str, Any]:
         """Dotted botson.toml overrides that make this condition's agent."""
@@ -46,7 +50,16 @@ class Condition:
             overrides["brain.model"] = self.model
         if self.voice:
             overrides["voice.tts"] = self.voice
+        if self.trigger:
+            overrides["trigger.kind"] = "hands-free" if self.trigger == "hands-free" else "keyboard"
+        if self.duplex:
+            overrides["ears.duplex"] = self.duplex
         return overrides
+
+    @property
+    def hands_free(self) -> bool:
+        """True when the participant never presses to talk."""
+        return self.trigger == "hands-free"
 
     @property
     def embodied(self) -> bool:

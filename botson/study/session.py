@@ -134,7 +134,8 @@ class Session:
         try:
             with self._end_on_interrupt(timer):
                 async for text, wav in self._inputs(condition, timer):
-                    result = await self._turn(robot, mic, text, wav)
+                    quiet_ms = int(timer.left_s() * 1000) if condition.hands_free else None
+                    result = await self._turn(robot, mic, text, wav, quiet_ms)
                     self._press_needed = result is None
                     turns += 1 if result is not None else 0
                     if result is not None:
@@ -182,7 +183,7 @@ class Session:
         prompt = "you> "
         while not timer.over():
             if not self.typed:
-                if self._press_needed and not await self._wait_press(timer):
+                if self._press_needed and not condition.hands_free and not await self._wait_press(timer):
                     return
                 yield "", None
                 continue
@@ -210,15 +211,15 @@ class Session:
                 return False
         return False
 
-    async def _turn(self, robot: Any, mic: Any, text: str, wav: Path | None) -> Any:
-        """One turn from typed text, a scripted WAV, or the mic."""
+    async def _turn(self, robot: Any, mic: Any, text: str, wav: Path | None, quiet_ms: int | None = None) -> Any:
+        """One turn from typed text, a scripted WAV, or the mic (hands-free: quiet_ms of waiting, silently)."""
         if wav is not None and mic is not None:
             mic.play_wav(wav)
             mic.silence(WAV_TAIL_SILENCE_MS)
             return await robot.hear_and_reply()
         if text:
             return await robot.reply_to_text(text)
-        return await robot.hear_and_reply()
+        return await robot.hear_and_reply(quiet_ms)
 
     @contextlib.contextmanager
     def _end_on_interrupt(self, timer: Timer) -> Any:

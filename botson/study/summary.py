@@ -12,7 +12,8 @@ def design_lines(study: Study) -> list[str]:
              f"task: {study.task.name}, {study.task.time_limit_s:g} s per condition"]
     for c in study.conditions:
         lines.append(f"condition {c.name}: profile {c.profile}, model {c.model or '(config)'}, "
-                     f"voice {c.voice or '(profile)'}, body {c.body}, gestures {c.gesture_mode}")
+                     f"voice {c.voice or '(profile)'}, body {c.body}, gestures {c.gesture_mode}"
+                     + (f", trigger {c.trigger}" if c.trigger else "") + (f", duplex {c.duplex}" if c.duplex else ""))
     lines.append(f"counterbalancing: {balance.method}, {len(balance.orders)} orders"
                  + (f", {balance.participants} participants planned" if balance.participants else ""))
     planned = [f"P{k:02d}" for k in range(1, balance.participants + 1)]
