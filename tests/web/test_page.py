@@ -178,3 +178,20 @@ def test_a_page_opened_later_shows_the_conversation_so_far(live: Any, typed_turn
     tab.page.wait_for_selector(f'.timing-row[data-turn="{typed_turn.done.turn}"]')
     assert turn_on_page(tab.page, typed_turn.reply.turn)["reply"] == typed_turn.reply.text
     assert tab.errors == []
+
+
+def test_the_page_shows_a_reply_cut_by_the_person(live: Any, tab: Tab) -> None:
+    from botson.events import ReplyInterrupted, ReplySentence, Transcript, TurnDone, VoicePaused
+
+    tab.open(live.url)
+    tab.page.wait_for_selector("#gestures button >> nth=4")
+    live.emit(Transcript(turn=41, text="Tell me about Rome."))
+    live.emit(ReplySentence(turn=41, text="Rome was founded on seven hills."))
+    live.emit(VoicePaused(turn=41))
+    tab.page.wait_for_function("() => document.getElementById('status').textContent === 'hearing you…'")
+    live.emit(ReplyInterrupted(turn=41, spoken="Rome was founded", reaction_ms=130.0))
+    live.emit(TurnDone(turn=41, timings_ms={"turn_done": 900.0}))
+    tab.page.wait_for_selector(".turn[data-turn='41'] .botson.cut")
+    assert tab.page.inner_text(".turn[data-turn='41'] .botson .text") == "Rome was founded —"
+    assert tab.page.inner_text("#status") == "interrupted: hearing you…"
+    assert tab.errors == []

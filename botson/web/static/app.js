@@ -96,6 +96,16 @@ function showReply(event) {
   entry.bot.dataset.repaired = fixes.length ? "yes" : "no";
 }
 
+function showInterrupted(event) {
+  const entry = turnEntry(event.turn);
+  entry.cut = true;
+  entry.bot.classList.remove("pending");
+  entry.bot.classList.add("cut");
+  entry.bot.querySelector(".text").textContent = event.spoken ? `${event.spoken} —` : "(interrupted before a word)";
+  entry.bot.title = "you talked over Botson: this is what you heard";
+  setStatus("interrupted: hearing you…");
+}
+
 function startConversation() {
   conversationNo += 1;
   $("conversation").append(el("li", "divider", `conversation ${conversationNo}`));
@@ -145,7 +155,7 @@ function renderTimings() {
 function showTurnDone(event) {
   timings.push({ turn: event.turn, timings: event.timings_ms || {} });
   renderTimings();
-  setStatus("ready");
+  if (!turnEntry(event.turn).cut) setStatus("ready");
 }
 
 /* --- events ---------------------------------------------------------------- */
@@ -160,7 +170,10 @@ const HANDLERS = {
   first_token: () => setStatus("thinking…"),
   sentiment_known: (e) => showSentiment(turnEntry(e.turn).bot.querySelector(".sentiment"), e.sentiment),
   reply_sentence: showSentence,
-  reply_done: showReply,
+  reply_done: (e) => (turnEntry(e.turn).cut ? null : showReply(e)),
+  voice_paused: () => setStatus("hearing you…"),
+  voice_resumed: () => setStatus("speaking…"),
+  reply_interrupted: showInterrupted,
   audio_started: () => setStatus("speaking…"),
   gesture_started: (e) => ($("gesture-now").textContent = `playing ${e.gesture}`),
   gesture_done: () => ($("gesture-now").textContent = "at rest"),
