@@ -39,6 +39,9 @@ class Profile:
     """Silence that ends a turn whose eager transcript reads as finished (adaptive end); 0: always end_silence_ms."""
     fallback_sentiment: str = "serious"
     """Used when the model gives no usable sentiment."""
+    first_clause_chars: int = 0
+    """The reply's first clause goes to the voice once it is this long and ends (at , ; : or a dash),
+    before its sentence is complete; 0 waits for the first whole sentence (the paper's way)."""
     voice: str = "piper"
     espeak_voice: str = "en-us"
     espeak_rate_wpm: int = 175

@@ -9,22 +9,48 @@ _BOUNDARY = re.compile(r"(?<=[.!?…])[\"')\]]*\s+(?=\S)")
 _ABBREVIATIONS = ("mr.", "mrs.", "ms.", "dr.", "e.g.", "i.e.", "etc.", "vs.", "st.")
 MIN_SENTENCE_CHARS = 12
 """Shorter pieces ('Oh.') are joined to the next sentence so the voice isn't choppy."""
+_CLAUSE_END = re.compile(r"(?<=[,;:])\s+(?=\S)|\s+(?=[—–-]\s)")
+"""A comma, semicolon or colon then space, or the space before a dash: where a first clause may end."""
+MIN_CLAUSE_WORDS = 3
+"""A first clause is handed to the voice only with at least this many words."""
 
 
 class SentenceSplitter:
-    """Feed text pieces; take complete sentences out; flush the rest at the end."""
+    """Feed text pieces; take complete sentences out; flush the rest at the end.
 
-    def __init__(self) -> None:
+    With first_clause_chars, the reply's first piece ends at the first clause boundary
+    past that many characters, so the voice starts before the first sentence is complete."""
+
+    def __init__(self, first_clause_chars: int = 0) -> None:
         self._buffer = ""
+        self.first_clause_chars = first_clause_chars
+        self._emitted = False
 
     def feed(self, text: str) -> list[str]:
-        """Add streamed text; return the sentences completed by it."""
+        """Add streamed text; return the sentences (or the first clause) completed by it."""
         self._buffer += text
+        sentences = self._sentences()
+        if not sentences and not self._emitted and self.first_clause_chars:
+            sentences = self._first_clause()
+        self._emitted = self._emitted or bool(sentences)
+        return sentences
+
+    def _first_clause(self) -> list[str]:
+        """The reply's first clause, if one is complete and long enough."""
+        for match in _CLAUSE_END.finditer(self._buffer):
+            clause = self._buffer[: match.start()].strip()
+            if len(clause) >= self.first_clause_chars and len(clause.split()) >= MIN_CLAUSE_WORDS:
+                self._buffer = self._buffer[match.end():]
+                return [clause]
+        return []
+
+    def _sentences(self) -> list[str]:
+        """Complete sentences at the head of the buffer."""
         sentences: list[str] = []
         start = 0
         for match in _BOUNDARY.finditer(self._buffer):
             candidate = self._buffer[start:match.start()].strip()
-            if len(candidate) < MIN_SENTENCE_CHARS or candidate.lower().endswith(_ABBREVIATIONS):
+            if len(candidate) < MIN_SENTENCE_CHARS or _ends_in_abbreviation(candidate):
                 continue
             sentences.append(self._buffer[start:match.end()].strip())
             start = match.end()
@@ -35,6 +61,12 @@ class SentenceSplitter:
         """Whatever is left, as a last sentence."""
         rest, self._buffer = self._buffer.strip(), ""
         return [rest] if rest else []
+
+
+def _ends_in_abbreviation(text: str) -> bool:
+    """True when the last word is an abbreviation ('Dr.'), not a word that ends like one ('first.')."""
+    words = text.lower().split()
+    return bool(words) and words[-1].lstrip("\"'([") in _ABBREVIATIONS
 
 
 def split_sentences(text: str) -> list[str]:

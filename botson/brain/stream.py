@@ -75,7 +75,7 @@ class ReplyStream:
         self.sentiment: str | None = None
         self.response_closed = False
         self._spoken_chars = 0
-        self._splitter = SentenceSplitter()
+        self._splitter = SentenceSplitter(profile.first_clause_chars)
         self._nested = False
 
     def feed(self, delta: str) -> list[StreamedSentiment | StreamedSentence]:

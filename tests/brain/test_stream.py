@@ -84,3 +84,29 @@ def test_single_quoted_reply_streams():
 def test_decode_partial(body, expected):
     """Partial JSON strings decode up to what has arrived."""
     assert decode_partial(body) == expected
+
+
+def test_the_first_clause_goes_to_the_voice_before_its_sentence_ends() -> None:
+    from botson.brain.sentences import SentenceSplitter
+
+    streamed = SentenceSplitter(first_clause_chars=9)
+    assert streamed.feed("Hello there Sam,") == []  # the clause may still go on
+    assert streamed.feed(" nice") == ["Hello there Sam,"]
+    assert streamed.feed(" to meet you. And") == ["nice to meet you."]
+    pieces = SentenceSplitter(first_clause_chars=12)
+    assert pieces.feed("The tallest mountain, at 8,849 metres") == ["The tallest mountain,"]
+    assert pieces.feed(" high, is Everest. It") == ["at 8,849 metres high, is Everest."], "only the first clause"
+    whole = SentenceSplitter(first_clause_chars=12)
+    assert whole.feed("The tallest mountain, Everest, is high. It") == ["The tallest mountain, Everest, is high."]
+    short = SentenceSplitter(first_clause_chars=12)
+    assert short.feed("Oh, I see what you mean. Yes.") == ["Oh, I see what you mean."], "too short a clause waits"
+    assert SentenceSplitter().feed("Hello Sam, nice to meet you. And") == ["Hello Sam, nice to meet you."]
+
+
+def test_a_word_ending_like_an_abbreviation_still_ends_its_sentence() -> None:
+    from botson.brain.sentences import split_sentences
+
+    assert split_sentences("You came first. Well done! Ask Dr. Lee at St. Mary's. Bye.") == [
+        "You came first.", "Well done! Ask Dr. Lee at St. Mary's.", "Bye."]
+    assert split_sentences("That is the best. I like items. Thanks a lot.") == [
+        "That is the best.", "I like items.", "Thanks a lot."]
