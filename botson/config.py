@@ -86,6 +86,9 @@ class EarsConfig:
     """'tiny.en' (bundled), 'base' (bundled, more accurate) or a path to a CTranslate2 model."""
     whisper_compute_type: str = "int8"
     whisper_threads: int = 2
+    whisper_short_input: bool = True
+    """Encode just the utterance (plus 1 s), not faster-whisper's 30 s window: same words, 3 to 5 times faster
+    (`botson eval ears --whisper-window full|short`, docs/latency.md)."""
     language: str = "en"
     openai_base_url: str = ""
     openai_model: str = "whisper-1"
@@ -106,6 +109,12 @@ class EarsConfig:
     (ends in . ? or !, 2+ words, last word not 'and', 'the', 'um'...); 0 takes the profile's (0 there: off)."""
     adaptive_end: bool = True
     """Allow the adaptive end (needs eager_transcribe); false always waits the full end silence."""
+    turn_engine: Literal["model", "words", "silence"] = "model"
+    """What ends a turn early or holds it open, where the profile allows an adaptive end (short_end_silence_ms
+    > 0): 'model' (Smart Turn v3.2 with the transcript's last words, botson/ears/end_of_turn.py), 'words'
+    (the transcript alone), 'silence' (the fixed end silence)."""
+    max_end_silence_ms: int = 2000
+    """With turn_engine 'model': the silence that ends a turn that is clearly unfinished."""
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""
@@ -219,6 +228,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.stt_timeout_s": (1e-9, None, "more than 0 seconds"),
     "ears.vad_noise_gate_db": (0, None, "0 (off) or more"),
     "ears.short_end_silence_ms": (0, None, "0 (the profile's) or more"),
+    "ears.max_end_silence_ms": (1, None, "more than 0"),
     "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
     "voice.threads": (0, 64, "0 (onnxruntime's default) to 64"),
     "body.seed": (-1, 65535, "-1 (random) or 0 to 65535"),

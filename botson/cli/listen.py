@@ -62,9 +62,13 @@ async def _listen(args: argparse.Namespace) -> int:
     profile = load_profile(config.profile)
     source = WavSource(args.wav, realtime=args.realtime) if args.wav else None
     ears = config.ears
-    if args.wav and not args.realtime:
+    fast = bool(args.wav and not args.realtime)
+    if fast and not (profile.short_end_silence_ms and ears.turn_engine == "model"):
         ears = dataclasses.replace(ears, eager_transcribe=False)  # no pauses in real time: nothing to gain
-    hearing = make_hearing(ears, profile.end_silence_ms, source=source)
+    hearing = make_hearing(ears, profile.end_silence_ms, source=source,
+                           short_end_silence_ms=profile.short_end_silence_ms)
+    if fast:
+        _as_if_instant(hearing)
     heard = 0
     try:
         while True:
@@ -82,6 +86,14 @@ async def _listen(args: argparse.Namespace) -> int:
     return 0 if heard else 1
 
 
+def _as_if_instant(hearing: Any) -> None:
+    """Faster than real time, the end-of-turn decision waits for the turn model and the pause transcript."""
+    if hearing.endpointer.end_of_turn is not None:
+        hearing.endpointer.end_of_turn.wait = True
+    if hasattr(hearing.stt, "wait_for_text"):
+        hearing.stt.wait_for_text = True
+
+
 async def _one_utterance(hearing: Any) -> dict[str, Any] | None:
     """Endpoint, then transcribe in a thread; timings from the same clock as the events."""
     from botson.events import now_ms
@@ -96,6 +108,8 @@ async def _one_utterance(hearing: Any) -> dict[str, Any] | None:
         "transcript": text,
         "speech_start_ms": round(utterance.start_audio_ms),
         "speech_end_ms": round(utterance.end_audio_ms),
+        "end_detected_ms": round(utterance.end_detected_audio_ms),
+        "turn_probability": None if utterance.turn_probability is None else round(utterance.turn_probability, 3),
         "recognition_ms": round(ready - started, 1),
         "ready_after_speech_end_ms": round(ready - utterance.speech_end_at_ms, 1),
         "stt": hearing.stt.name,

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from botson.config import EarsConfig
 from botson.ears.base import AudioSource, SpeechToText
 from botson.ears.endpoint import Endpointer
+
+if TYPE_CHECKING:
+    from botson.ears.end_of_turn import EndOfTurn
 
 
 def make_source(config: EarsConfig, wav: str | None = None, realtime: bool = True) -> AudioSource:
@@ -22,12 +26,26 @@ def make_endpointer(config: EarsConfig, end_silence_ms: int, short_end_silence_m
     """The endpointer from the ears section; the given silences are used where the ears' own are 0."""
     from botson.ears.vad import make_vad
 
-    return Endpointer(
+    endpointer = Endpointer(
         make_vad(config), end_silence_ms=config.end_silence_ms or end_silence_ms,
         min_speech_ms=config.min_speech_ms, max_utterance_ms=config.max_utterance_ms,
         no_speech_timeout_ms=config.no_speech_timeout_ms, pre_roll_ms=config.pre_roll_ms,
         short_end_silence_ms=adaptive_short_ms(config, short_end_silence_ms),
     )
+    if endpointer.short_end_silence_ms and config.turn_engine == "model":
+        endpointer.end_of_turn = make_end_of_turn(config, endpointer)
+        endpointer.hook_pauses_early()
+    return endpointer
+
+
+def make_end_of_turn(config: EarsConfig, endpointer: Endpointer, wait: bool = False) -> EndOfTurn:
+    """The turn model's decision: the endpointer's short silence when finished, its end silence when unsure."""
+    from botson.ears.end_of_turn import EndOfTurn, TurnPolicy
+    from botson.ears.turn import make_turn_engine
+
+    policy = TurnPolicy(min_silence_ms=endpointer.short_end_silence_ms, end_silence_ms=endpointer.end_silence_ms,
+                        max_silence_ms=max(config.max_end_silence_ms, endpointer.end_silence_ms))
+    return EndOfTurn(make_turn_engine(config.turn_engine), policy, wait=wait)
 
 
 def adaptive_short_ms(config: EarsConfig, short_end_silence_ms: int) -> int:

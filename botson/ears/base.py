@@ -46,6 +46,10 @@ class Utterance:
     """Monotonic time (events.now_ms) at which the last voiced frame arrived."""
     detected_at_ms: float
     """Monotonic time at which the endpointer decided the turn was over."""
+    end_detected_audio_ms: float = 0.0
+    """Where in the source's audio the endpointer decided the turn was over, milliseconds."""
+    turn_probability: float | None = None
+    """The turn model's P(turn complete) at the last pause (None: no model, or not asked)."""
 
 
 class SpeechToText(Protocol):

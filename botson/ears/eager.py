@@ -13,7 +13,9 @@ A watcher (the turn loop's speculative reply) can follow the pause transcripts:
 pause_transcribing(audio, future) as each starts, speech_resumed() when the person
 speaks again after a pause. Both are called on the endpointer's (event loop's) thread.
 
-Adaptive end: attached to an endpointer with a short end silence, turn_finished()
+End of turn: attached to an endpointer with an end_of_turn decision, pause_text()
+gives it the newest pause transcript to read the last words of.
+Adaptive end (words only): attached to an endpointer with a short end silence, turn_finished()
 tells it whether the newest pause transcript reads as a finished turn
 (looks_finished), so the turn can end before the full end silence.
 """
@@ -87,9 +89,22 @@ class EagerTranscriber:
         """Have the endpointer report pauses to this transcriber (and ask it whether a turn is finished)."""
         endpointer.on_pause = self.on_pause
         endpointer.on_resume = self.on_resume
-        if endpointer.short_end_silence_ms:
+        if endpointer.end_of_turn is not None:
+            endpointer.end_of_turn.words = self.pause_text
+        elif endpointer.short_end_silence_ms:
             endpointer.turn_finished = self.turn_finished
         return self
+
+    def pause_text(self) -> str | None:
+        """The newest pause transcript, or None while it is not ready (waits for it with wait_for_text)."""
+        with self._lock:
+            newest = self._snapshots[-1] if self._snapshots else None
+        if newest is None or newest.future.cancelled() or not (newest.future.done() or self.wait_for_text):
+            return None
+        try:
+            return newest.future.result()
+        except Exception:  # noqa: BLE001 - a failed pause transcript just means: no words to judge by
+            return None
 
     def turn_finished(self) -> bool:
         """True when the newest pause transcript is ready and reads as a finished turn."""

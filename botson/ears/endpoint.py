@@ -21,6 +21,7 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import FRAME_MS, AudioSource, Utterance
+from botson.ears.end_of_turn import JUDGE_AT_MS, EndOfTurn
 from botson.ears.vad import EnergyVad, VoiceDetector, WebrtcVad, make_vad
 from botson.events import Event, NoSpeech, SpeechEnded, SpeechStarted, now_ms
 
@@ -54,6 +55,8 @@ class _Turn:
     silent_run_ms: float = 0.0
     paused: bool = False
     """on_pause fired in the current silence (a voiced frame now makes that snapshot stale)."""
+    judged: bool = False
+    """end_of_turn.pause ran in the current silence."""
 
 
 class Endpointer:
@@ -91,6 +94,8 @@ class Endpointer:
         with an adaptive end, so the transcript is ready by the short end silence."""
         self.on_resume: Callable[[], None] | None = None
         """Called at the first voiced frame after on_pause fired: the pause's audio is no longer the utterance."""
+        self.end_of_turn: EndOfTurn | None = None
+        """The end-of-turn decision (turn model, words, silence); None: the fixed or words-only end above."""
 
     def hook_pauses_early(self) -> None:
         """Fire on_pause at TAIL_MS of silence, the earliest its audio equals the utterance listen() returns.
@@ -140,6 +145,9 @@ class Endpointer:
             t.paused = False
             if self.on_resume:
                 self.on_resume()
+        if voiced and t.judged and self.end_of_turn is not None:
+            t.judged = False
+            self.end_of_turn.resume()
         if voiced:
             t.voiced_ms += FRAME_MS
             t.silent_run_ms = 0.0
@@ -164,15 +172,36 @@ class Endpointer:
         if t.position_ms + FRAME_MS - t.start_ms >= self.max_utterance_ms:
             return True
         t.state = State.SPEAKING if voiced else State.STOPPING
+        if self.end_of_turn is not None:
+            return self._decided_end(t, kept)
         if t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms:
             return True
-        if self.on_pause and t.silent_run_ms == self.pause_hook_ms:
-            t.paused = True
-            self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
+        self._hook_pause(t, kept)
         if t.state is State.STOPPING and self._ends_early(t.silent_run_ms):
             self.ended_early = True
             return True
         return False
+
+    def _hook_pause(self, t: _Turn, kept: list[np.ndarray]) -> None:
+        """Hand the utterance so far to on_pause when the pause reaches pause_hook_ms."""
+        if self.on_pause and t.silent_run_ms == self.pause_hook_ms:
+            t.paused = True
+            self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
+
+    def _decided_end(self, t: _Turn, kept: list[np.ndarray]) -> bool:
+        """The end_of_turn decision: judged at JUDGE_AT_MS of silence, then its silence ends the turn."""
+        assert self.end_of_turn is not None
+        self._hook_pause(t, kept)
+        if t.state is not State.STOPPING or t.silent_run_ms < JUDGE_AT_MS:
+            return False
+        if not t.judged:
+            t.judged = True
+            self.end_of_turn.pause(np.concatenate(kept))
+        needed_ms = self.end_of_turn.silence_needed_ms()
+        if t.silent_run_ms < needed_ms:
+            return False
+        self.ended_early = needed_ms < self.end_silence_ms
+        return True
 
     def _ends_early(self, silent_run_ms: float) -> bool:
         """True when the short end silence has passed and the words so far make a finished turn."""
@@ -192,12 +221,15 @@ class Endpointer:
         detected = now_ms()
         audio = self._audio_so_far(kept, t.silent_run_ms) if kept else Audio.silence(0)
         emit(SpeechEnded(turn=turn, audio_ms=t.last_voiced_end_ms, speech_end_at_ms=t.last_voiced_at_ms))
+        probability = self.end_of_turn.probability if self.end_of_turn is not None and t.judged else None
         return Utterance(
             audio=audio,
             start_audio_ms=t.start_ms,
             end_audio_ms=t.last_voiced_end_ms,
             speech_end_at_ms=t.last_voiced_at_ms,
             detected_at_ms=detected,
+            end_detected_audio_ms=t.position_ms,
+            turn_probability=probability,
         )
 
 

@@ -63,8 +63,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vad", choices=["webrtc", "energy"], default="webrtc")
     parser.add_argument("--stt", choices=["whisper", "google", "openai"], default="whisper", help="recogniser")
     parser.add_argument("--whisper-model", default="tiny.en", help="tiny.en, base, or a CTranslate2 folder")
+    parser.add_argument("--whisper-window", choices=["short", "full"], default="short",
+                        help="encode just the utterance, or faster-whisper's 30 s window")
     parser.add_argument("--limit", type=int, default=0, help="only the first N utterances")
     parser.add_argument("--realtime", action="store_true", help="play in real time and measure eager transcription")
+    parser.add_argument("--turns", action="store_true",
+                        help="measure the end-of-turn decision on the turn set instead (botson.ears.evaluate_turns)")
     parser.add_argument("--adaptive", default="none",
                         help="short end silences for adaptive-end rows at each --transcribe-at silence "
                              "(comma-separated, or 'none')")
@@ -79,6 +83,11 @@ def run(args: argparse.Namespace) -> int:
     """Build (or reuse) the set, run every condition, print the table."""
     from botson.ears.testset import build
 
+    if args.turns:
+        from botson.ears.evaluate_turns import run_turns
+
+        return run_turns(args)
+
     folder, items = build(Path(args.dir) if args.dir else None)
     items = items[: args.limit] if args.limit else items
     results = asyncio.run(_evaluate(args, folder, items))
@@ -88,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
 
 async def _evaluate(args: argparse.Namespace, folder: Path, items: list[Item]) -> list[dict[str, Any]]:
     """Every (condition, end silence) row."""
-    config = EarsConfig(vad=args.vad, stt=args.stt, whisper_model=args.whisper_model)
+    config = EarsConfig(vad=args.vad, stt=args.stt, whisper_model=args.whisper_model,
+                        whisper_short_input=args.whisper_window == "short")
     transcribe_at = _ints(args.transcribe_at)
     stt = _load_stt(config) if transcribe_at else None
     rows = []

@@ -5,6 +5,9 @@ from __future__ import annotations
 import shutil
 import threading
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig
@@ -15,6 +18,13 @@ STT_ENGINES = ("whisper", "google", "openai")
 
 MIN_AUDIO_MS = 100
 """Shorter audio is not worth a recogniser call: it holds no words."""
+HOP_SAMPLES = 160
+FULL_FRAMES = 3000
+"""Whisper's 30 s window in 10 ms frames: what faster-whisper always encodes."""
+MARGIN_FRAMES = 100
+"""Silent frames encoded after the utterance (1 s): the decoder hears the speech end."""
+MAX_SHORT_MS = 28000
+MAX_TOKENS = 224
 
 
 def _assemble_base() -> Path:
@@ -71,7 +81,8 @@ class WhisperSTT:
 
     name = "whisper"
 
-    def __init__(self, model: str = "tiny.en", compute_type: str = "int8", threads: int = 2, language: str = "en") -> None:
+    def __init__(self, model: str = "tiny.en", compute_type: str = "int8", threads: int = 2, language: str = "en",
+                 short_input: bool = True) -> None:
         try:
             from faster_whisper import WhisperModel
         except ImportError:
@@ -81,12 +92,18 @@ class WhisperSTT:
         self._model = WhisperModel(str(self.model_path), device="cpu", compute_type=compute_type,
                                    cpu_threads=threads, num_workers=1)
         self._lock = threading.Lock()
+        self.short_input = short_input
+        """Encode only the utterance's frames (plus a margin), not 30 s of padding: 3 to 4 times faster."""
+        self._prompt: list[int] = []
 
     def transcribe(self, audio: Audio) -> str:
         """The words in the audio ('' for silence or audio too short to hold a word)."""
         if audio.duration_ms < MIN_AUDIO_MS:
             return ""
         samples = audio.resampled(SPEECH_RATE_HZ).as_float32()
+        if self.short_input and audio.duration_ms <= MAX_SHORT_MS:
+            with self._lock:
+                return self._transcribe_short(samples)
         with self._lock:
             segments, _info = self._model.transcribe(
                 samples, language=self.language, beam_size=1, best_of=1, temperature=0.0,
@@ -96,11 +113,37 @@ class WhisperSTT:
         return " ".join(text.split())
 
 
+    def _transcribe_short(self, samples: Any) -> str:
+        """Greedy decoding on an encoder input just longer than the audio (CTranslate2 takes any frame count)."""
+        import ctranslate2
+
+        frames = min(FULL_FRAMES, (len(samples) // HOP_SAMPLES + MARGIN_FRAMES + 1) // 2 * 2)
+        mel = self._model.feature_extractor(samples, padding=MARGIN_FRAMES * HOP_SAMPLES)[:, :frames]
+        if mel.shape[1] < frames:
+            mel = np.pad(mel, ((0, 0), (0, frames - mel.shape[1])), constant_values=float(mel.min()))
+        features = ctranslate2.StorageView.from_array(np.ascontiguousarray(mel[None], dtype=np.float32))
+        result = self._model.model.generate(features, [self._sot_prompt()], beam_size=1, max_length=MAX_TOKENS,
+                                            suppress_blank=True, return_scores=False)[0]
+        eot = self._model.hf_tokenizer.token_to_id("<|endoftext|>")
+        ids = [t for t in result.sequences_ids[0] if t < eot]
+        return " ".join(self._model.hf_tokenizer.decode(ids).split())
+
+    def _sot_prompt(self) -> list[int]:
+        """Start of transcript, language and task (multilingual models), no timestamps."""
+        if not self._prompt:
+            from faster_whisper.tokenizer import Tokenizer
+
+            tokenizer = Tokenizer(self._model.hf_tokenizer, self._model.model.is_multilingual, task="transcribe",
+                                  language=self.language if self._model.model.is_multilingual else "en")
+            self._prompt = [*tokenizer.sot_sequence, tokenizer.no_timestamps]
+        return self._prompt
+
+
 def make_stt(config: EarsConfig) -> SpeechToText:
     """The recogniser named by ears.stt."""
     if config.stt == "whisper":
         return WhisperSTT(config.whisper_model, config.whisper_compute_type, config.whisper_threads,
-                          config.language)
+                          config.language, config.whisper_short_input)
     if config.stt == "google":
         from botson.ears.google import GoogleSTT
 

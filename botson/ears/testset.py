@@ -165,13 +165,13 @@ def default_dir() -> Path:
     return data_dir() / "testsets" / VERSION
 
 
-def load_manifest(folder: Path) -> list[Item]:
-    """The items of a built set (empty if there is none)."""
+def load_manifest(folder: Path, version: str = VERSION) -> list[Item]:
+    """The items of a built set of this version (empty if there is none)."""
     path = folder / "manifest.json"
     if not path.is_file():
         return []
     data = json.loads(path.read_text())
-    if data.get("version") != VERSION:
+    if data.get("version") != version:
         return []
     return [Item(**{**row, "phrases_ms": [tuple(p) for p in row["phrases_ms"]]}) for row in data["items"]]
 

@@ -1,0 +1,108 @@
+"""One end-of-turn decision from the silence so far, the turn model's probability and the transcript's last words.
+
+At JUDGE_AT_MS of silence the endpointer hands the audio so far to EndOfTurn,
+which runs the turn model on it in a worker thread. From then on, each silent
+frame asks silence_needed_ms(): the TurnPolicy maps (probability, words) to how
+much silence ends this turn: min_silence_ms when the turn is clearly finished,
+end_silence_ms when unsure, max_silence_ms when it is clearly not (an open last
+word, '...', or a low probability). A voiced frame starts a new pause.
+Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from botson.ears.turn import TurnEngine, Verdict, words_verdict
+
+JUDGE_AT_MS = 200
+"""Silence after which the turn model is asked (the endpointer's TAIL_MS: the audio then is the utterance)."""
+SURE_P = 0.9
+"""Model probability at or above which the turn ends without waiting for the words."""
+FINISHED_P = 0.5
+"""With words that say neither finished nor unfinished: the model's probability that ends the turn."""
+UNFINISHED_P = 0.05
+"""Below this the model overrules finished-looking words: wait the unsure end silence, not the short one."""
+MIN_SILENCE_MS = 200
+MAX_SILENCE_MS = 2000
+
+
+@dataclass(frozen=True)
+class TurnPolicy:
+    """How much silence ends a turn, given what the model and the words say."""
+
+    min_silence_ms: int = MIN_SILENCE_MS
+    """Silence that ends a clearly finished turn."""
+    end_silence_ms: int = 800
+    """Silence that ends a turn nobody is sure about (the profile's end silence)."""
+    max_silence_ms: int = MAX_SILENCE_MS
+    """Silence that ends a clearly unfinished one (the person may be thinking)."""
+    sure_p: float = SURE_P
+    finished_p: float = FINISHED_P
+    unfinished_p: float = UNFINISHED_P
+    wait_for_words: bool = True
+    """Until the transcript is known (and the model is not sure), hold the turn open up to max_silence_ms."""
+
+    def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool) -> int:
+        """The silence that ends the turn (probability None: the model has not answered yet)."""
+        if words is Verdict.INCOMPLETE:
+            return self.max_silence_ms
+        if probability is not None and probability >= self.sure_p:
+            return self.min_silence_ms
+        if not words_known:
+            return self.max_silence_ms if self.wait_for_words else self.end_silence_ms
+        if words is Verdict.COMPLETE:
+            finished = probability is None or probability >= self.unfinished_p
+            return self.min_silence_ms if finished else self.end_silence_ms
+        if probability is not None and probability >= self.finished_p:
+            return self.min_silence_ms
+        return self.end_silence_ms
+
+
+class EndOfTurn:
+    """Runs the turn engine on each pause and answers the endpointer's 'how much silence ends this turn?'."""
+
+    def __init__(self, engine: TurnEngine, policy: TurnPolicy, wait: bool = False) -> None:
+        self.engine = engine
+        self.policy = policy
+        self.wait = wait
+        """Block for the model's answer (faster-than-real-time playback: as if the model were instant)."""
+        self.words: Callable[[], str | None] | None = None
+        """The newest pause transcript, or None while it is not ready (the eager transcriber's pause_text)."""
+        self._pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="turn-model")
+        self._pending: concurrent.futures.Future[float] | None = None
+        self.probability: float | None = None
+        """The model's answer on the newest pause (None before it)."""
+
+    def pause(self, samples: np.ndarray) -> None:
+        """A pause reached JUDGE_AT_MS: judge the audio so far (int16 or float, 16 kHz)."""
+        audio = samples.astype(np.float32) / 32768.0 if samples.dtype == np.int16 else samples
+        self.probability = None
+        self._pending = self._pool.submit(lambda: self.engine.judge(audio, "").probability)
+        if self.wait:
+            self.probability = self._pending.result()
+
+    def resume(self) -> None:
+        """The person spoke again: the pause's judgement no longer applies."""
+        if self._pending is not None:
+            self._pending.cancel()
+        self._pending, self.probability = None, None
+
+    def silence_needed_ms(self) -> int:
+        """The silence that ends the turn as things stand."""
+        pending = self._pending
+        if pending is not None and pending.done() and not pending.cancelled() and self.probability is None:
+            self.probability = pending.result()
+        if self.words is None:
+            return self.policy.silence_needed_ms(self.probability, None, True)
+        text = self.words()
+        verdict = words_verdict(text) if text is not None else None
+        return self.policy.silence_needed_ms(self.probability, verdict, text is not None)
+
+    def close(self) -> None:
+        """Stop the worker thread."""
+        self._pool.shutdown(wait=False, cancel_futures=True)

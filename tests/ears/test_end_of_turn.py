@@ -1,0 +1,104 @@
+"""The end-of-turn decision: the policy's table, and the endpointer holding through a pause inside a sentence."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from botson.audio import Audio, write_wav
+from botson.cli.main import main
+from botson.config import EarsConfig
+from botson.ears import make_endpointer, make_hearing
+from botson.ears.end_of_turn import EndOfTurn, TurnPolicy
+from botson.ears.sources import WavSource
+from botson.ears.turn import Verdict
+from botson.ears.turnset import espeak_ssml, longest_gap_ms
+from botson.events import Event
+
+POLICY = TurnPolicy(min_silence_ms=200, end_silence_ms=800, max_silence_ms=2000)
+
+
+@pytest.mark.parametrize(("probability", "words", "known", "needed_ms"), [
+    (0.95, None, False, 200),           # the model is sure: no need to wait for the words
+    (0.95, Verdict.INCOMPLETE, True, 2000),  # ...but 'and', 'the', '...' hold the turn open
+    (0.5, None, False, 2000),           # not sure: wait for the transcript
+    (None, None, False, 2000),          # the model has not answered yet
+    (0.3, Verdict.COMPLETE, True, 200),  # finished words, model not against
+    (0.01, Verdict.COMPLETE, True, 800),  # finished words, model strongly against: the unsure silence
+    (0.7, None, True, 200),             # words say neither: the model decides
+    (0.2, None, True, 800),
+])
+def test_policy_table(probability: float | None, words: Verdict | None, known: bool, needed_ms: int) -> None:
+    assert POLICY.silence_needed_ms(probability, words, known) == needed_ms
+
+
+def test_without_a_transcript_the_model_alone_decides() -> None:
+    class Fixed:
+        name = "fixed"
+
+        def judge(self, samples, text):  # type: ignore[no-untyped-def]
+            from botson.ears.turn import TurnJudgement
+
+            return TurnJudgement.from_probability(0.7)
+
+    decision = EndOfTurn(Fixed(), POLICY, wait=True)
+    decision.pause(Audio.silence(500).samples)
+    assert decision.probability == 0.7 and decision.silence_needed_ms() == 200
+    decision.resume()
+    assert decision.probability is None
+    decision.close()
+
+
+def _hearing(whisper, path: Path):  # type: ignore[no-untyped-def]
+    """The botson-profile ears with the turn model, waiting for the model and whisper (faster than real time)."""
+    hearing = make_hearing(EarsConfig(), 800, source=WavSource(path, realtime=False), stt=whisper,
+                           short_end_silence_ms=200)
+    assert hearing.endpointer.end_of_turn is not None
+    hearing.endpointer.end_of_turn.wait = True
+    hearing.stt.wait_for_text = True  # type: ignore[attr-defined]
+    return hearing
+
+
+async def _listen(hearing):  # type: ignore[no-untyped-def]
+    events: list[Event] = []
+    utterance = await hearing.endpointer.listen(hearing.source, events.append)
+    assert utterance is not None
+    return utterance
+
+
+async def test_a_pause_inside_a_sentence_does_not_end_the_turn(tmp_path: Path, whisper) -> None:  # type: ignore[no-untyped-def]
+    speech = espeak_ssml('I was thinking about <break time="850ms"/> going to the beach tomorrow.', "en-us", 165, 50)
+    gap_start_ms, gap_end_ms = longest_gap_ms(speech)
+    assert gap_end_ms - gap_start_ms > 700
+    path = write_wav(tmp_path / "paused.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
+    utterance = await _listen(_hearing(whisper, path))
+    assert utterance.end_audio_ms > 500 + gap_end_ms + 500  # the whole sentence, not its first half
+    assert utterance.turn_probability is not None
+
+
+async def test_a_finished_question_ends_sooner_than_the_end_silence(tmp_path: Path, whisper) -> None:  # type: ignore[no-untyped-def]
+    speech = espeak_ssml("Tell me a joke.", "en-us", 165, 50)
+    path = write_wav(tmp_path / "done.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
+    hearing = _hearing(whisper, path)
+    utterance = await _listen(hearing)
+    assert 200 <= utterance.end_detected_audio_ms - utterance.end_audio_ms < 800
+    assert hearing.endpointer.ended_early
+
+
+@pytest.mark.slow
+def test_listen_json_reports_the_end_decision(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    speech = espeak_ssml("Tell me a joke.", "en-us", 165, 50)
+    path = write_wav(tmp_path / "done.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
+    assert main(["listen", "--wav", str(path), "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["end_detected_ms"] - row["speech_end_ms"] < 800 and 0 <= row["turn_probability"] <= 1
+
+
+def test_paper_profile_keeps_its_one_second_of_silence() -> None:
+    from botson.profile import load_profile
+
+    paper = load_profile("paper")
+    endpointer = make_endpointer(EarsConfig(), paper.end_silence_ms, paper.short_end_silence_ms)
+    assert endpointer.end_of_turn is None and endpointer.end_silence_ms == 1000
