@@ -39,12 +39,13 @@ def make_endpointer(config: EarsConfig, end_silence_ms: int, short_end_silence_m
 
 
 def make_end_of_turn(config: EarsConfig, endpointer: Endpointer, wait: bool = False) -> EndOfTurn:
-    """The turn model's decision: the endpointer's short silence when finished, its end silence when unsure."""
-    from botson.ears.end_of_turn import EndOfTurn, TurnPolicy
+    """The turn model's decision: the endpointer's short silence when finished, 1.2 s when unsure, 2 s when not."""
+    from botson.ears.end_of_turn import UNSURE_SILENCE_MS, EndOfTurn, TurnPolicy
     from botson.ears.turn import make_turn_engine
 
-    policy = TurnPolicy(min_silence_ms=endpointer.short_end_silence_ms, end_silence_ms=endpointer.end_silence_ms,
-                        max_silence_ms=max(config.max_end_silence_ms, endpointer.end_silence_ms))
+    unsure_ms = max(endpointer.end_silence_ms, UNSURE_SILENCE_MS)
+    policy = TurnPolicy(min_silence_ms=endpointer.short_end_silence_ms, end_silence_ms=unsure_ms,
+                        max_silence_ms=max(config.max_end_silence_ms, unsure_ms))
     return EndOfTurn(make_turn_engine(config.turn_engine), policy, wait=wait)
 
 

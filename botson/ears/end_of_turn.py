@@ -21,14 +21,22 @@ from botson.ears.turn import TurnEngine, Verdict, words_verdict
 
 JUDGE_AT_MS = 200
 """Silence after which the turn model is asked (the endpointer's TAIL_MS: the audio then is the utterance)."""
-SURE_P = 0.9
-"""Model probability at or above which the turn ends without waiting for the words."""
-FINISHED_P = 0.5
-"""With words that say neither finished nor unfinished: the model's probability that ends the turn."""
-UNFINISHED_P = 0.05
+SURE_P = 1.01
+"""Model probability at or above which the turn ends without waiting for the words (above 1: never)."""
+FINISHED_P = 1.01
+"""With words that say neither finished nor unfinished: the model's probability that ends the turn (never)."""
+UNFINISHED_P = 0.5
 """Below this the model overrules finished-looking words: wait the unsure end silence, not the short one."""
 MIN_SILENCE_MS = 200
+UNSURE_SILENCE_MS = 1200
+"""Silence that ends a turn neither the words nor the model call finished: longer than the pauses of the set."""
 MAX_SILENCE_MS = 2000
+# Chosen by `botson eval ears --turns` (72 paused and 72 finished turns, clean, 20 and 10 dB; the sweep of
+# sure/finished/unfinished/unsure): the fewest splits at mid-sentence pauses with no finished turn cut, then
+# the lowest median delay. Clean: 3/24 split (silence 800 ms: 12/24), median 334 ms; see docs/latency.md.
+# Letting a confident model end a turn on its own (sure 0.95, finished 0.9) was 13 ms faster with one more
+# split, and it ended 'Hello robot, | please tell me the time.' at the comma: on synthetic voices Smart Turn
+# is near chance (its confusion table), so here it only vetoes finished-looking words.
 
 
 @dataclass(frozen=True)

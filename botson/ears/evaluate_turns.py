@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
-from botson.ears.end_of_turn import JUDGE_AT_MS, TurnPolicy
+from botson.ears.end_of_turn import JUDGE_AT_MS, UNSURE_SILENCE_MS, TurnPolicy
 from botson.ears.metrics import percentile
 from botson.ears.testset import Item
 from botson.ears.turn import words_verdict
@@ -189,12 +189,12 @@ def confusion(observed: list[Observed], threshold: float = 0.5) -> dict[str, dic
 def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, dict[str, Any]]]:
     """Every threshold combination, fewest splits then the lowest median delay on finished turns first."""
     rows = []
-    for sure_p in (0.8, 0.9, 0.95, 1.01):
-        for finished_p in (0.3, 0.5, 0.7):
-            for unfinished_p in (0.0, 0.05, 0.1, 0.2):
-                for min_ms in (200, 260, 300):
+    for sure_p in (0.9, 0.95, 1.01):
+        for finished_p in (0.5, 0.7, 0.9, 1.01):
+            for unfinished_p in (0.0, 0.05, 0.1, 0.2, 0.3, 0.5):
+                for unsure_ms in (800, 1000, 1200):
                     policy = replace(base, sure_p=sure_p, finished_p=finished_p, unfinished_p=unfinished_p,
-                                     min_silence_ms=min_ms)
+                                     end_silence_ms=unsure_ms)
                     rows.append((policy, score(policy, observed)))
     return sorted(rows, key=lambda r: (r[1]["split_paused"] + r[1]["cut_finished"],
                                        r[1]["finished_delay_ms"]["median"] or NEVER_MS))
@@ -202,9 +202,9 @@ def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, 
 
 POLICIES = {
     "silence 800 ms": TurnPolicy(sure_p=2.0, finished_p=2.0, unfinished_p=-1.0, wait_for_words=False),
-    "words": TurnPolicy(sure_p=2.0, finished_p=2.0, unfinished_p=0.0),
+    "words": TurnPolicy(sure_p=2.0, finished_p=2.0, unfinished_p=0.0, end_silence_ms=UNSURE_SILENCE_MS),
     "model": TurnPolicy(sure_p=2.0, finished_p=0.5, unfinished_p=0.0),
-    "model + words (default)": TurnPolicy(),
+    "model + words (default)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS),
 }
 """What is compared (the 'model' row reads the probability alone: the words are ignored by a policy that
 treats them as unknown, see _model_only)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import threading
 from pathlib import Path
@@ -21,10 +22,12 @@ MIN_AUDIO_MS = 100
 HOP_SAMPLES = 160
 FULL_FRAMES = 3000
 """Whisper's 30 s window in 10 ms frames: what faster-whisper always encodes."""
-MARGIN_FRAMES = 100
-"""Silent frames encoded after the utterance (1 s): the decoder hears the speech end."""
+MARGIN_FRAMES = 500
+"""Silent frames encoded after the utterance (5 s): with less, Whisper loops more often (measured: 1 s of
+margin 10.8% word error and 2 loops on the clean set, 3 s 9.6% and 2, 5 s 8.5% and 1, as the 30 s window)."""
 MAX_SHORT_MS = 28000
-MAX_TOKENS = 224
+TOKENS_PER_S = 6
+"""More tokens a second than speech holds (about 3 words a second): past it, the decoder is looping."""
 
 
 def _assemble_base() -> Path:
@@ -95,6 +98,8 @@ class WhisperSTT:
         self.short_input = short_input
         """Encode only the utterance's frames (plus a margin), not 30 s of padding: 3 to 4 times faster."""
         self._prompt: list[int] = []
+        self.fallbacks = 0
+        """Short-window transcripts that looped and were decoded again on the 30 s window (for measurement)."""
 
     def transcribe(self, audio: Audio) -> str:
         """The words in the audio ('' for silence or audio too short to hold a word)."""
@@ -103,7 +108,10 @@ class WhisperSTT:
         samples = audio.resampled(SPEECH_RATE_HZ).as_float32()
         if self.short_input and audio.duration_ms <= MAX_SHORT_MS:
             with self._lock:
-                return self._transcribe_short(samples)
+                text = self._transcribe_short(samples)
+            if text is not None:
+                return text
+            self.fallbacks += 1
         with self._lock:
             segments, _info = self._model.transcribe(
                 samples, language=self.language, beam_size=1, best_of=1, temperature=0.0,
@@ -113,20 +121,28 @@ class WhisperSTT:
         return " ".join(text.split())
 
 
-    def _transcribe_short(self, samples: Any) -> str:
-        """Greedy decoding on an encoder input just longer than the audio (CTranslate2 takes any frame count)."""
+    def _transcribe_short(self, samples: Any) -> str | None:
+        """Greedy decoding on an encoder input just longer than the audio (CTranslate2 takes any frame count).
+
+        Whisper decoding a short window sometimes loops on a sentence: a transcript that repeats one,
+        or runs past the words the audio can hold, is None (the caller decodes the 30 s window)."""
         import ctranslate2
 
         frames = min(FULL_FRAMES, (len(samples) // HOP_SAMPLES + MARGIN_FRAMES + 1) // 2 * 2)
+        # Silent audio after the speech, not faster-whisper's zero features: measured, zero features
+        # gave 26% and 25-31% word error at 20 and 10 dB (silent audio: 11.5% and 16.9%).
         mel = self._model.feature_extractor(samples, padding=MARGIN_FRAMES * HOP_SAMPLES)[:, :frames]
         if mel.shape[1] < frames:
             mel = np.pad(mel, ((0, 0), (0, frames - mel.shape[1])), constant_values=float(mel.min()))
         features = ctranslate2.StorageView.from_array(np.ascontiguousarray(mel[None], dtype=np.float32))
-        result = self._model.model.generate(features, [self._sot_prompt()], beam_size=1, max_length=MAX_TOKENS,
+        prompt = self._sot_prompt()
+        most = int(TOKENS_PER_S * len(samples) / 16000) + 8
+        result = self._model.model.generate(features, [prompt], beam_size=1, max_length=len(prompt) + most,
                                             suppress_blank=True, return_scores=False)[0]
         eot = self._model.hf_tokenizer.token_to_id("<|endoftext|>")
         ids = [t for t in result.sequences_ids[0] if t < eot]
-        return " ".join(self._model.hf_tokenizer.decode(ids).split())
+        text = " ".join(self._model.hf_tokenizer.decode(ids).split())
+        return None if len(ids) >= most or _repeats(text) else text
 
     def _sot_prompt(self) -> list[int]:
         """Start of transcript, language and task (multilingual models), no timestamps."""
@@ -137,6 +153,12 @@ class WhisperSTT:
                                   language=self.language if self._model.model.is_multilingual else "en")
             self._prompt = [*tokenizer.sot_sequence, tokenizer.no_timestamps]
         return self._prompt
+
+
+def _repeats(text: str) -> bool:
+    """True when a sentence of 2+ words comes twice in a row (Whisper's loop on a short window)."""
+    sentences = [" ".join(part.lower().split()) for part in re.split(r"[.?!]", text) if part.strip()]
+    return any(a == b and " " in a for a, b in zip(sentences, sentences[1:], strict=False))
 
 
 def make_stt(config: EarsConfig) -> SpeechToText:

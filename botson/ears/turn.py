@@ -27,7 +27,7 @@ SMART_TURN_FILE = "smart-turn-v3.2-cpu.onnx"
 OPEN_ENDINGS = frozenset({
     "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
     "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
-    "about", "into", "onto", "is", "are", "was", "were", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
+    "about", "into", "onto", "is", "are", "was", "were", "that", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
 })
 """Last words that promise more (conjunctions, prepositions, articles, copulas, fillers)."""
 

@@ -5,9 +5,9 @@ it keep the level tone of an unfinished phrase (a fragment synthesised alone
 ends with a falling tone and is a different thing): espeak-ng reads SSML with
 a `<break time="..."/>` after the unfinished phrase (`-m`); piper synthesises
 the whole sentence and silence is inserted at the quietest point near where
-the unfinished phrase ends. Pauses last 650 to 1000 ms (seeded). Finished turns
-are whole sentences from both engines. Every item exists clean and with pink
-noise at 20 and at 10 dB SNR. `python -m botson.ears.turnset [OUT_DIR]` builds it
+the unfinished phrase ends (its share of the two phrases' lengths said alone).
+Pauses last 650 to 1000 ms (seeded). Finished turns are whole sentences from
+both engines. Every item exists clean and with pink noise at 20 and at 10 dB SNR. `python -m botson.ears.turnset [OUT_DIR]` builds it
 (default $BOTSON_HOME/testsets/turns-v1); the manifest is the testset's format.
 """
 
@@ -83,9 +83,9 @@ def longest_gap_ms(audio: Audio) -> tuple[float, float]:
 
 
 def _insert_silence(audio: Audio, near_ms: float, pause_ms: float) -> tuple[Audio, float]:
-    """Silence of pause_ms at the quietest 20 ms within -150..+100 ms of near_ms; and where it went (ms)."""
+    """Silence of pause_ms at the quietest 20 ms within 100 ms of near_ms; and where it went (ms)."""
     levels = _levels_db(audio.samples)
-    lo, hi = max(1, int((near_ms - 150) / 10)), min(len(levels) - 2, int((near_ms + 100) / 10))
+    lo, hi = max(1, int((near_ms - 100) / 10)), min(len(levels) - 2, int((near_ms + 100) / 10))
     at = lo + int(np.argmin(levels[lo:hi] + levels[lo + 1 : hi + 1])) + 1 if hi > lo else int(near_ms / 10)
     cut = at * 160
     fade = np.linspace(1.0, 0.0, 80)
@@ -106,9 +106,13 @@ def paused_espeak(head: str, rest: str, pause_ms: float, voice: tuple[str, str, 
 
 def paused_piper(tts: object, head: str, rest: str, pause_ms: float) -> tuple[Audio, list]:
     """One piper sentence with silence inserted where the unfinished phrase ends; speech and its phrase bounds."""
+    def spoken_ms(text: str) -> float:
+        return trim_silence(tts.synthesize(text).resampled(SPEECH_RATE_HZ)).duration_ms  # type: ignore[attr-defined]
+
     whole = trim_silence(tts.synthesize(f"{head} {rest}").resampled(SPEECH_RATE_HZ))  # type: ignore[attr-defined]
-    head_ms = trim_silence(tts.synthesize(head).resampled(SPEECH_RATE_HZ)).duration_ms  # type: ignore[attr-defined]
-    audio, at_ms = _insert_silence(whole, head_ms, pause_ms)
+    head_ms, rest_ms = spoken_ms(head), spoken_ms(rest)
+    # Each phrase alone is longer than inside the sentence (final lengthening): scale to the sentence.
+    audio, at_ms = _insert_silence(whole, whole.duration_ms * head_ms / (head_ms + rest_ms), pause_ms)
     return audio, [(0.0, at_ms), (at_ms + pause_ms, audio.duration_ms)]
 
 

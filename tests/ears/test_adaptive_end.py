@@ -80,9 +80,9 @@ async def test_whisper_finished_sentence_ends_early_trailing_and_waits(whisper: 
     early_ms = await _silence_at_end_ms(early, _say("Please tell me the time."))
     trailing, full = EagerTranscriber(whisper, wait_for_text=True), _adaptive()
     trailing.attach(full)
-    full_ms = await _silence_at_end_ms(full, _say("Please tell me the time and"))
+    full_ms = await _silence_at_end_ms(full, _say("Please tell me the time because"))
     assert early_ms < SHORT_MS + 100, "a finished sentence ends at the short silence"
-    assert full_ms >= FULL_MS, "a trailing 'and' waits the full end silence"
+    assert full_ms >= FULL_MS, "a trailing 'because' waits the full end silence"
     finished.close()
     trailing.close()
 

@@ -17,7 +17,8 @@ from botson.ears.turn import Verdict
 from botson.ears.turnset import espeak_ssml, longest_gap_ms
 from botson.events import Event
 
-POLICY = TurnPolicy(min_silence_ms=200, end_silence_ms=800, max_silence_ms=2000)
+POLICY = TurnPolicy(min_silence_ms=200, end_silence_ms=800, max_silence_ms=2000, sure_p=0.9, finished_p=0.5,
+                    unfinished_p=0.05)
 
 
 @pytest.mark.parametrize(("probability", "words", "known", "needed_ms"), [
@@ -56,6 +57,7 @@ def _hearing(whisper, path: Path):  # type: ignore[no-untyped-def]
     hearing = make_hearing(EarsConfig(), 800, source=WavSource(path, realtime=False), stt=whisper,
                            short_end_silence_ms=200)
     assert hearing.endpointer.end_of_turn is not None
+    assert hearing.endpointer.end_of_turn.policy.end_silence_ms == 1200
     hearing.endpointer.end_of_turn.wait = True
     hearing.stt.wait_for_text = True  # type: ignore[attr-defined]
     return hearing
@@ -83,7 +85,7 @@ async def test_a_finished_question_ends_sooner_than_the_end_silence(tmp_path: Pa
     path = write_wav(tmp_path / "done.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
     hearing = _hearing(whisper, path)
     utterance = await _listen(hearing)
-    assert 200 <= utterance.end_detected_audio_ms - utterance.end_audio_ms < 800
+    assert 200 <= utterance.end_detected_audio_ms - utterance.end_audio_ms < 1200
     assert hearing.endpointer.ended_early
 
 
@@ -93,7 +95,7 @@ def test_listen_json_reports_the_end_decision(tmp_path: Path, capsys: pytest.Cap
     path = write_wav(tmp_path / "done.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
     assert main(["listen", "--wav", str(path), "--json"]) == 0
     row = json.loads(capsys.readouterr().out)
-    assert row["end_detected_ms"] - row["speech_end_ms"] < 800 and 0 <= row["turn_probability"] <= 1
+    assert row["end_detected_ms"] - row["speech_end_ms"] < 1200 and 0 <= row["turn_probability"] <= 1
 
 
 def test_paper_profile_keeps_its_one_second_of_silence() -> None:
