@@ -1,0 +1,56 @@
+"""The turn set (built for real) and `botson eval ears --turns` on a slice of it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from botson.cli.main import main
+from botson.ears.end_of_turn import TurnPolicy
+from botson.ears.evaluate_turns import Observed, Pause, replay
+from botson.ears.testset import Item
+from botson.ears.turnset import CONDITIONS, PAUSE_RANGE_MS, build
+
+
+@pytest.fixture(scope="module")
+def turn_set(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Item]]:
+    """Two paused sentences (espeak-ng and piper each) and two finished ones."""
+    return build(tmp_path_factory.mktemp("turnset"), limit=2)
+
+
+def test_paused_items_hold_one_pause_of_the_stated_length(turn_set: tuple[Path, list[Item]]) -> None:
+    folder, items = turn_set
+    paused = [i for i in items if i.id.startswith("pause")]
+    assert len(paused) == 4 and {i.voice.split("-")[0] for i in paused} == {"espeak", "piper"}
+    for item in paused:
+        (_, first_end), (second_start, _) = item.phrases_ms
+        assert PAUSE_RANGE_MS[0] - 150 <= second_start - first_end <= PAUSE_RANGE_MS[1] + 150
+    assert all(len(i.phrases_ms) == 1 for i in items if i.id.startswith("done"))
+    assert all(set(i.files) == set(CONDITIONS) and (folder / i.files["snr10"]).is_file() for i in items)
+
+
+def test_replay_splits_at_a_pause_the_policy_does_not_hold() -> None:
+    item = Item("x", "espeak", "a b", [(0.0, 500.0), (1300.0, 2000.0)], 4000.0, {})
+    mid = Pause(800.0, False, 0.9, "I was thinking.", 50.0, 100.0)
+    end = Pause(10**9, True, 0.9, "I was thinking about it.", 50.0, 100.0)
+    observed = Observed(item, "clean", [mid, end])
+    assert replay(TurnPolicy(), observed).split  # finished-looking words at the pause: ends at 200 ms + whisper
+    held = Observed(item, "clean", [Pause(800.0, False, 0.9, "I was thinking about", 50.0, 100.0), end])
+    outcome = replay(TurnPolicy(), held)
+    assert not outcome.split and outcome.delay_ms == 300.0  # whisper answered 100 ms after the 200 ms mark
+
+
+def test_eval_ears_turns_reports_policies_and_the_confusion_table(
+        turn_set: tuple[Path, list[Item]], capsys: pytest.CaptureFixture[str]) -> None:
+    folder, _items = turn_set
+    assert main(["eval", "ears", "--turns", "--dir", str(folder), "--conditions", "clean", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    policies = {r["policy"] for r in report["rows"]}
+    assert {"silence 800 ms", "words", "model", "model + words (default)"} <= policies
+    silence = next(r for r in report["rows"] if r["policy"] == "silence 800 ms" and r["condition"] == "clean")
+    assert silence["real"]["paused"] == 4 and silence["real"]["finished"] == 4
+    assert silence["real"]["finished_delay_ms"]["median"] == 800.0
+    table = report["confusion_model_at_200ms"]
+    assert sum(table["end"].values()) >= 8 and sum(table["mid-sentence"].values()) >= 4
