@@ -98,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
 async def _evaluate(args: argparse.Namespace, folder: Path, items: list[Item]) -> list[dict[str, Any]]:
     """Every (condition, end silence) row."""
     config = EarsConfig(vad=args.vad, stt=args.stt, whisper_model=args.whisper_model,
-                        whisper_short_input=args.whisper_window == "short")
+                        whisper_short_input=args.whisper_window == "short", turn_engine="words")
+    # --adaptive rows measure the words-only rule; the turn model's decision is measured by --turns.
     transcribe_at = _ints(args.transcribe_at)
     stt = _load_stt(config) if transcribe_at else None
     rows = []

@@ -10,6 +10,7 @@ onnxruntime call). end_of_turn.EndOfTurn combines them into one decision.
 from __future__ import annotations
 
 import enum
+import functools
 import importlib.util
 import re
 import threading
@@ -148,10 +149,16 @@ class SmartTurnModel:
         return TurnJudgement.from_probability(self.probability(samples))
 
 
+@functools.cache
+def shared_smart_turn() -> SmartTurnModel:
+    """One Smart Turn session per process (it is thread-safe behind its lock; loading takes 0.1 to 0.3 s)."""
+    return SmartTurnModel()
+
+
 def make_turn_engine(name: str) -> TurnEngine:
     """The turn engine named by ears.turn_engine."""
     if name == "model":
-        return SmartTurnModel()
+        return shared_smart_turn()
     if name == "words":
         return WordsTurn()
     if name == "silence":
