@@ -113,6 +113,11 @@ class EarsConfig:
     """'half': the mic is muted while the robot speaks (the paper's). 'full': it keeps listening and the
     person can interrupt (barge-in); needs an echo-free mic (an echo canceller), else falls back to half.
     'auto': full when the mic is echo-free and the profile is not the paper's."""
+    echo_cancel: Literal["webrtc", "speex", "none"] = "webrtc"
+    """Echo canceller between the mic and the VAD, fed with what the speaker plays: 'webrtc' (livekit),
+    'speex' (refused: no usable package, see README) or 'none'. Without one Botson is half-duplex."""
+    barge_in_min_speech_ms: int = 250
+    """While Botson speaks, this much voiced, pitched speech counts as the person cutting in (shorter: a noise)."""
 
 
 @dataclass(frozen=True)
@@ -219,6 +224,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.stt_timeout_s": (1e-9, None, "more than 0 seconds"),
     "ears.vad_noise_gate_db": (0, None, "0 (off) or more"),
     "ears.short_end_silence_ms": (0, None, "0 (the profile's) or more"),
+    "ears.barge_in_min_speech_ms": (20, 2000, "20 to 2000"),
     "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
     "voice.threads": (0, 64, "0 (onnxruntime's default) to 64"),
     "body.seed": (-1, 65535, "-1 (random) or 0 to 65535"),

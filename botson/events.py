@@ -70,6 +70,19 @@ class SpeechEnded(Event):
 
 
 @dataclass(kw_only=True)
+class BargeIn(Event):
+    """While the robot spoke, the person started talking (not a noise, not the robot's echo)."""
+
+    kind: ClassVar[str] = "barge_in"
+    audio_ms: float = 0.0
+    """Position in the input audio where the person's speech starts, milliseconds."""
+    detected_audio_ms: float = 0.0
+    """Position in the input audio at which the ears were sure, milliseconds."""
+    speech_ms: float = 0.0
+    """Voiced, pitched speech heard by then, milliseconds."""
+
+
+@dataclass(kw_only=True)
 class NoSpeech(Event):
     """The ears timed out, or heard nothing worth transcribing."""
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from botson.config import EarsConfig
 from botson.ears.base import AudioSource, SpeechToText
+from botson.ears.echo_reference import EchoReference
 from botson.ears.endpoint import Endpointer
 
 
@@ -39,17 +41,32 @@ def adaptive_short_ms(config: EarsConfig, short_end_silence_ms: int) -> int:
 
 @dataclass
 class Hearing:
-    """A source, an endpointer and a recogniser wired together (eager transcription linked in)."""
+    """A source, an endpointer and a recogniser wired together (eager transcription linked in).
+
+    With an echo canceller and a reference the source is an EchoCancelledSource and
+    full_duplex is True: the turn loop may leave the mic open while Botson speaks.
+    Otherwise full_duplex is False (half-duplex: mute the mic while speaking)."""
 
     source: AudioSource
     endpointer: Endpointer
     stt: SpeechToText
+    reference: EchoReference | None = None
+
+    @property
+    def full_duplex(self) -> bool:
+        """True while the robot's echo is being cancelled (and its reference is on time)."""
+        return bool(getattr(self.source, "full_duplex", False))
 
 
 def make_hearing(config: EarsConfig, end_silence_ms: int, source: AudioSource | None = None,
                  wav: str | None = None, stt: SpeechToText | None = None,
-                 short_end_silence_ms: int = 0) -> Hearing:
-    """Everything the ears need, from config: the endpointer feeds pauses to the eager transcriber."""
+                 short_end_silence_ms: int = 0, reference: EchoReference | None = None,
+                 duplex: bool = False) -> Hearing:
+    """Everything the ears need, from config: the endpointer feeds pauses to the eager transcriber.
+
+    reference: what the speaker plays (give the same one to the speaker); with it and
+    ears.echo_cancel the source's frames have the robot's echo removed. duplex: the caller
+    wants full duplex, so a missing reference is reported too."""
     from botson.ears.eager import EagerTranscriber
     from botson.ears.stt import make_stt
 
@@ -57,4 +74,30 @@ def make_hearing(config: EarsConfig, end_silence_ms: int, source: AudioSource | 
     recogniser = stt or make_stt(config)
     if config.eager_transcribe:
         recogniser = EagerTranscriber(recogniser).attach(endpointer)
-    return Hearing(source or make_source(config, wav), endpointer, recogniser)
+    heard = source or make_source(config, wav)
+    if reference is not None or duplex:
+        heard = with_echo_cancel(config, heard, reference)
+    return Hearing(heard, endpointer, recogniser, reference)
+
+
+def with_echo_cancel(config: EarsConfig, source: AudioSource, reference: EchoReference | None) -> AudioSource:
+    """The source behind the configured echo canceller, or the source alone (said once, in one line)."""
+    from botson.ears.echo import EchoCancelledSource, echo_canceller, half_duplex_notice
+
+    canceller, reason = echo_canceller(config.echo_cancel)
+    if canceller is not None and reference is None:
+        reason = "no echo reference (the speaker's output is not available to the ears)"
+    if canceller is None or reference is None:
+        say_once(half_duplex_notice(reason))
+        return source
+    return EchoCancelledSource(source, canceller, reference, on_fallback=lambda why: say_once(half_duplex_notice(why)))
+
+
+_SAID: set[str] = set()
+
+
+def say_once(line: str) -> None:
+    """Print a notice to stderr the first time it comes up in this process."""
+    if line not in _SAID:
+        _SAID.add(line)
+        print(line, file=sys.stderr)

@@ -1,8 +1,10 @@
 """A stand-in for the sounddevice module, for machines without audio hardware (tests, CI).
 
 Pass an instance as `backend=` to SoundDeviceMic or SoundDeviceSpeaker. Verbs:
-add_device(), unplug(), speak_into() for the mic side, played() for the speaker side.
-Streams run their callbacks from a thread at real-time pace, as PortAudio does.
+add_device(), unplug(), speak_into() for the mic side, played() for the speaker side,
+place_in_room() to let the mics hear the speakers through a simulated room (ears.room).
+Streams run their callbacks from a thread at real-time pace, as PortAudio does, and pass
+PortAudio's time stamps (inputBufferAdcTime, outputBufferDacTime, currentTime, seconds).
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from botson.audio import Audio
+from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.ears.room import Room
 
 
 class PortAudioError(Exception):
@@ -51,6 +54,9 @@ class FakeSoundDevice:
     devices: list[FakeDevice] = field(default_factory=list)
     _played: list[Audio] = field(default_factory=list)
     _mic_audio: list[np.ndarray] = field(default_factory=list)
+    room: Room | None = None
+    """Where the devices are: mics hear the speakers' echo and the person through it."""
+    _room_start_s: float = 0.0
     PortAudioError = PortAudioError
     CallbackStop = CallbackStop
 
@@ -67,8 +73,20 @@ class FakeSoundDevice:
                 dev.present = False
 
     def speak_into(self, audio: Audio) -> None:
-        """Sound reaching every fake mic (resampled to the stream's rate when read)."""
+        """Sound reaching every fake mic (in a room: the person says it now)."""
+        if self.room is not None:
+            self.room.say(audio)
+            return
         self._mic_audio.append(audio.samples.astype(np.int16))
+
+    def place_in_room(self, room: Room) -> Room:
+        """From now on mics hear the room (speakers' echo, the person, noise) and speakers play into it."""
+        self.room, self._room_start_s = room, time.monotonic()
+        return room
+
+    def room_index(self, at_s: float) -> int:
+        """The room's sample index at monotonic time at_s."""
+        return round((at_s - self._room_start_s) * SPEECH_RATE_HZ)
 
     def played(self) -> list[Audio]:
         """Everything output streams played, one Audio per stream."""
@@ -134,6 +152,45 @@ class FakeSoundDevice:
         return np.pad(block, (0, size - len(block)))
 
 
+@dataclass(frozen=True)
+class StreamTime:
+    """PortAudio's time stamps for one callback, seconds on the stream's clock (monotonic here)."""
+
+    inputBufferAdcTime: float  # noqa: N815 - PortAudio's names
+    outputBufferDacTime: float  # noqa: N815
+    currentTime: float  # noqa: N815
+
+
+class _RoomLink:
+    """One stream's contiguous place on the room's clock, with a resampler to or from 16 kHz."""
+
+    def __init__(self, fake: FakeSoundDevice, rate_hz: int, start_s: float, to_room: bool) -> None:
+        import soxr
+
+        assert fake.room is not None
+        self.room = fake.room
+        self.cursor = fake.room_index(start_s)
+        self.rate_hz = rate_hz
+        source, target = (rate_hz, SPEECH_RATE_HZ) if to_room else (SPEECH_RATE_HZ, rate_hz)
+        self._resampler = soxr.ResampleStream(source, target, 1, dtype="int16") if rate_hz != SPEECH_RATE_HZ else None
+
+    def play(self, block: np.ndarray) -> None:
+        """A speaker block goes into the room at this stream's cursor."""
+        samples = self._resampler.resample_chunk(block) if self._resampler else block
+        self.room.play(samples, self.cursor)
+        self.cursor += len(samples)
+
+    def hear(self, size: int) -> np.ndarray:
+        """A mic block of size samples at the stream's rate, heard from the room."""
+        count = round(size * SPEECH_RATE_HZ / self.rate_hz)
+        heard = self.room.hear(self.cursor, count)
+        self.cursor += count
+        if self._resampler is None:
+            return heard
+        out = self._resampler.resample_chunk(heard)
+        return np.pad(out, (max(0, size - len(out)), 0))[-size:]
+
+
 class _FakeStream:
     """A stream whose callback runs in a thread, paced in real time."""
 
@@ -145,6 +202,7 @@ class _FakeStream:
         self._running = False
         self._thread: threading.Thread | None = None
         self._out: list[np.ndarray] = []
+        self._room: _RoomLink | None = None
 
     def start(self) -> None:
         """Begin calling back."""
@@ -153,32 +211,45 @@ class _FakeStream:
         self._thread.start()
 
     def _run(self) -> None:
-        """One callback per block until stopped, the callback stops, or the device vanishes."""
+        """One callback per block until stopped, the callback stops, or the device vanishes.
+
+        An input block is delivered once it has been captured, an output block is asked for
+        when it starts to play (no device latency)."""
         start_s, count = time.monotonic(), 0
+        block_s = self.blocksize / self.rate_hz
+        if self.fake.room is not None:
+            self._room = _RoomLink(self.fake, self.rate_hz, start_s, to_room=not self.is_input)
         while self._running and self.dev.present:
+            if self.is_input:
+                _sleep_until(start_s + (count + 1) * block_s)
             try:
-                self._one_block()
+                self._one_block(start_s + count * block_s)
             except CallbackStop:
                 break
             count += 1
-            time.sleep(max(0.0, start_s + count * self.blocksize / self.rate_hz - time.monotonic()))
+            if not self.is_input:
+                _sleep_until(start_s + count * block_s)
         self._running = False
         if not self.is_input and self._out:
             self.fake._played.append(Audio(np.concatenate(self._out), self.rate_hz))
         if self.finished:
             self.finished()
 
-    def _one_block(self) -> None:
+    def _one_block(self, first_sample_s: float) -> None:
         """Call the callback with one block of input or an output buffer to fill."""
+        stamp = StreamTime(first_sample_s, first_sample_s, time.monotonic())
         if self.is_input:
-            block = self.fake._next_mic_block(self.rate_hz, self.blocksize).reshape(-1, 1)
-            self.callback(block, self.blocksize, None, None)
+            block = self._room.hear(self.blocksize) if self._room else self.fake._next_mic_block(
+                self.rate_hz, self.blocksize)
+            self.callback(block.reshape(-1, 1), self.blocksize, stamp, None)
             return
         out = np.zeros((self.blocksize, 1), np.int16)
         try:
-            self.callback(out, self.blocksize, None, None)
+            self.callback(out, self.blocksize, stamp, None)
         finally:
             self._out.append(out[:, 0].copy())
+            if self._room:
+                self._room.play(out[:, 0].copy())
 
     def stop(self) -> None:
         """Stop calling back and wait for the thread."""
@@ -188,3 +259,8 @@ class _FakeStream:
 
     def close(self) -> None:
         """Nothing more to release."""
+
+
+def _sleep_until(due_s: float) -> None:
+    """Sleep until monotonic time due_s (at once if it has passed)."""
+    time.sleep(max(0.0, due_s - time.monotonic()))

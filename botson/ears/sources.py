@@ -252,6 +252,41 @@ class FrameAssembler:
         return frames
 
 
+def device_time_ms(stamp: Any, field: str, fallback_offset_ms: float) -> float:
+    """now_ms of a callback's buffer from PortAudio's stamps (field against currentTime), or now + fallback."""
+    from botson.events import now_ms
+
+    now = now_ms()
+    at_s, current_s = getattr(stamp, field, 0.0), getattr(stamp, "currentTime", 0.0)
+    if at_s and current_s:
+        return now + 1000.0 * (float(at_s) - float(current_s))
+    return now + fallback_offset_ms
+
+
+class CaptureClock:
+    """Capture times of successive 16 kHz frames, contiguous unless the device's stamps jump (a dropped block)."""
+
+    RESYNC_MS = 40.0
+
+    def __init__(self) -> None:
+        self._next_ms: float | None = None
+        self._pending_ms = 0.0
+
+    def block(self, captured_ms: float, block_ms: float) -> float:
+        """A device block captured from captured_ms: the capture time of the next frame to complete."""
+        if self._next_ms is None or abs(captured_ms - (self._next_ms + self._pending_ms)) > self.RESYNC_MS:
+            self._next_ms = captured_ms - self._pending_ms
+        self._pending_ms += block_ms
+        return self._next_ms
+
+    def frame_taken(self) -> float:
+        """One frame was completed: the next frame's capture time."""
+        assert self._next_ms is not None
+        self._next_ms += FRAME_MS
+        self._pending_ms -= FRAME_MS
+        return self._next_ms
+
+
 class SoundDeviceMic:
     """A real microphone through sounddevice: 16 kHz, or the device's rate resampled with soxr."""
 
@@ -269,9 +304,12 @@ class SoundDeviceMic:
         self._muted = False
         self._closed = False
         self._stream: Any = None
-        self._queue: asyncio.Queue[np.ndarray] | None = None
+        self._queue: asyncio.Queue[tuple[np.ndarray, float]] | None = None
         self._assembler = FrameAssembler(self.rate_hz)
         self._silent_until_s = 0.0
+        self._clock = CaptureClock()
+        self.frame_start_ms = 0.0
+        """When the first sample of the last frame yielded was captured (events.now_ms clock)."""
 
     def _start(self) -> None:
         """Open the input stream; the callback hands blocks to the event loop."""
@@ -280,8 +318,9 @@ class SoundDeviceMic:
         self._queue = asyncio.Queue(self.QUEUE_FRAMES)
         block = self.rate_hz * FRAME_MS // 1000
 
-        def callback(indata: np.ndarray, _frames: int, _time: Any, _status: Any) -> None:
-            loop.call_soon_threadsafe(self._push, indata[:, 0].copy())
+        def callback(indata: np.ndarray, frames: int, stamp: Any, _status: Any) -> None:
+            captured_ms = device_time_ms(stamp, "inputBufferAdcTime", -1000.0 * frames / self.rate_hz)
+            loop.call_soon_threadsafe(self._push, indata[:, 0].copy(), captured_ms)
 
         try:
             self._stream = sd.InputStream(device=self._device, samplerate=self.rate_hz, channels=1,
@@ -290,14 +329,16 @@ class SoundDeviceMic:
         except sd.PortAudioError as exc:
             raise DeviceError(f"{self.name}: cannot open the microphone ({exc})") from None
 
-    def _push(self, block: np.ndarray) -> None:
-        """Resample a device block to 16 kHz and queue whole frames (drop the oldest when full)."""
+    def _push(self, block: np.ndarray, captured_ms: float) -> None:
+        """Resample a device block to 16 kHz and queue whole frames with their capture times (drop the oldest when full)."""
         assert self._queue is not None
         deaf = self._muted or time.monotonic() < self._silent_until_s
+        first_ms = self._clock.block(captured_ms, len(block) * 1000.0 / self.rate_hz)
         for frame in self._assembler.push(block):
             if self._queue.full():
                 self._queue.get_nowait()
-            self._queue.put_nowait(_silence_frame() if deaf else frame)
+            self._queue.put_nowait((_silence_frame() if deaf else frame, first_ms))
+            first_ms = self._clock.frame_taken()
 
     async def frames(self) -> AsyncIterator[np.ndarray]:
         """Frames as the device delivers them; DeviceError when it stops delivering."""
@@ -306,7 +347,7 @@ class SoundDeviceMic:
         assert self._queue is not None
         while not self._closed:
             try:
-                frame = await asyncio.wait_for(self._queue.get(), timeout=2.0)
+                frame, self.frame_start_ms = await asyncio.wait_for(self._queue.get(), timeout=2.0)
             except TimeoutError:
                 raise DeviceError(f"{self.name}: the microphone stopped delivering audio") from None
             self.position_ms += FRAME_MS

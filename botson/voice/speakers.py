@@ -118,7 +118,7 @@ async def _sleep_until(due_s: float, stop: asyncio.Event) -> None:
 class SoundDeviceSpeaker:
     """Plays through a sounddevice output stream; stop() ends playback within one block."""
 
-    def __init__(self, device: str | int = "default", backend: Any = None) -> None:
+    def __init__(self, device: str | int = "default", backend: Any = None, reference: Any = None) -> None:
         from botson.ears.sources import resolve_device, sounddevice_backend
 
         self._sd = sounddevice_backend(backend)
@@ -129,6 +129,8 @@ class SoundDeviceSpeaker:
         """Samples the output callback has sent to the device in the current playback."""
         self.played_s = 0.0
         """How much of the last playback went out before it ended or was stopped, seconds."""
+        self.reference = reference
+        """An ears.echo_reference.EchoReference that gets each block as it goes to the device, or None."""
 
     async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
         """Play to the end or until stop(); on_start fires when the first block goes to the device.
@@ -150,6 +152,8 @@ class SoundDeviceSpeaker:
             outcome = "lost"
         finally:
             await asyncio.to_thread(_close_quietly, stream)
+            if self.reference is not None:
+                self.reference.end_run()
         self.played_s = min(len(samples), self._cursor["at"]) / rate
         if outcome == "lost":
             raise DeviceError(f"{self.name}: the device went away mid-playback")
@@ -166,7 +170,7 @@ class SoundDeviceSpeaker:
             if not done.done():
                 done.set_result(outcome)
 
-        def callback(outdata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
+        def callback(outdata: np.ndarray, frames: int, stamp: Any, _status: Any) -> None:
             at = cursor["at"]
             if at == 0 and on_start:
                 loop.call_soon_threadsafe(on_start)
@@ -174,6 +178,10 @@ class SoundDeviceSpeaker:
             chunk = fade_out(samples[at : at + min(frames, fade)]) if stopping else samples[at : at + frames]
             outdata[: len(chunk), 0] = chunk
             outdata[len(chunk) :, 0] = 0
+            if self.reference is not None:
+                from botson.ears.sources import device_time_ms
+
+                self.reference.write(outdata[:, 0], rate, device_time_ms(stamp, "outputBufferDacTime", 0.0))
             cursor["at"] = at + (0 if stopping else frames)
             if stopping or cursor["at"] >= len(samples):
                 loop.call_soon_threadsafe(finish, "stopped" if stopping else "done")

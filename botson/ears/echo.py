@@ -1,0 +1,144 @@
+"""The echo canceller: one stage between the microphone and the voice detector.
+
+It removes the robot's own voice, as it comes back through the room, from each mic
+frame, given what the speaker was playing over the same stretch of time (an
+EchoReference written by the speaker's output callback). Engines: `webrtc` (WebRTC's
+audio processing through livekit: echo cancellation, noise suppression, high-pass
+filter) and `none`. Without an engine or a reference Botson stays half-duplex (the
+mic is muted while it speaks), and says so once.
+
+`speex` is refused with its reason: no PyPI package wraps Debian's libspeexdsp with
+an aarch64 wheel under an open licence (see README, "Echo cancellation").
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import AsyncIterator, Callable
+from typing import Any, Protocol
+
+import numpy as np
+
+from botson.audio import SPEECH_RATE_HZ
+from botson.ears.base import FRAME_MS, AudioSource
+from botson.ears.echo_reference import EchoReference
+from botson.errors import ConfigError
+
+ECHO_ENGINES = ("webrtc", "speex", "none")
+APM_FRAME_SAMPLES = SPEECH_RATE_HZ // 100
+"""WebRTC's audio processing takes 10 ms frames."""
+LATE_REFERENCE_MS = 60
+"""A reference further behind the mic than this defeats WebRTC's canceller, milliseconds."""
+
+
+class EchoCanceller(Protocol):
+    """Removes the far end (what the speaker played) from the near end (what the mic heard)."""
+
+    name: str
+
+    def process(self, mic: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """One 16 kHz int16 mic frame and what played over the same time: the mic without the echo."""
+        ...
+
+
+class WebrtcEchoCanceller:
+    """WebRTC's AEC3 with noise suppression and a high-pass filter (livekit.rtc.AudioProcessingModule)."""
+
+    name = "webrtc"
+
+    def __init__(self) -> None:
+        from livekit import rtc
+
+        self._rtc = rtc
+        self._apm = rtc.AudioProcessingModule(echo_cancellation=True, noise_suppression=True,
+                                              high_pass_filter=True)
+
+    def _frame(self, samples: np.ndarray) -> Any:
+        """A 10 ms livekit AudioFrame holding the samples."""
+        return self._rtc.AudioFrame(samples.astype("<i2").tobytes(), SPEECH_RATE_HZ, 1, len(samples))
+
+    def process(self, mic: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """Each 10 ms: the reference first (process_reverse_stream), then the mic it echoes into."""
+        out = np.empty(len(mic), np.int16)
+        for at in range(0, len(mic), APM_FRAME_SAMPLES):
+            self._apm.process_reverse_stream(self._frame(reference[at : at + APM_FRAME_SAMPLES]))
+            frame = self._frame(mic[at : at + APM_FRAME_SAMPLES])
+            self._apm.process_stream(frame)
+            out[at : at + APM_FRAME_SAMPLES] = np.frombuffer(frame.data, np.int16)
+        return out
+
+
+def echo_canceller(engine: str) -> tuple[EchoCanceller | None, str]:
+    """The engine named by ears.echo_cancel, or None with the one-line reason Botson stays half-duplex."""
+    if engine not in ECHO_ENGINES:
+        raise ConfigError(f"ears.echo_cancel = {engine!r}: allowed values are {', '.join(ECHO_ENGINES)}")
+    if engine == "none":
+        return None, "ears.echo_cancel = 'none'"
+    if engine == "speex":
+        return None, ("ears.echo_cancel = 'speex' is not available (no PyPI wrapper of libspeexdsp "
+                      "has an aarch64 wheel and an open licence); use 'webrtc'")
+    if importlib.util.find_spec("livekit") is None:
+        return None, "ears.echo_cancel = 'webrtc' needs the livekit package (pip install livekit)"
+    return WebrtcEchoCanceller(), ""
+
+
+def half_duplex_notice(reason: str) -> str:
+    """The one line Botson prints when it cannot cancel its echo."""
+    return f"botson: {reason}: half-duplex, the mic is muted while Botson speaks"
+
+
+class EchoCancelledSource:
+    """An AudioSource whose frames have the robot's echo removed (wraps the mic).
+
+    The mic's clock is its `frame_start_ms` (a live mic stamps each frame when captured),
+    or its `position_ms` for files; the reference must be written on the same clock.
+    `full_duplex` turns False (once, with `on_fallback(reason)`) when the reference arrives
+    later than LATE_REFERENCE_MS behind the mic while the robot speaks."""
+
+    def __init__(self, source: AudioSource, canceller: EchoCanceller, reference: EchoReference,
+                 on_fallback: Callable[[str], None] | None = None) -> None:
+        self.inner = source
+        self.canceller = canceller
+        self.reference = reference
+        self.name = f"{source.name}+aec:{canceller.name}"
+        self.full_duplex = True
+        self.on_fallback = on_fallback
+        self.frame_start_ms = 0.0
+        """Clock time of the first sample of the last frame yielded, milliseconds."""
+        self.last_input: np.ndarray | None = None
+        """The last frame as the mic heard it, before the canceller (the barge-in detector compares)."""
+
+    @property
+    def position_ms(self) -> float:
+        """Audio yielded so far, milliseconds (the wrapped source's)."""
+        return float(getattr(self.inner, "position_ms", 0.0))
+
+    def _clock_ms(self) -> float:
+        """Start of the frame just read from the inner source, on the reference's clock."""
+        stamped = getattr(self.inner, "frame_start_ms", None)
+        return float(stamped) if stamped is not None else self.position_ms - FRAME_MS
+
+    async def frames(self) -> AsyncIterator[np.ndarray]:
+        """The inner source's frames, each with the echo of what played meanwhile taken out."""
+        async for frame in self.inner.frames():
+            start_ms = self._clock_ms()
+            self.frame_start_ms = start_ms
+            self._check_late(start_ms + FRAME_MS)
+            self.last_input = frame
+            yield self.canceller.process(frame, self.reference.read(start_ms, len(frame)))
+
+    def _check_late(self, frame_end_ms: float) -> None:
+        """Fall back to half-duplex (once) when the speaker's reference lags the mic too far."""
+        late_ms = self.reference.late_by_ms(frame_end_ms)
+        if self.full_duplex and late_ms > LATE_REFERENCE_MS:
+            self.full_duplex = False
+            if self.on_fallback:
+                self.on_fallback(f"the echo reference is {late_ms:.0f} ms late")
+
+    def mute(self, muted: bool) -> None:
+        """Mute the wrapped source."""
+        self.inner.mute(muted)
+
+    def close(self) -> None:
+        """Close the wrapped source."""
+        self.inner.close()
