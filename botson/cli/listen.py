@@ -21,6 +21,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--end-silence-ms", type=int, help="silence that ends a turn (default: the profile's)")
     parser.add_argument("--mic", help="input device name or index (default: ears.mic)")
     parser.add_argument("--profile", help="profile name or path (its end silence is used)")
+    parser.add_argument("--reference", help="with --wav: a WAV of what the robot was playing (same start), "
+                        "whose echo is cancelled")
     parser.add_argument("--list-devices", action="store_true", help="list input devices and exit")
     parser.set_defaults(func=run)
 
@@ -64,13 +66,15 @@ async def _listen(args: argparse.Namespace) -> int:
     ears = config.ears
     if args.wav and not args.realtime:
         ears = dataclasses.replace(ears, eager_transcribe=False)  # no pauses in real time: nothing to gain
-    hearing = make_hearing(ears, profile.end_silence_ms, source=source)
+    hearing = make_hearing(ears, profile.end_silence_ms, source=source, reference=_reference(args))
     heard = 0
     try:
         while True:
             result = await _one_utterance(hearing)
             if result is None:
                 break
+            if args.reference and not result["transcript"].strip():
+                continue  # the canceller's residue of the robot's voice: no words, no utterance
             heard += 1
             _print(result, args.json)
             if not (args.all and args.wav):
@@ -98,8 +102,25 @@ async def _one_utterance(hearing: Any) -> dict[str, Any] | None:
         "speech_end_ms": round(utterance.end_audio_ms),
         "recognition_ms": round(ready - started, 1),
         "ready_after_speech_end_ms": round(ready - utterance.speech_end_at_ms, 1),
+        "end_detected_ms": round(float(getattr(hearing.source, "position_ms", 0.0))),
         "stt": hearing.stt.name,
     }
+
+
+def _reference(args: argparse.Namespace) -> Any:
+    """The --reference WAV as an echo reference on the recording's clock (it starts with it), or None."""
+    if not args.reference:
+        return None
+    if not args.wav:
+        from botson.errors import ConfigError
+
+        raise ConfigError("--reference needs --wav (the recording whose echo it cancels)")
+    from botson.audio import read_wav
+    from botson.ears.echo_reference import EchoReference
+
+    reference = EchoReference()
+    reference.write_audio(read_wav(args.reference), at_ms=0.0)
+    return reference
 
 
 def _print(result: dict[str, Any], as_json: bool) -> None:

@@ -22,6 +22,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ
 from botson.ears.base import FRAME_MS, AudioSource
 from botson.ears.echo_reference import EchoReference
+from botson.ears.vad import frame_level_db
 from botson.errors import ConfigError
 
 ECHO_ENGINES = ("webrtc", "speex", "none")
@@ -29,6 +30,18 @@ APM_FRAME_SAMPLES = SPEECH_RATE_HZ // 100
 """WebRTC's audio processing takes 10 ms frames."""
 LATE_REFERENCE_MS = 60
 """A reference further behind the mic than this defeats WebRTC's canceller, milliseconds."""
+RESIDUE_CUT_DB = 12.0
+"""While the robot plays, a frame the canceller made this much quieter is its echo's residue, dB."""
+RESIDUE_LEVEL_DB = -50.0
+"""While the robot plays, a frame left quieter than this is residue too, dBFS."""
+CONVERGE_MS = 3000
+"""Robot speech the canceller needs to learn a room from cold; until then, frames while it plays are
+silenced (half-duplex in effect): measured here, a cold WebRTC canceller leaked echo only 3-11 dB down
+for the first 3 to 4 s of a reply (tests/ears/test_room.py self-interrupted without this)."""
+ECHO_TAIL_MS = 400
+"""The echo of a sample goes on this long (delay and reverberation): the residue test looks back so far."""
+RESIDUE_GAIN = 0.0
+"""What a residue frame is scaled by: digital silence, which the voice detector never takes for speech."""
 
 
 class EchoCanceller(Protocol):
@@ -87,6 +100,18 @@ def half_duplex_notice(reason: str) -> str:
     return f"botson: {reason}: half-duplex, the mic is muted while Botson speaks"
 
 
+def suppress_residue(mic: np.ndarray, cleaned: np.ndarray) -> np.ndarray:
+    """While the robot plays: the cleaned frame, scaled down when it is only what the canceller left of the echo.
+
+    While the reference plays, WebRTC leaves 30-50 dB of residue that webrtcvad (level-blind)
+    can take for speech, most of all before it converges; the person talking over the robot
+    keeps most of their level (see the README's double-talk numbers), so the test is the cut."""
+    level = frame_level_db(cleaned)
+    if level < RESIDUE_LEVEL_DB or level < frame_level_db(mic) - RESIDUE_CUT_DB:
+        return (cleaned * RESIDUE_GAIN).astype(np.int16)
+    return cleaned
+
+
 class EchoCancelledSource:
     """An AudioSource whose frames have the robot's echo removed (wraps the mic).
 
@@ -107,6 +132,10 @@ class EchoCancelledSource:
         """Clock time of the first sample of the last frame yielded, milliseconds."""
         self.last_input: np.ndarray | None = None
         """The last frame as the mic heard it, before the canceller (the barge-in detector compares)."""
+        self.reference_heard_ms = 0.0
+        """Robot speech the canceller has processed so far, milliseconds (see CONVERGE_MS)."""
+        self.last_cancelled: np.ndarray | None = None
+        """The last frame as the canceller left it, before the residue gate (for measurements)."""
 
     @property
     def position_ms(self) -> float:
@@ -125,7 +154,22 @@ class EchoCancelledSource:
             self.frame_start_ms = start_ms
             self._check_late(start_ms + FRAME_MS)
             self.last_input = frame
-            yield self.canceller.process(frame, self.reference.read(start_ms, len(frame)))
+            reference = self.reference.read(start_ms, len(frame))
+            playing = self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any()
+            cleaned = self.canceller.process(frame, reference)
+            self.last_cancelled = cleaned
+            self.reference_heard_ms += FRAME_MS if reference.any() else 0.0
+            if not playing:
+                yield cleaned
+            elif not self.converged:
+                yield np.zeros_like(cleaned)
+            else:
+                yield suppress_residue(frame, cleaned)
+
+    @property
+    def converged(self) -> bool:
+        """True once the canceller has heard CONVERGE_MS of the robot: its output is trusted while it plays."""
+        return self.reference_heard_ms >= CONVERGE_MS
 
     def _check_late(self, frame_end_ms: float) -> None:
         """Fall back to half-duplex (once) when the speaker's reference lags the mic too far."""

@@ -173,6 +173,7 @@ class _RoomLink:
         self.rate_hz = rate_hz
         source, target = (rate_hz, SPEECH_RATE_HZ) if to_room else (SPEECH_RATE_HZ, rate_hz)
         self._resampler = soxr.ResampleStream(source, target, 1, dtype="int16") if rate_hz != SPEECH_RATE_HZ else None
+        self._pending = np.zeros(0, np.int16)
 
     def play(self, block: np.ndarray) -> None:
         """A speaker block goes into the room at this stream's cursor."""
@@ -187,8 +188,11 @@ class _RoomLink:
         self.cursor += count
         if self._resampler is None:
             return heard
-        out = self._resampler.resample_chunk(heard)
-        return np.pad(out, (max(0, size - len(out)), 0))[-size:]
+        self._pending = np.concatenate([self._pending, self._resampler.resample_chunk(heard)])
+        if len(self._pending) < size:  # the resampler's start-up delay: silence, once
+            self._pending = np.concatenate([np.zeros(size - len(self._pending), np.int16), self._pending])
+        block, self._pending = self._pending[:size], self._pending[size:]
+        return block
 
 
 class _FakeStream:

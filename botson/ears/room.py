@@ -69,6 +69,8 @@ class Room:
 
     def play(self, samples: np.ndarray, at: int) -> None:
         """The speaker plays 16 kHz int16 samples from sample index at: their echo reaches the mic."""
+        if not len(samples):
+            return
         echo = np.convolve(samples.astype(np.float64), self._ir)
         with self._lock:
             self.echo_energy += float(np.sum(echo**2))

@@ -1,0 +1,208 @@
+"""Duplex: barge-in and self-hearing on scripted turns in a simulated room, over echo gains and delays.
+
+For each (gain, delay) one session runs: every turn twice, once with the person quiet
+(the robot must not interrupt itself) and once with the person cutting in (it must
+notice, and fast). All through the real ears: room -> mic -> echo canceller -> barge-in
+detector, faster than real time on the room's clock. The robot's audio is not stopped
+at the detection (ears level): reaction time is the person's onset in audio time to
+the detector's verdict.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.config import EarsConfig
+from botson.ears.bargein import BargeInDetector
+from botson.ears.base import FRAME_MS, SpeechToText
+from botson.ears.duplex_script import Turn, scripted_turn
+from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
+from botson.ears.echo_reference import EchoReference
+from botson.ears.metrics import percentile, wer
+from botson.ears.room import SAMPLES_PER_MS, Room, RoomAcoustics
+from botson.ears.sources import FakeMic
+from botson.ears.vad import make_vad
+
+FRAME_SAMPLES = SPEECH_RATE_HZ * FRAME_MS // 1000
+MARGIN_MS = 300.0
+"""Audio kept on either side of the person's phrase for the recogniser, milliseconds."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `botson eval duplex`."""
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument("--gains", default="0.25,0.5,1.0", help="echo gains to sweep (1.0: as loud as the person)")
+    parser.add_argument("--delays-ms", default="20,80", help="speaker-to-mic delays to sweep, milliseconds")
+    parser.add_argument("--turns", type=int, default=20, help="turns per condition (each run quiet and with a barge-in)")
+    parser.add_argument("--wer-turns", type=int, default=5, help="barge-in turns per condition whose words are recognised")
+    parser.add_argument("--min-speech-ms", type=int, default=EarsConfig().barge_in_min_speech_ms,
+                        help="speech that counts as a barge-in (ears.barge_in_min_speech_ms)")
+    parser.add_argument("--seed", type=int, default=1)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run every condition and print the table (or JSON)."""
+    from botson.ears.stt import make_stt
+
+    stt = make_stt(EarsConfig()) if args.wer_turns > 0 else None
+    rows = []
+    for gain in _floats(args.gains):
+        for delay_ms in _floats(args.delays_ms):
+            rows.append(asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt,
+                                                       args.min_speech_ms, args.seed)))
+    print(json.dumps(rows, indent=1) if args.json else table(rows))
+    return 0
+
+
+def _floats(text: str) -> list[float]:
+    """'0.5,1' -> [0.5, 1.0]."""
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+@dataclass
+class Session:
+    """One condition's room, mic, canceller and detector, on one clock from 0."""
+
+    room: Room
+    reference: EchoReference = field(default_factory=EchoReference)
+    mic: FakeMic = field(default_factory=FakeMic)
+    stage: EchoCancelledSource | None = None
+    clock_ms: float = 0.0
+    cpu_s: float = 0.0
+    raw_energy: float = 0.0
+    cancelled_energy: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.stage = EchoCancelledSource(self.mic, WebrtcEchoCanceller(), self.reference)
+        self._frames = self.stage.frames()
+
+    async def frame(self) -> np.ndarray:
+        """The next echo-cancelled frame."""
+        return await self._frames.__anext__()
+
+
+@dataclass
+class TurnOutcome:
+    """What the detector did in one turn (milliseconds from the turn's start)."""
+
+    barge_in: bool
+    detected_ms: float | None
+    onset_ms: float
+    heard: Audio
+
+
+async def play_turn(session: Session, turn: Turn, detector: BargeInDetector) -> TurnOutcome:
+    """Render the turn into the room, run the ears over it, measure the echo while the person is quiet."""
+    start_ms = session.clock_ms
+    session.room.play(turn.reply.samples, int((start_ms + turn.reply_at_ms) * SAMPLES_PER_MS))
+    session.reference.write_audio(turn.reply, start_ms + turn.reply_at_ms)
+    if turn.person is not None:
+        session.room.say(turn.person, start_ms + turn.person_at_ms)
+    count = int(turn.duration_ms // FRAME_MS)
+    session.mic.play(Audio(session.room.hear(int(start_ms * SAMPLES_PER_MS), count * FRAME_SAMPLES), SPEECH_RATE_HZ))
+    detector.reset(0.0)
+    detected, cleaned = None, []
+    for _ in range(count):
+        started = time.process_time()
+        frame = await session.frame()
+        event = detector.push(frame, raw=session.stage.last_input if session.stage else None)
+        session.cpu_s += time.process_time() - started
+        detected = detected if detected is not None or event is None else event.detected_audio_ms
+        cleaned.append(frame)
+        if turn.person is None:
+            _count_echo(session)
+    session.clock_ms += count * FRAME_MS
+    heard = Audio(np.concatenate(cleaned), SPEECH_RATE_HZ)
+    return TurnOutcome(turn.person is not None, detected, turn.person_at_ms, heard)
+
+
+def _count_echo(session: Session) -> None:
+    """Add the frame's energy before the canceller and after it."""
+    stage = session.stage
+    assert stage is not None and stage.last_input is not None and stage.last_cancelled is not None
+    session.raw_energy += float(np.sum(stage.last_input.astype(np.float64) ** 2))
+    session.cancelled_energy += float(np.sum(stage.last_cancelled.astype(np.float64) ** 2))
+
+
+def _phrase(audio: Audio, at_ms: float, duration_ms: float) -> Audio:
+    """The stretch of audio around a phrase (MARGIN_MS either side)."""
+    lo = int(max(0.0, at_ms - MARGIN_MS) * SAMPLES_PER_MS)
+    hi = int((at_ms + duration_ms + MARGIN_MS) * SAMPLES_PER_MS)
+    return Audio(audio.samples[lo:hi], SPEECH_RATE_HZ)
+
+
+def _alone(turn: Turn, acoustics: RoomAcoustics) -> Audio:
+    """The person's phrase through the same room without the robot (no echo, today's ears)."""
+    assert turn.person is not None
+    room = Room(acoustics)
+    room.say(turn.person, MARGIN_MS)
+    return Audio(room.hear(0, int((turn.person.duration_ms + 2 * MARGIN_MS) * SAMPLES_PER_MS)), SPEECH_RATE_HZ)
+
+
+async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns: int,
+                             stt: SpeechToText | None, min_speech_ms: int, seed: int) -> dict[str, Any]:
+    """One session of `turns` quiet and `turns` barge-in turns; the row of the table."""
+    acoustics = RoomAcoustics(delay_ms=delay_ms, gain=gain, seed=seed)
+    session = Session(Room(acoustics))
+    detector = BargeInDetector(make_vad(EarsConfig()), min_speech_ms)
+    rng = np.random.default_rng(seed)
+    self_interruptions, missed = 0, 0
+    reactions: list[float] = []
+    talking: list[tuple[str, str]] = []
+    alone: list[tuple[str, str]] = []
+    for index in range(turns):
+        for barge_in in (False, True):
+            turn = scripted_turn(index, barge_in, rng)
+            outcome = await play_turn(session, turn, detector)
+            if outcome.detected_ms is not None and (not barge_in or outcome.detected_ms < outcome.onset_ms):
+                self_interruptions += 1
+            elif barge_in and outcome.detected_ms is None:
+                missed += 1
+            elif barge_in and outcome.detected_ms is not None:
+                reactions.append(outcome.detected_ms - outcome.onset_ms)
+            if barge_in and stt is not None and len(talking) < wer_turns and turn.person is not None:
+                heard = _phrase(outcome.heard, turn.person_at_ms, turn.person.duration_ms)
+                talking.append((turn.person_text, await asyncio.to_thread(stt.transcribe, heard)))
+                alone.append((turn.person_text, await asyncio.to_thread(stt.transcribe, _alone(turn, acoustics))))
+    audio_s = session.clock_ms / 1000.0
+    return _row(gain, delay_ms, turns, self_interruptions, missed, reactions, talking, alone, session, audio_s)
+
+
+def _row(gain: float, delay_ms: float, turns: int, self_interruptions: int, missed: int, reactions: list[float],
+         talking: list[tuple[str, str]], alone: list[tuple[str, str]], session: Session, audio_s: float) -> dict[str, Any]:
+    """The numbers of one condition."""
+    removed = 10 * np.log10(session.raw_energy / max(session.cancelled_energy, 1e-9)) if session.raw_energy else None
+    return {
+        "gain": gain, "delay_ms": delay_ms, "turns": turns,
+        "self_interruptions": self_interruptions, "missed_barge_ins": missed,
+        "reaction_median_ms": percentile(reactions, 50), "reaction_p95_ms": percentile(reactions, 95),
+        "wer_while_robot_talks": round(wer(talking), 3) if talking else None,
+        "wer_without_echo": round(wer(alone), 3) if alone else None,
+        "echo_removed_db": round(float(removed), 1) if removed is not None else None,
+        "cpu_percent_of_core": round(100.0 * session.cpu_s / audio_s, 2) if audio_s else None,
+        "heard_while_talking": [hyp for _, hyp in talking],
+    }
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """The rows as a Markdown table."""
+    def show(value: Any) -> str:
+        return "-" if value is None else f"{value:.0f}" if isinstance(value, float) and abs(value) >= 10 else str(value)
+
+    lines = ["| gain | delay ms | turns | self-interruptions | missed barge-ins | reaction median ms | "
+             "reaction p95 ms | WER robot talking | WER no echo | echo removed dB | CPU % of a core |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = [r["gain"], r["delay_ms"], r["turns"], r["self_interruptions"], r["missed_barge_ins"],
+                 r["reaction_median_ms"], r["reaction_p95_ms"], r["wer_while_robot_talks"], r["wer_without_echo"],
+                 r["echo_removed_db"], r["cpu_percent_of_core"]]
+        lines.append("| " + " | ".join(show(c) for c in cells) + " |")
+    return "\n".join(lines)

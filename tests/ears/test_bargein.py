@@ -1,0 +1,144 @@
+"""Barge-in at the ears level: the person cutting in is reported; coughs, doors, short noises and the echo are not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.config import EarsConfig
+from botson.ears.bargein import BargeInDetector, pitch_strength
+from botson.ears.duplex_script import at_level, person_phrase, robot_reply
+from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
+from botson.ears.echo_reference import EchoReference
+from botson.ears.endpoint import Endpointer
+from botson.ears.room import Room, RoomAcoustics
+from botson.ears.sources import FakeMic
+from botson.ears.vad import make_vad
+from botson.events import BargeIn, Event
+
+
+def _detector() -> BargeInDetector:
+    return BargeInDetector(make_vad(EarsConfig()), min_speech_ms=250)
+
+
+def _push_all(detector: BargeInDetector, audio: Audio) -> BargeIn | None:
+    """Feed whole frames; the first BargeIn."""
+    found = None
+    samples = audio.samples
+    for at in range(0, len(samples) - 319, 320):
+        event = detector.push(samples[at : at + 320])
+        found = found or event
+    return found
+
+
+def _cough(seed: int = 5) -> Audio:
+    """A 400 ms cough: a loud burst of shaped noise, no pitch."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(6400) / SPEECH_RATE_HZ
+    burst = rng.normal(0, 1, 6400) * np.exp(-t / 0.12) * (1 - np.exp(-t / 0.01))
+    return at_level(Audio((burst * 1000).astype(np.int16), SPEECH_RATE_HZ), -20.0)
+
+
+def _door() -> Audio:
+    """A door closing: a low thud and a rattle, 150 ms."""
+    t = np.arange(2400) / SPEECH_RATE_HZ
+    thud = np.sin(2 * np.pi * 70 * t) * np.exp(-t / 0.04) + np.random.default_rng(9).normal(0, 0.3, 2400) * np.exp(-t / 0.02)
+    return at_level(Audio((thud * 1000).astype(np.int16), SPEECH_RATE_HZ), -15.0)
+
+
+def _pad(audio: Audio) -> Audio:
+    return Audio.concat([Audio.silence(400), audio, Audio.silence(600)])
+
+
+def test_speech_is_pitched_and_noise_is_not() -> None:
+    speech = person_phrase(0).samples
+    voiced = [pitch_strength(speech[i : i + 640]) for i in range(0, len(speech) - 640, 320)]
+    assert np.mean(np.array(voiced) > 0.45) > 0.4
+    assert pitch_strength(_cough().samples[:640]) < 0.45
+
+
+def test_a_person_talking_is_a_barge_in_with_onset_and_detection_times() -> None:
+    event = _push_all(_detector(), _pad(person_phrase(1)))
+    assert event is not None
+    assert 300 <= event.audio_ms <= 700
+    assert event.detected_audio_ms - event.audio_ms >= 250
+    assert event.speech_ms >= 250
+
+
+@pytest.mark.parametrize("noise", ["cough", "door", "short"])
+def test_a_cough_a_door_or_a_short_noise_is_not(noise: str) -> None:
+    sound = {"cough": _cough, "door": _door,
+             "short": lambda: Audio(person_phrase(2).samples[3200:6400], SPEECH_RATE_HZ)}[noise]()  # 200 ms of a word
+    assert _push_all(_detector(), _pad(sound)) is None
+
+
+def test_reset_starts_over_for_the_next_reply() -> None:
+    detector = _detector()
+    assert _push_all(detector, _pad(person_phrase(3))) is not None
+    detector.reset()
+    assert detector.detected is None
+    assert _push_all(detector, _pad(_cough())) is None
+
+
+async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, list[Event], BargeInDetector, EchoCancelledSource]:
+    """The robot's reply in a room, the person maybe cutting in at 1.5 s; watch() on the echo-cancelled mic."""
+    reply = robot_reply(2)
+    room = Room(RoomAcoustics(delay_ms=30, gain=gain, seed=2))
+    room.play(reply.samples, at=0)
+    if with_person:
+        room.say(person_phrase(4), at_ms=1500.0)
+    mic = FakeMic()
+    mic.play(Audio(room.hear(0, len(reply.samples) + 16000), SPEECH_RATE_HZ))
+    mic.silence(100)
+    reference = EchoReference()
+    reference.write_audio(reply, at_ms=0.0)
+    stage = EchoCancelledSource(mic, WebrtcEchoCanceller(), reference)
+    detector, emitted = _detector(), []
+
+    async def stop_at_end() -> BargeIn | None:
+        return await detector.watch(_Until(stage, len(reply.samples) / 16 + 1000), emitted.append)
+
+    return await stop_at_end(), emitted, detector, stage
+
+
+class _Until:
+    """A source that ends after some audio (the reply is over)."""
+
+    def __init__(self, inner: EchoCancelledSource, end_ms: float) -> None:
+        self.inner, self.end_ms, self.name = inner, end_ms, inner.name
+        self.last_input: np.ndarray | None = None
+
+    @property
+    def position_ms(self) -> float:
+        return self.inner.position_ms
+
+    async def frames(self):  # type: ignore[no-untyped-def]
+        async for frame in self.inner.frames():
+            self.last_input = self.inner.last_input
+            yield frame
+            if self.inner.position_ms >= self.end_ms:
+                return
+
+    def mute(self, muted: bool) -> None:
+        self.inner.mute(muted)
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+@pytest.mark.parametrize("gain", [0.25, 1.0])
+async def test_the_robots_own_echo_never_barges_in(gain: float) -> None:
+    event, emitted, _, _ = await _watch_room(gain, with_person=False)
+    assert event is None and emitted == []
+
+
+async def test_the_person_over_the_robot_barges_in_and_is_heard_from_the_first_syllable() -> None:
+    event, emitted, detector, stage = await _watch_room(0.25, with_person=True)
+    assert event is not None and emitted == [event]
+    assert 1400 <= event.audio_ms <= 2200
+    endpointer = Endpointer(make_vad(EarsConfig()), end_silence_ms=500)
+    utterance = await endpointer.listen(detector.replay(stage), lambda _e: None)
+    assert utterance is not None
+    assert utterance.start_audio_ms <= event.audio_ms
+    assert utterance.audio.duration_ms >= person_phrase(4).duration_ms * 0.8

@@ -1,0 +1,60 @@
+"""`botson listen --reference` and `botson eval duplex` on the simulated room (small runs, real engines)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from botson.audio import Audio, write_wav
+from botson.cli.main import main
+from botson.ears.duplex_eval import evaluate_condition, table
+from botson.ears.duplex_script import person_phrase, robot_reply
+from botson.ears.room import Room, RoomAcoustics
+
+
+def _recording(folder: Path, with_person: bool) -> tuple[Path, Path]:
+    """SPK.wav (what the robot played, at 22.05 kHz) and MIC.wav (the room heard it, maybe with the person)."""
+    played = Audio.concat([Audio.silence(300), robot_reply(4), robot_reply(5), Audio.silence(1500)])
+    room = Room(RoomAcoustics(delay_ms=40, gain=0.5, seed=8))
+    room.play(played.samples, at=0)
+    if with_person:
+        room.say(person_phrase(1), at_ms=played.duration_ms - 2500)
+    mic = Audio(room.hear(0, len(played.samples)), 16000)
+    return write_wav(folder / "mic.wav", mic), write_wav(folder / "spk.wav", played.resampled(22050))
+
+
+def _listen(mic: Path, spk: Path, capsys: pytest.CaptureFixture[str]) -> tuple[int, list[dict[str, object]]]:
+    code = main(["listen", "--wav", str(mic), "--reference", str(spk), "--all", "--json"])
+    return code, [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+
+
+def test_a_recording_of_only_the_echo_yields_no_utterance(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, lines = _listen(*_recording(tmp_path, with_person=False), capsys)
+    assert code == 1
+    assert lines == [{"transcript": "", "no_speech": True}]
+
+
+def test_the_person_over_the_echo_is_heard_with_end_detected_ms(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, lines = _listen(*_recording(tmp_path, with_person=True), capsys)
+    assert code == 0
+    onset_ms = 300 + robot_reply(4).duration_ms + robot_reply(5).duration_ms + 1500 - 2500
+    assert len(lines) == 1 and lines[0]["transcript"]  # the person, and nothing of the robot
+    assert abs(int(lines[0]["speech_start_ms"]) - onset_ms) < 300  # type: ignore[call-overload]
+    for line in lines:
+        assert int(line["end_detected_ms"]) >= int(line["speech_end_ms"])  # type: ignore[call-overload]
+
+
+def test_reference_without_wav_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["listen", "--reference", "spk.wav"]) != 0
+    assert "--reference needs --wav" in capsys.readouterr().err
+
+
+async def test_eval_duplex_counts_self_interruptions_barge_ins_and_echo_removed(whisper) -> None:  # type: ignore[no-untyped-def]
+    row = await evaluate_condition(gain=0.25, delay_ms=20, turns=3, wer_turns=1, stt=whisper, min_speech_ms=250, seed=1)
+    assert row["self_interruptions"] + row["missed_barge_ins"] <= 3
+    assert row["echo_removed_db"] > 20
+    assert row["wer_without_echo"] is not None and row["wer_while_robot_talks"] is not None
+    assert row["cpu_percent_of_core"] > 0
+    assert "| 0.25 | 20 |" in table([row])

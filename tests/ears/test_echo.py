@@ -1,0 +1,121 @@
+"""The echo stage: the reference timeline, the webrtc canceller on a simulated room, engines and fallbacks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.config import EarsConfig
+from botson.ears import make_hearing
+from botson.ears.duplex_script import robot_reply
+from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller, echo_canceller
+from botson.ears.echo_reference import EchoReference
+from botson.ears.room import Room, RoomAcoustics
+from botson.ears.sources import FakeMic
+from botson.errors import ConfigError
+
+
+def test_reference_reads_what_played_over_the_same_time_and_silence_elsewhere() -> None:
+    reference = EchoReference()
+    block = np.arange(1, 321, dtype=np.int16)
+    reference.write(block, SPEECH_RATE_HZ, at_ms=1000.0)
+    reference.write(block, SPEECH_RATE_HZ, at_ms=1021.0)  # 1 ms of jitter: placed right after the first
+    window = reference.read(990.0, 800)
+    assert not window[:160].any()
+    assert np.array_equal(window[160:480], block)
+    assert np.array_equal(window[480:800], block)
+    assert not reference.read(2000.0, 320).any()
+
+
+def test_reference_resamples_a_speaker_at_another_rate() -> None:
+    reference = EchoReference()
+    tone = (8000 * np.sin(2 * np.pi * 440 * np.arange(4410) / 44100)).astype(np.int16)
+    reference.write_audio(Audio(tone, 44100), at_ms=0.0)
+    assert abs(len(np.flatnonzero(reference.read(0.0, 3200))) - 1600) < 40  # 100 ms at 16 kHz
+
+
+def test_reference_late_only_while_a_playback_runs() -> None:
+    reference = EchoReference()
+    reference.write(np.ones(320, np.int16), SPEECH_RATE_HZ, at_ms=0.0)
+    assert reference.late_by_ms(100.0) == pytest.approx(80.0)
+    reference.end_run()
+    assert reference.late_by_ms(100.0) == 0.0
+
+
+def test_engines_none_and_speex_fall_back_with_a_reason_and_unknown_is_refused() -> None:
+    assert echo_canceller("none") == (None, "ears.echo_cancel = 'none'")
+    canceller, reason = echo_canceller("speex")
+    assert canceller is None and "aarch64" in reason
+    assert echo_canceller("webrtc")[0] is not None
+    with pytest.raises(ConfigError, match="allowed values are webrtc, speex, none"):
+        echo_canceller("krisp")
+
+
+def _frames(audio: Audio) -> list[np.ndarray]:
+    """Whole 20 ms frames."""
+    count = len(audio.samples) // 320
+    return [audio.samples[i * 320 : (i + 1) * 320] for i in range(count)]
+
+
+def test_webrtc_removes_most_of_the_robots_echo_in_a_room() -> None:
+    reply = robot_reply(0)
+    room = Room(RoomAcoustics(delay_ms=40, gain=1.0, seed=3))
+    room.play(reply.samples, at=0)
+    mic = Audio(room.hear(0, len(reply.samples)), SPEECH_RATE_HZ)
+    reference = EchoReference()
+    reference.write_audio(reply, at_ms=0.0)
+    canceller = WebrtcEchoCanceller()
+    cleaned = [canceller.process(f, reference.read(i * 20.0, 320)) for i, f in enumerate(_frames(mic))]
+    half = len(cleaned) // 2  # after it has converged
+    before = np.mean(np.concatenate(_frames(mic)[half:]).astype(float) ** 2)
+    after = np.mean(np.concatenate(cleaned[half:]).astype(float) ** 2)
+    assert 10 * np.log10(before / after) > 20.0
+
+
+async def test_stage_on_a_fake_mic_hears_the_person_and_not_the_echo() -> None:
+    reply = robot_reply(1)
+    room = Room(RoomAcoustics(delay_ms=20, gain=0.5, seed=4))
+    room.play(reply.samples, at=0)
+    mic = FakeMic()
+    mic.play(Audio(room.hear(0, len(reply.samples)), SPEECH_RATE_HZ))
+    reference = EchoReference()
+    reference.write_audio(reply, at_ms=0.0)
+    stage = EchoCancelledSource(mic, WebrtcEchoCanceller(), reference)
+    loud = 0
+    count = len(reply.samples) // 320
+    async for frame in stage.frames():
+        loud += int(np.sqrt(np.mean(frame.astype(float) ** 2)) > 100)  # above -50 dBFS
+        count -= 1
+        if not count:
+            break
+    assert stage.full_duplex
+    assert loud <= 5  # the residue gate leaves next to nothing of the robot's voice
+
+
+def test_hearing_says_half_duplex_once_without_a_reference(capsys: pytest.CaptureFixture[str]) -> None:
+    config = EarsConfig(eager_transcribe=False)
+    hearing = make_hearing(config, 500, source=FakeMic(), stt=object(), duplex=True)  # type: ignore[arg-type]
+    make_hearing(config, 500, source=FakeMic(), stt=object(), duplex=True)  # type: ignore[arg-type]
+    assert not hearing.full_duplex
+    assert capsys.readouterr().err.count("half-duplex") == 1
+
+
+def test_hearing_with_a_reference_cancels_echo() -> None:
+    config = EarsConfig(eager_transcribe=False)
+    hearing = make_hearing(config, 500, source=FakeMic(), stt=object(), reference=EchoReference())  # type: ignore[arg-type]
+    assert hearing.full_duplex and "aec:webrtc" in hearing.source.name
+
+
+async def test_a_late_reference_turns_the_stage_half_duplex_once() -> None:
+    reasons: list[str] = []
+    reference = EchoReference()
+    reference.write(np.ones(320, np.int16), SPEECH_RATE_HZ, at_ms=-1000.0)  # a playback that stopped writing
+    mic = FakeMic()
+    stage = EchoCancelledSource(mic, WebrtcEchoCanceller(), reference, on_fallback=reasons.append)
+    frames = stage.frames()
+    for _ in range(3):
+        await frames.__anext__()
+    await frames.aclose()
+    assert not stage.full_duplex
+    assert len(reasons) == 1 and "late" in reasons[0]
