@@ -32,6 +32,8 @@ from botson.ears.sources import FakeMic
 from botson.ears.vad import make_vad
 
 FRAME_SAMPLES = SPEECH_RATE_HZ * FRAME_MS // 1000
+FADE_MS = 40.0
+"""With --robot-stops, the voice fades out over this once the barge-in is detected, milliseconds."""
 MARGIN_MS = 300.0
 """Audio kept on either side of the person's phrase for the recogniser, milliseconds."""
 
@@ -45,6 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--wer-turns", type=int, default=5, help="barge-in turns per condition whose words are recognised")
     parser.add_argument("--min-speech-ms", type=int, default=EarsConfig().barge_in_min_speech_ms,
                         help="speech that counts as a barge-in (ears.barge_in_min_speech_ms)")
+    parser.add_argument("--robot-stops", action="store_true",
+                        help="fade the reply out at the detection, as the turn loop does (else it talks on)")
     parser.add_argument("--seed", type=int, default=1)
 
 
@@ -57,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     for gain in _floats(args.gains):
         for delay_ms in _floats(args.delays_ms):
             rows.append(asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt,
-                                                       args.min_speech_ms, args.seed)))
+                                                       args.min_speech_ms, args.seed, args.robot_stops)))
     print(json.dumps(rows, indent=1) if args.json else table(rows))
     return 0
 
@@ -99,18 +103,21 @@ class TurnOutcome:
     heard: Audio
 
 
-async def play_turn(session: Session, turn: Turn, detector: BargeInDetector) -> TurnOutcome:
-    """Render the turn into the room, run the ears over it, measure the echo while the person is quiet."""
+async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, robot_stops: bool = False) -> TurnOutcome:
+    """Play the turn frame by frame through the room and the ears; with robot_stops the reply fades out
+    over FADE_MS once the person is detected (as the turn loop does on a barge-in)."""
     start_ms = session.clock_ms
-    session.room.play(turn.reply.samples, int((start_ms + turn.reply_at_ms) * SAMPLES_PER_MS))
-    session.reference.write_audio(turn.reply, start_ms + turn.reply_at_ms)
     if turn.person is not None:
         session.room.say(turn.person, start_ms + turn.person_at_ms)
     count = int(turn.duration_ms // FRAME_MS)
-    session.mic.play(Audio(session.room.hear(int(start_ms * SAMPLES_PER_MS), count * FRAME_SAMPLES), SPEECH_RATE_HZ))
     detector.reset(0.0)
-    detected, cleaned = None, []
-    for _ in range(count):
+    detected: float | None = None
+    cleaned = []
+    for index in range(count):
+        stop_ms = detected if robot_stops else None
+        _speak(session, turn, index * FRAME_MS, stop_ms)
+        at = int((start_ms + index * FRAME_MS) * SAMPLES_PER_MS)
+        session.mic.play(Audio(session.room.hear(at, FRAME_SAMPLES), SPEECH_RATE_HZ))
         started = time.process_time()
         frame = await session.frame()
         event = detector.push(frame, raw=session.stage.last_input if session.stage else None)
@@ -119,9 +126,27 @@ async def play_turn(session: Session, turn: Turn, detector: BargeInDetector) -> 
         cleaned.append(frame)
         if turn.person is None:
             _count_echo(session)
+    session.reference.end_run()
     session.clock_ms += count * FRAME_MS
     heard = Audio(np.concatenate(cleaned), SPEECH_RATE_HZ)
     return TurnOutcome(turn.person is not None, detected, turn.person_at_ms, heard)
+
+
+def _speak(session: Session, turn: Turn, at_ms: float, stop_ms: float | None) -> None:
+    """The speaker's frame at turn time at_ms: into the room and the reference (faded out after stop_ms)."""
+    offset = int((at_ms - turn.reply_at_ms) * SAMPLES_PER_MS)
+    if offset < 0 or offset >= len(turn.reply.samples):
+        return
+    block = turn.reply.samples[offset : offset + FRAME_SAMPLES].astype(np.float64)
+    if stop_ms is not None:
+        times_ms = at_ms + np.arange(len(block)) / SAMPLES_PER_MS
+        block *= np.clip(1.0 - (times_ms - stop_ms) / FADE_MS, 0.0, 1.0)
+        if not block.any():
+            return
+    samples = block.astype(np.int16)
+    where_ms = session.clock_ms + at_ms
+    session.room.play(samples, int(where_ms * SAMPLES_PER_MS))
+    session.reference.write(samples, SPEECH_RATE_HZ, where_ms)
 
 
 def _count_echo(session: Session) -> None:
@@ -148,7 +173,8 @@ def _alone(turn: Turn, acoustics: RoomAcoustics) -> Audio:
 
 
 async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns: int,
-                             stt: SpeechToText | None, min_speech_ms: int, seed: int) -> dict[str, Any]:
+                             stt: SpeechToText | None, min_speech_ms: int, seed: int,
+                             robot_stops: bool = False) -> dict[str, Any]:
     """One session of `turns` quiet and `turns` barge-in turns; the row of the table."""
     acoustics = RoomAcoustics(delay_ms=delay_ms, gain=gain, seed=seed)
     session = Session(Room(acoustics))
@@ -161,7 +187,7 @@ async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns
     for index in range(turns):
         for barge_in in (False, True):
             turn = scripted_turn(index, barge_in, rng)
-            outcome = await play_turn(session, turn, detector)
+            outcome = await play_turn(session, turn, detector, robot_stops)
             if outcome.detected_ms is not None and (not barge_in or outcome.detected_ms < outcome.onset_ms):
                 self_interruptions += 1
             elif barge_in and outcome.detected_ms is None:
@@ -173,7 +199,8 @@ async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns
                 talking.append((turn.person_text, await asyncio.to_thread(stt.transcribe, heard)))
                 alone.append((turn.person_text, await asyncio.to_thread(stt.transcribe, _alone(turn, acoustics))))
     audio_s = session.clock_ms / 1000.0
-    return _row(gain, delay_ms, turns, self_interruptions, missed, reactions, talking, alone, session, audio_s)
+    row = _row(gain, delay_ms, turns, self_interruptions, missed, reactions, talking, alone, session, audio_s)
+    return {**row, "robot_stops": robot_stops}
 
 
 def _row(gain: float, delay_ms: float, turns: int, self_interruptions: int, missed: int, reactions: list[float],
@@ -197,11 +224,11 @@ def table(rows: list[dict[str, Any]]) -> str:
     def show(value: Any) -> str:
         return "-" if value is None else f"{value:.0f}" if isinstance(value, float) and abs(value) >= 10 else str(value)
 
-    lines = ["| gain | delay ms | turns | self-interruptions | missed barge-ins | reaction median ms | "
+    lines = ["| robot stops | gain | delay ms | turns | self-interruptions | missed barge-ins | reaction median ms | "
              "reaction p95 ms | WER robot talking | WER no echo | echo removed dB | CPU % of a core |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        cells = [r["gain"], r["delay_ms"], r["turns"], r["self_interruptions"], r["missed_barge_ins"],
+        cells = ["yes" if r.get("robot_stops") else "no", r["gain"], r["delay_ms"], r["turns"], r["self_interruptions"], r["missed_barge_ins"],
                  r["reaction_median_ms"], r["reaction_p95_ms"], r["wer_while_robot_talks"], r["wer_without_echo"],
                  r["echo_removed_db"], r["cpu_percent_of_core"]]
         lines.append("| " + " | ".join(show(c) for c in cells) + " |")

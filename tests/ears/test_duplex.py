@@ -57,4 +57,4 @@ async def test_eval_duplex_counts_self_interruptions_barge_ins_and_echo_removed(
     assert row["echo_removed_db"] > 20
     assert row["wer_without_echo"] is not None and row["wer_while_robot_talks"] is not None
     assert row["cpu_percent_of_core"] > 0
-    assert "| 0.25 | 20 |" in table([row])
+    assert "| no | 0.25 | 20 |" in table([row])
