@@ -158,13 +158,18 @@ class EchoCancelledSource:
             playing = self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any()
             cleaned = self.canceller.process(frame, reference)
             self.last_cancelled = cleaned
-            self.reference_heard_ms += FRAME_MS if reference.any() else 0.0
+            self.reference_heard_ms += FRAME_MS if playing else 0.0
             if not playing:
                 yield cleaned
             elif not self.converged:
                 yield np.zeros_like(cleaned)
             else:
                 yield suppress_residue(frame, cleaned)
+
+    @property
+    def echo_free(self) -> bool:
+        """What the turn-taking asks of a mic before it keeps it open while the robot speaks."""
+        return self.full_duplex
 
     @property
     def converged(self) -> bool:

@@ -82,24 +82,30 @@ def test_reset_starts_over_for_the_next_reply() -> None:
 
 
 async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, list[Event], BargeInDetector, EchoCancelledSource]:
-    """The robot's reply in a room, the person maybe cutting in at 1.5 s; watch() on the echo-cancelled mic."""
-    reply = robot_reply(2)
+    """A first reply teaches the canceller the room; over the second the person maybe cuts in at 1.5 s;
+    watch() on the echo-cancelled mic during the second."""
+    warm, reply = robot_reply(3), robot_reply(2)
+    reply_at_ms = warm.duration_ms + 500
     room = Room(RoomAcoustics(delay_ms=30, gain=gain, seed=2))
-    room.play(reply.samples, at=0)
+    room.play(warm.samples, at=0)
+    room.play(reply.samples, at=int(reply_at_ms * 16))
     if with_person:
-        room.say(person_phrase(4), at_ms=1500.0)
+        room.say(person_phrase(4), at_ms=reply_at_ms + 1500.0)
     mic = FakeMic()
-    mic.play(Audio(room.hear(0, len(reply.samples) + 16000), SPEECH_RATE_HZ))
+    mic.play(Audio(room.hear(0, int((reply_at_ms + reply.duration_ms + 1000) * 16)), SPEECH_RATE_HZ))
     mic.silence(100)
     reference = EchoReference()
-    reference.write_audio(reply, at_ms=0.0)
+    reference.write_audio(warm, at_ms=0.0)
     stage = EchoCancelledSource(mic, WebrtcEchoCanceller(), reference)
+    frames = stage.frames()
+    while stage.position_ms < reply_at_ms:
+        await frames.__anext__()
+    await frames.aclose()
+    assert stage.converged
+    reference.write_audio(reply, at_ms=reply_at_ms)  # (the reference keeps only the last few seconds)
     detector, emitted = _detector(), []
-
-    async def stop_at_end() -> BargeIn | None:
-        return await detector.watch(_Until(stage, len(reply.samples) / 16 + 1000), emitted.append)
-
-    return await stop_at_end(), emitted, detector, stage
+    event = await detector.watch(_Until(stage, reply_at_ms + reply.duration_ms + 1000), emitted.append)
+    return event, emitted, detector, stage
 
 
 class _Until:
@@ -136,7 +142,8 @@ async def test_the_robots_own_echo_never_barges_in(gain: float) -> None:
 async def test_the_person_over_the_robot_barges_in_and_is_heard_from_the_first_syllable() -> None:
     event, emitted, detector, stage = await _watch_room(0.25, with_person=True)
     assert event is not None and emitted == [event]
-    assert 1400 <= event.audio_ms <= 2200
+    reply_at_ms = robot_reply(3).duration_ms + 500
+    assert reply_at_ms + 1400 <= event.audio_ms <= reply_at_ms + 2200
     endpointer = Endpointer(make_vad(EarsConfig()), end_silence_ms=500)
     utterance = await endpointer.listen(detector.replay(stage), lambda _e: None)
     assert utterance is not None
