@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from botson.body.base import Body
 from botson.brain.brain import Brain
@@ -30,7 +31,8 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
     bus = bus or EventBus()
     if recorder:
         recorder.attach(bus)
-    ears = _build_ears(config, profile, source) if with_ears else None
+    reference = _echo_reference(config, profile, source, speaker) if with_ears else None
+    ears = _build_ears(config, profile, source, reference) if with_ears else None
     turn_taking = turn_taking_for(config, profile, ears.source if ears else None)
     if brain is None:
         from botson.brain.factory import make_brain
@@ -38,13 +40,26 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
         brain = make_brain(config, profile)
     return Robot(
         config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
-        speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
+        speaker=speaker or make_speaker(config.voice, reference=reference), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
         out_dir=out_dir, turn_taking=turn_taking,
     )
 
 
-def _build_ears(config: Config, profile: Profile, source: AudioSource | None) -> Ears:
+def _echo_reference(config: Config, profile: Profile, source: AudioSource | None, speaker: Speaker | None) -> Any:
+    """Where the speaker tells the ears what it plays (echo cancelling), when both are built here and
+    full duplex may be wanted; None otherwise (a given mic or speaker is taken as it is, the paper's
+    profile keeps its half-duplex ears)."""
+    from botson.conversation.turns.half_duplex import SEQUENTIAL_PROFILES
+
+    if source is not None or speaker is not None or config.ears.duplex == "half" or profile.name in SEQUENTIAL_PROFILES:
+        return None
+    from botson.ears.echo_reference import EchoReference
+
+    return EchoReference()
+
+
+def _build_ears(config: Config, profile: Profile, source: AudioSource | None, reference: Any = None) -> Ears:
     """Mic (or the given source), endpointer with the profile's end silence, and recogniser.
 
     The ears' own factory links eager transcription in (ears.eager_transcribe): the
@@ -54,5 +69,6 @@ def _build_ears(config: Config, profile: Profile, source: AudioSource | None) ->
     from botson.ears import make_hearing
 
     hearing = make_hearing(config.ears, profile.end_silence_ms, source=source,
-                           short_end_silence_ms=profile.short_end_silence_ms)
+                           short_end_silence_ms=profile.short_end_silence_ms,
+                           reference=reference, duplex=reference is not None)
     return Ears(source=hearing.source, endpointer=hearing.endpointer, stt=hearing.stt)

@@ -212,8 +212,10 @@ def _close_quietly(stream: Any) -> None:
         stream.close()
 
 
-def make_speaker(config: VoiceConfig, out_wav: str | None = None) -> Speaker:
-    """The speaker named by voice.speaker; 'none' or a WAV path records instead of playing."""
+def make_speaker(config: VoiceConfig, out_wav: str | None = None, reference: Any = None) -> Speaker:
+    """The speaker named by voice.speaker; 'none' or a WAV path records instead of playing.
+
+    reference: an ears.echo_reference.EchoReference the device's output is written to (echo cancelling)."""
     if out_wav or config.speaker in ("none", "record"):
         return RecordingSpeaker(realtime=True)
-    return SoundDeviceSpeaker(config.speaker)
+    return SoundDeviceSpeaker(config.speaker, reference=reference)

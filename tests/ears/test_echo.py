@@ -119,3 +119,22 @@ async def test_a_late_reference_turns_the_stage_half_duplex_once() -> None:
     await frames.aclose()
     assert not stage.full_duplex
     assert len(reasons) == 1 and "late" in reasons[0]
+
+
+def test_an_echo_cancelled_mic_gets_full_duplex_and_a_plain_or_paper_one_does_not() -> None:
+    from botson.config import Config
+    from botson.conversation.build import _echo_reference
+    from botson.conversation.turns.choose import turn_taking_for
+    from botson.conversation.turns.full_duplex import FullDuplex
+    from botson.conversation.turns.half_duplex import HalfDuplex
+    from botson.profile import load_profile
+
+    config, botson, paper = Config(), load_profile("botson"), load_profile("paper")
+    reference = _echo_reference(config, botson, None, None)
+    assert reference is not None
+    assert _echo_reference(config, paper, None, None) is None
+    assert _echo_reference(config, botson, FakeMic(), None) is None
+    ears = EarsConfig(eager_transcribe=False)
+    hearing = make_hearing(ears, 500, source=FakeMic(), stt=object(), reference=reference, duplex=True)  # type: ignore[arg-type]
+    assert turn_taking_for(config, botson, hearing.source) is FullDuplex
+    assert turn_taking_for(config, botson, FakeMic()) is HalfDuplex
