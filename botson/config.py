@@ -64,6 +64,8 @@ class BrainConfig:
     """Longest silence from a remote model before its reply counts as stalled, seconds."""
     remote_context_tokens: int = 16384
     """Context window assumed for remote models (context_tokens is the embedded model's)."""
+    reasoning_effort: Literal["", "none", "minimal", "low", "medium", "high"] = ""
+    """Reasoning models (GPT-5 family, o-series) only; empty: the lowest the model accepts, for speed."""
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,10 @@ It runs in a thread, so it costs the benchmarked event loop nothing.
 
     with ReferenceServer(ttft_ms=250, tokens_per_s=60) as server:
         client = openai.OpenAI(base_url=server.base_url, api_key="none")
+
+With reasoning=True it answers like a GPT-5-family model: `temperature` and
+`max_tokens` are refused with OpenAI's 400s, `max_completion_tokens` and
+`reasoning_effort` (one of REASONING_EFFORTS) are taken.
 """
 
 from __future__ import annotations
@@ -26,6 +30,27 @@ from botson.bench.replies import reply_json, tokenize
 DEFAULT_TTFT_MS = 250.0
 DEFAULT_TOKENS_PER_S = 60.0
 MODEL_NAME = "botson-reference"
+REASONING_EFFORTS = ("minimal", "low", "medium", "high")
+"""Efforts a GPT-5 model accepts (GPT-5.1 and later also take 'none')."""
+
+
+def reasoning_refusal(body: dict[str, Any], efforts: tuple[str, ...] = REASONING_EFFORTS) -> dict[str, Any] | None:
+    """OpenAI's 400 error body for a request a reasoning model refuses, or None when it is acceptable."""
+    def error(message: str, param: str, code: str) -> dict[str, Any]:
+        return {"error": {"message": message, "type": "invalid_request_error", "param": param, "code": code}}
+
+    if "max_tokens" in body:
+        return error("Unsupported parameter: 'max_tokens' is not supported with this model. "
+                     "Use 'max_completion_tokens' instead.", "max_tokens", "unsupported_parameter")
+    if "temperature" in body and body["temperature"] != 1:
+        return error(f"Unsupported value: 'temperature' does not support {body['temperature']} with this model. "
+                     "Only the default (1) value is supported.", "temperature", "unsupported_value")
+    effort = body.get("reasoning_effort")
+    if effort is not None and effort not in efforts:
+        listed = ", ".join(f"'{e}'" for e in efforts)
+        return error(f"Unsupported value: 'reasoning_effort' does not support '{effort}' with this model. "
+                     f"Supported values are: {listed}.", "reasoning_effort", "unsupported_value")
+    return None
 
 
 def _last_user_text(messages: list[dict[str, Any]]) -> str:
@@ -43,10 +68,12 @@ class ReferenceServer:
     """The server: start() or `with`, then point an OpenAI client at base_url."""
 
     def __init__(self, ttft_ms: float = DEFAULT_TTFT_MS, tokens_per_s: float = DEFAULT_TOKENS_PER_S,
-                 host: str = "127.0.0.1", port: int = 0) -> None:
+                 host: str = "127.0.0.1", port: int = 0, reasoning: bool = False) -> None:
         if ttft_ms < 0 or tokens_per_s <= 0:
             raise ValueError("ttft_ms must be >= 0 and tokens_per_s > 0")
         self.ttft_ms, self.tokens_per_s = ttft_ms, tokens_per_s
+        self.reasoning = reasoning
+        """Answer like a GPT-5-family model (see reasoning_refusal)."""
         self.requests: list[dict[str, Any]] = []
         """Every request body received, in order (tests read it)."""
         self._httpd = _QuietServer((host, port), _handler_for(self))
@@ -141,6 +168,11 @@ class _ChatHandler(BaseHTTPRequestHandler):
         except (ValueError, json.JSONDecodeError):
             self._send_json(400, {"error": {"message": "body is not JSON", "type": "invalid_request_error"}})
             return
+        refusal = reasoning_refusal(body) if self.reference.reasoning else None
+        if refusal:
+            self.reference.requests.append(body)
+            self._send_json(400, refusal)
+            return
         tokens = self.reference.plan(body)
         if body.get("stream"):
             self._stream(body, tokens, start_s)
@@ -219,8 +251,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--port", type=int, default=0)
     parser.add_argument("--ttft-ms", type=float, default=DEFAULT_TTFT_MS)
     parser.add_argument("--tokens-per-s", type=float, default=DEFAULT_TOKENS_PER_S)
+    parser.add_argument("--reasoning", action="store_true", help="answer like a GPT-5-family model")
     args = parser.parse_args(argv)
-    server = ReferenceServer(args.ttft_ms, args.tokens_per_s, port=args.port).start()
+    server = ReferenceServer(args.ttft_ms, args.tokens_per_s, port=args.port, reasoning=args.reasoning).start()
     print(f"reference model at {server.base_url} (model {MODEL_NAME}); Ctrl-C stops", flush=True)
     try:
         while True:

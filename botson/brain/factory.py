@@ -27,6 +27,7 @@ def _remote(brain: BrainConfig, model: str, base_url: str, key_env: str, require
     """Settings of an OpenAI-compatible model from [brain]."""
     return RemoteSettings(model=model, key_env=key_env, base_url=base_url, key_required=required,
                           context_tokens=brain.remote_context_tokens, temperature=brain.temperature,
+                          reasoning_effort=brain.reasoning_effort,
                           connect_timeout_s=brain.connect_timeout_s, stall_timeout_s=brain.stall_timeout_s,
                           max_retries=brain.max_retries)
 

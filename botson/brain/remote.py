@@ -2,7 +2,9 @@
 
 Streaming, with the reply schema as `response_format` where the server takes
 it (downgraded to json_object, then to plain text, on a 400 that says it is
-unsupported). Transient failures (429 honouring Retry-After, 5xx, connection
+unsupported). Reasoning models (GPT-5 family, o-series) get
+max_completion_tokens and reasoning_effort instead of max_tokens and
+temperature; a 400 refusing either kind switches once (model_params.py). Transient failures (429 honouring Retry-After, 5xx, connection
 errors, timeouts before the first token) are retried with backoff; 401, 403,
 404 and a missing key fail at once with one clear line. Keys never appear in
 messages: they are registered with redact() and never formatted.
@@ -20,6 +22,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from botson.brain.base import BackendError, Message
+from botson.brain.model_params import ModelParams
 from botson.brain.redact import redact, register_secret
 
 FORMATS = ("json_schema", "json_object", "none")
@@ -48,6 +51,8 @@ class RemoteSettings:
     """False for local servers, which run without a key."""
     context_tokens: int = 16384
     temperature: float = 0.3
+    reasoning_effort: str = ""
+    """For reasoning models; empty: the lowest the model accepts."""
     connect_timeout_s: float = 5.0
     stall_timeout_s: float = 10.0
     """Longest silence while waiting for the next chunk, seconds."""
@@ -95,6 +100,8 @@ class RemoteBackend:
         self.name = f"{kind}:{settings.model}@{settings.where}" if settings.base_url else f"{kind}:{settings.model}"
         self.context_tokens = settings.context_tokens
         self.format = FORMATS[0]
+        self.params = ModelParams(settings.model, settings.temperature, settings.reasoning_effort)
+        """Classic or reasoning parameters, as the name says and the server teaches."""
         self._key = os.environ.get(settings.key_env, "")
         register_secret(self._key)
         self._client: Any = None
@@ -149,7 +156,7 @@ class RemoteBackend:
             try:
                 stream = await self._client.chat.completions.create(**request)
             except Exception as exc:  # noqa: BLE001 - classified into a BackendError below
-                if self._downgrade(exc, request):
+                if self._adapt(exc) or self._downgrade(exc, request):
                     continue
                 raise self._error(exc) from None
             break
@@ -169,13 +176,17 @@ class RemoteBackend:
     def _request(self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int) -> dict[str, Any]:
         """Arguments of chat.completions.create for the current response_format mode."""
         request: dict[str, Any] = {"model": self.settings.model, "messages": messages, "stream": True,
-                                   "max_tokens": max_tokens, "temperature": self.settings.temperature}
+                                   **self.params.request(max_tokens)}
         if schema and self.format == "json_schema":
             request["response_format"] = {"type": "json_schema",
                                           "json_schema": {"name": "reply", "schema": schema, "strict": True}}
         elif schema and self.format == "json_object":
             request["response_format"] = {"type": "json_object"}
         return request
+
+    def _adapt(self, exc: Exception) -> bool:
+        """On a 400 refusing a sampling parameter, switch family (or effort); True when it changed."""
+        return getattr(exc, "status_code", None) == 400 and self.params.learn(str(exc))
 
     def _downgrade(self, exc: Exception, request: dict[str, Any]) -> bool:
         """On a 400 about response_format, fall back to the next mode; True if there was one."""

@@ -4,7 +4,10 @@ The request's model name picks the behaviour: 'ok', 'fail500', 'flaky' (500 once
 'rate429' (429 with Retry-After once, then ok), 'rate429long' (Retry-After: 120), 'stall'
 (one sentence, then silence), 'badsse' (an event that is not JSON), 'auth401' (echoes the
 key back in its error, as careless servers do), 'notfound' (404), 'noschema' (400 on
-json_schema response_format, fine otherwise).
+json_schema response_format, fine otherwise), 'gpt-5-mini' and 'thinker' (answer like
+GPT-5-family models: temperature and max_tokens refused as OpenAI refuses them; 'thinker'
+is a deployment whose name does not say so), 'gpt-5.2' (takes 'none' as its effort),
+'gpt-5-but-classic' (a GPT-4o deployment named like GPT-5: refuses reasoning_effort).
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import threading
 import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
+
+from botson.bench.reference_server import REASONING_EFFORTS, reasoning_refusal
 
 REPLY = '{"Sentiment": "happy", "Response": "Hello from the test server. Nice to meet you."}'
 
@@ -77,6 +82,12 @@ class ChatServer:
             return _error(h, 404, f"The model `{model}` does not exist")
         if model == "noschema" and fmt == "json_schema":
             return _error(h, 400, "response_format type json_schema is not supported by this server")
+        if model in ("gpt-5-mini", "thinker", "gpt-5.2"):
+            refusal = reasoning_refusal(body, ("none", *REASONING_EFFORTS) if model == "gpt-5.2" else REASONING_EFFORTS)
+            if refusal:
+                return _error(h, 400, refusal["error"]["message"])
+        if model == "gpt-5-but-classic" and "reasoning_effort" in body:
+            return _error(h, 400, "Unrecognized request argument supplied: reasoning_effort")
         _stream_head(h)
         if model == "badsse":
             h.wfile.write(b'data: {"choices": [{"delta": {"content": "Hel\n\ndata: {not json at all\n\n')
