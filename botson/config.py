@@ -66,6 +66,14 @@ class BrainConfig:
     """Context window assumed for remote models (context_tokens is the embedded model's)."""
     reasoning_effort: Literal["", "none", "minimal", "low", "medium", "high"] = ""
     """Reasoning models (GPT-5 family, o-series) only; empty: the lowest the model accepts, for speed."""
+    realtime_turn_detection: Literal["botson", "server_vad", "semantic_vad"] = "botson"
+    """Realtime models: who ends the person's turn (Botson's own ears, or the server's detector)."""
+    realtime_sentiment: Literal["tool", "prefix"] = "tool"
+    """Realtime models: the sentiment as a function called first (measured best), or the reply's first word."""
+    realtime_first_audio_timeout_s: float = 5.0
+    """Realtime models: longest wait for the reply's first audio before the cascaded brain answers, seconds."""
+    azure_realtime_api_version: str = "2025-04-01-preview"
+    """API version for azure-realtime:DEPLOYMENT (the endpoint and key are azure:'s)."""
 
 
 @dataclass(frozen=True)
@@ -131,6 +139,8 @@ class VoiceConfig:
     openai_base_url: str = ""
     openai_model: str = "tts-1"
     openai_voice: str = "alloy"
+    realtime_voice: str = "marin"
+    """The realtime model's voice (brain.model = realtime:... or azure-realtime:...)."""
     openai_api_key_env: str = "OPENAI_API_KEY"
     """Environment variable holding the speech API key (never the key itself)."""
     tts_timeout_s: float = 20.0
@@ -206,6 +216,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "brain.timeout_s": (1e-9, None, "more than 0 seconds"),
     "brain.connect_timeout_s": (1e-9, None, "more than 0 seconds"),
     "brain.stall_timeout_s": (1e-9, None, "more than 0 seconds"),
+    "brain.realtime_first_audio_timeout_s": (1e-9, None, "more than 0 seconds"),
     "brain.max_retries": (0, None, "0 or more"),
     "brain.context_tokens": (0, None, "0 or more"),
     "brain.remote_context_tokens": (0, None, "0 or more"),

@@ -156,6 +156,13 @@ class AudioStarted(Event):
 
 
 @dataclass(kw_only=True)
+class ReplyAudioArrived(Event):
+    """A realtime model's first audio delta of the reply arrived (Botson's own overhead runs from here)."""
+
+    kind: ClassVar[str] = "reply_audio_arrived"
+
+
+@dataclass(kw_only=True)
 class AudioEnded(Event):
     """The speaker finished (or was stopped on) a reply sentence."""
 

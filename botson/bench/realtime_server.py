@@ -113,6 +113,8 @@ class RealtimeReferenceServer:
             from botson.voice.tts import make_tts
 
             self.tts = make_tts(VoiceConfig(tts="piper"), load_profile("botson"))
+        self.stt.transcribe(Audio.silence(500))  # first inferences allocate: not in a measured turn
+        self.tts.synthesize("Hello.")
 
     def _serve(self) -> None:
         """The thread: an event loop running the websocket server until stop()."""

@@ -11,7 +11,15 @@ from typing import Any
 import numpy as np
 
 from botson.audio import Audio
-from botson.bench.realtime_server import CHUNK_MS, EAGER_SILENCE_MS, RATE_HZ, RealtimeReferenceServer, _id, now_s, pcm_b64
+from botson.bench.realtime_server import (
+    CHUNK_MS,
+    EAGER_SILENCE_MS,
+    RATE_HZ,
+    RealtimeReferenceServer,
+    _id,
+    now_s,
+    pcm_b64,
+)
 
 PCM = {"type": "audio/pcm", "rate": RATE_HZ}
 QUIET_LEVEL = 300

@@ -4,23 +4,53 @@ Model forms: `embedded` (in-process llama.cpp, offline), `openai:MODEL`
 (api.openai.com, or the OpenAI-compatible server at brain.base_url),
 `azure:DEPLOYMENT` (brain.azure_endpoint and brain.azure_api_version),
 `ollama:MODEL` (Ollama on this machine), `http://HOST:PORT/v1|MODEL` (any
-OpenAI-compatible server: vLLM, LM Studio, llama.cpp server).
+OpenAI-compatible server: vLLM, LM Studio, llama.cpp server), and the realtime
+speech-to-speech models `realtime:MODEL` and `azure-realtime:DEPLOYMENT`
+(answered by the realtime turn-taking; the fallbacks answer when it fails).
 """
 
 from __future__ import annotations
 
 import os
+from typing import Any
 from urllib.parse import urlsplit
 
 from botson.brain.base import ChatBackend
 from botson.brain.brain import Brain
+from botson.brain.realtime import RealtimeSettings
 from botson.brain.remote import RemoteBackend, RemoteSettings
 from botson.config import BrainConfig, Config
 from botson.errors import ConfigError
 from botson.profile import Profile
 
 OLLAMA_URL = "http://localhost:11434/v1"
-MODEL_FORMS = "embedded, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL"
+MODEL_FORMS = ("embedded, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL, "
+               "realtime:MODEL, azure-realtime:DEPLOYMENT")
+REALTIME_KINDS = ("realtime", "azure-realtime")
+
+
+def is_realtime(spec: str) -> bool:
+    """True for realtime:MODEL and azure-realtime:DEPLOYMENT."""
+    kind, _, rest = spec.strip().partition(":")
+    return kind in REALTIME_KINDS and bool(rest)
+
+
+def realtime_settings(config: Config) -> RealtimeSettings | None:
+    """The realtime model brain.model names, or None for a chat model."""
+    brain = config.brain
+    if not is_realtime(brain.model):
+        return None
+    kind, _, model = brain.model.strip().partition(":")
+    common: dict[str, Any] = dict(model=model, voice=config.voice.realtime_voice, turn_detection=brain.realtime_turn_detection,
+                  sentiment=brain.realtime_sentiment, connect_timeout_s=brain.connect_timeout_s,
+                  first_audio_timeout_s=brain.realtime_first_audio_timeout_s, stall_timeout_s=brain.stall_timeout_s)
+    if kind == "realtime":
+        return RealtimeSettings(key_env=brain.api_key_env, base_url=brain.base_url, **common)
+    endpoint = brain.azure_endpoint or os.environ.get("AZURE_OPENAI_ENDPOINT", "")
+    if not endpoint:
+        raise ConfigError(f"brain.model = {brain.model!r} needs brain.azure_endpoint (or $AZURE_OPENAI_ENDPOINT)")
+    return RealtimeSettings(key_env=brain.azure_api_key_env, azure_endpoint=endpoint,
+                            azure_api_version=brain.azure_realtime_api_version, **common)
 
 
 def _remote(brain: BrainConfig, model: str, base_url: str, key_env: str, required: bool) -> RemoteSettings:
@@ -71,11 +101,14 @@ def make_backend(brain: BrainConfig, spec: str, where: str = "brain.model") -> C
 
 def make_backends(brain: BrainConfig) -> list[ChatBackend]:
     """The model then its fallbacks, each built once, in order."""
-    specs: list[tuple[str, str]] = [(brain.model, "brain.model")]
+    specs: list[tuple[str, str]] = [] if is_realtime(brain.model) else [(brain.model, "brain.model")]
     specs += [(spec, f"brain.fallback[{i}]") for i, spec in enumerate(brain.fallback)]
     seen: set[str] = set()
     backends: list[ChatBackend] = []
     for spec, where in specs:
+        if is_realtime(spec) and where != "brain.model":
+            raise ConfigError(f"{where} = {spec!r}: a realtime model cannot be a fallback; "
+                              "use it as brain.model with chat models as fallbacks")
         if spec not in seen:
             seen.add(spec)
             backends.append(make_backend(brain, spec.strip(), where))

@@ -167,6 +167,7 @@ class RealtimeSession:
         self.heard: dict[str, str] = {}
         """Input transcripts by user item id."""
         self.last_user_item = ""
+        self._heard_now = asyncio.Event()
 
     @property
     def name(self) -> str:
@@ -281,6 +282,7 @@ class RealtimeSession:
             self.last_user_item = str(event.get("item_id", ""))
         elif kind == "conversation.item.input_audio_transcription.completed":
             self.heard[str(event.get("item_id", ""))] = str(event.get("transcript", "")).strip()
+            self._heard_now.set()
 
     def _log_once(self, key: str, message: str) -> None:
         """A warning the first time only."""
@@ -310,6 +312,15 @@ class RealtimeSession:
             self._conn = None
             raise BackendError(f"{self.name}: the websocket closed ({doing})", transient=True)
         return event
+
+    async def heard_words(self, timeout_s: float) -> str:
+        """The server's transcript of the last committed turn, waiting up to timeout_s ('' if none came)."""
+        item = self.last_user_item
+        with contextlib.suppress(TimeoutError):
+            while item and item not in self.heard:
+                self._heard_now.clear()
+                await asyncio.wait_for(self._heard_now.wait(), timeout_s)
+        return self.heard.get(item, "")
 
     async def append(self, samples: np.ndarray, rate_hz: int) -> None:
         """Send a frame of the person's audio up (resampled to 24 kHz); a closed session ignores it."""

@@ -36,11 +36,15 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
         from botson.brain.factory import make_brain
 
         brain = make_brain(config, profile)
+    from botson.brain.factory import realtime_settings
+    from botson.conversation.turns.realtime import realtime_factory
+
+    realtime = realtime_settings(config) if with_ears else None
     return Robot(
         config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
         speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
-        out_dir=out_dir, turn_taking=turn_taking,
+        out_dir=out_dir, turn_taking=realtime_factory(realtime) if realtime else turn_taking,
     )
 
 

@@ -102,13 +102,18 @@ class HalfDuplex:
 
     async def _transcribe(self, audio: Audio, turn: int) -> str:
         """Speech-to-text in a thread; a failing recogniser yields '' and an error event."""
-        ears = self.robot.ears
-        assert ears is not None
-        try:
-            return (await asyncio.to_thread(ears.stt.transcribe, audio)).strip()
-        except Exception as exc:  # noqa: BLE001 - the conversation goes on
-            self.robot.bus.emit(StageError(turn=turn, stage="ears", message=str(exc)))
-            return ""
+        return await transcribe(self.robot, audio, turn)
+
+
+async def transcribe(robot: Robot, audio: Audio, turn: int) -> str:
+    """The robot's own recogniser on an utterance, in a thread; a failure yields '' and an error event."""
+    ears = robot.ears
+    assert ears is not None
+    try:
+        return (await asyncio.to_thread(ears.stt.transcribe, audio)).strip()
+    except Exception as exc:  # noqa: BLE001 - the conversation goes on
+        robot.bus.emit(StageError(turn=turn, stage="ears", message=str(exc)))
+        return ""
 
 
 def can_speculate(robot: Robot) -> bool:
