@@ -32,6 +32,7 @@ STAGES = {
     "gesture_start": "gesture_started",
     "first_audio": "audio_started",
     "turn_done": "turn_done",
+    "server_first_audio": "reply_audio_arrived",
 }
 """Reported stage → the event whose first occurrence in the turn marks it."""
 PIPELINES = ("streaming", "paper")
@@ -87,6 +88,8 @@ class EventLog:
                  for stage, kind in STAGES.items() if (turn, kind) in self.first}
         if "gesture_start" in table and "first_audio" in table:
             table["gesture_lead"] = round(table["first_audio"] - table["gesture_start"], 1)
+        if "server_first_audio" in table and "first_audio" in table:  # a realtime model: Botson's own overhead
+            table["own_overhead"] = round(table["first_audio"] - table["server_first_audio"], 1)
         return table
 
 

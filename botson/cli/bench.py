@@ -7,7 +7,7 @@ import asyncio
 import json
 import os
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from typing import Any
 
 from botson.errors import BotsonError
@@ -31,8 +31,17 @@ def register(subparsers: Any) -> None:
     """Add `botson bench`."""
     parser = subparsers.add_parser("bench", help="measure turn latency (streaming vs the paper's loop)")
     parser.add_argument("--turns", type=int, default=8, help="turns per pipeline (default 8)")
-    parser.add_argument("--model", choices=("reference", "embedded"), default="reference",
-                        help="reference: local OpenAI-protocol server with fixed speed; embedded: llama.cpp")
+    parser.add_argument("--model", choices=("reference", "embedded", "realtime-reference"), default="reference",
+                        help="reference: local OpenAI-protocol server with fixed speed; embedded: llama.cpp; "
+                             "realtime-reference: local realtime (speech-to-speech) server")
+    parser.add_argument("--compare-realtime", action="store_true",
+                        help="cascaded (reference chat model) and realtime (reference realtime server) side by side")
+    parser.add_argument("--first-audio-ms", type=float, default=300.0,
+                        help="reference realtime server's first audio delta after response.create")
+    parser.add_argument("--realtime-sentiment", choices=("tool", "prefix"), default="tool",
+                        help="how the realtime model gives the sentiment (default tool: a function called first)")
+    parser.add_argument("--realtime-style", choices=("tool_first", "tool_alone"), default="tool_first",
+                        help="reference realtime model: the function call in the reply's response, or alone")
     parser.add_argument("--profile", help="profile name or path (default: from botson.toml)")
     parser.add_argument("--end-silence-ms", type=int, default=0, help="streaming end silence (default: profile)")
     parser.add_argument("--ttft-ms", type=float, default=250.0, help="reference model's time to first token")
@@ -54,6 +63,10 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmark and print the report."""
     if args.turns < 1:
         raise BenchError("--turns must be at least 1")
+    if args.compare_realtime or args.model == "realtime-reference":
+        report = asyncio.run(_bench_realtime(args))
+        print(json.dumps(report, indent=2) if args.json else _format_realtime(report))
+        return 0
     report = asyncio.run(_bench(args))
     print(json.dumps(report, indent=2) if args.json else format_report(report))
     return 0
@@ -89,10 +102,46 @@ async def _bench(args: argparse.Namespace) -> dict[str, Any]:
     return report
 
 
+async def _bench_realtime(args: argparse.Namespace) -> dict[str, Any]:
+    """The realtime pipeline, and with --compare-realtime the cascaded streaming one before it."""
+    from botson.bench.brains import bench_config
+    from botson.bench.realtime_bench import run_realtime
+    from botson.config import load_config
+
+    report: dict[str, Any] = {}
+    wall0, load0 = time.monotonic(), os.getloadavg()[0]
+    if args.compare_realtime:
+        cascaded_args = argparse.Namespace(**{**vars(args), "model": "reference", "streaming_only": True,
+                                              "paper_only": False, "idle_s": 0.0})
+        report["cascaded"] = (await _bench(cascaded_args))["streaming"]
+    config = load_config(getattr(args, "config", None), {"profile": args.profile} if args.profile else None)
+    config = bench_config(config, "embedded")
+    if args.end_silence_ms:
+        config = replace(config, ears=replace(config.ears, end_silence_ms=args.end_silence_ms))
+    report.update(await run_realtime(config, args.turns, args.first_audio_ms, args.realtime_style,
+                                     args.realtime_sentiment))
+    report["wall_s_total"] = round(time.monotonic() - wall0, 2)
+    report["machine"] = {"cpus": os.cpu_count(), "load_average_start": round(load0, 2),
+                         "load_average_end": round(os.getloadavg()[0], 2)}
+    return report
+
+
+def _format_realtime(report: dict[str, Any]) -> str:
+    """The realtime report (side by side with the cascaded one when it was run)."""
+    from botson.bench.realtime_bench import format_comparison
+
+    machine = report["machine"]
+    setup = report["setup"]
+    head = (f"botson bench: realtime-reference ({report['reference_realtime']}), profile {setup['profile']}, "
+            f"end silence {setup['end_silence_ms']} ms")
+    body = format_comparison(report.get("cascaded", {}), report["realtime"])
+    tail = (f"{machine['cpus']} CPUs, load average {machine['load_average_start']} at start, "
+            f"{machine['load_average_end']} at end; {report['wall_s_total']} s")
+    return "\n".join([head, "", body, "", *_pipeline_lines("realtime", report["realtime"]), "", tail])
+
+
 async def _run_pipelines(args: argparse.Namespace, base_url: str) -> dict[str, Any]:
     """Build the robot on the bench config and run the turns."""
-    from dataclasses import replace
-
     from botson.bench.brains import bench_config, make_bench_brain
     from botson.bench.runner import BenchOptions, describe_setup, run_bench
     from botson.config import load_config
