@@ -31,12 +31,15 @@ COMPARED = (
 
 
 def realtime_config(base: Config, base_url: str, sentiment: str) -> Config:
-    """The bench config pointed at the reference realtime server (no fallback: a failure shows as a failure)."""
+    """The bench config pointed at the reference realtime server (no fallback: a failure shows as a failure).
+
+    Botson's own eager transcription is off: the server transcribes, and both on one 2-core machine would
+    measure this machine, not the pipeline (Botson's recogniser still runs when the server's words are missing)."""
     os.environ.setdefault(REALTIME_KEY_ENV, "reference")
     brain = replace(base.brain, model="realtime:gpt-realtime", base_url=base_url, api_key_env=REALTIME_KEY_ENV,
                     fallback=(), realtime_sentiment=sentiment)  # type: ignore[arg-type]
     return replace(base, brain=brain, body=replace(base.body, uri="sim://"),
-                   ears=replace(base.ears, speculative_reply=False))
+                   ears=replace(base.ears, speculative_reply=False, eager_transcribe=False))
 
 
 async def run_realtime(config: Config, turns: int, first_audio_ms: float, style: str, sentiment: str) -> dict[str, Any]:

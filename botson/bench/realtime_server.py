@@ -3,7 +3,9 @@
 It listens the way the real one does (audio appended while the person
 speaks, committed, then response.create), transcribes the person with the
 project's Whisper (while they pause, so the words are ready at the commit),
-chooses a reply from the bench's reply table, speaks it with piper, and
+chooses a reply from the bench's reply table, speaks it with piper (every
+reply synthesised at start, so this machine's load does not set the
+model's speed), and
 streams it with realistic timing: the first audio delta `first_audio_ms` after
 response.create, then audio at `speed` times real time. The sentiment comes
 first, as the session asked: a call of its sentiment function (in the same
@@ -31,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from botson.audio import Audio
-from botson.bench.replies import choose_reply
+from botson.bench.replies import DEFAULT_REPLY, REPLY_TABLE, choose_reply
 
 RATE_HZ = 24000
 """The Realtime API's PCM rate."""
@@ -64,6 +66,7 @@ class RealtimeReferenceServer:
         self.key = key
         """The key the server accepts (empty: any)."""
         self.stt, self.tts = stt, tts
+        self._spoken: dict[tuple[str, bool], Audio] = {}
         self.sent: list[dict[str, Any]] = []
         self.received: list[dict[str, Any]] = []
         self.conversation: list[dict[str, Any]] = []
@@ -114,7 +117,14 @@ class RealtimeReferenceServer:
 
             self.tts = make_tts(VoiceConfig(tts="piper"), load_profile("botson"))
         self.stt.transcribe(Audio.silence(500))  # first inferences allocate: not in a measured turn
-        self.tts.synthesize("Hello.")
+        self._spoken = {(text, tag): self._synthesize(text, sentiment, tag)
+                        for _keys, sentiment, text in (*REPLY_TABLE, ((), *DEFAULT_REPLY))
+                        for tag in (False, True)}
+
+    def _synthesize(self, text: str, sentiment: str, with_tag: bool) -> Audio:
+        """A reply's audio at the API's rate (the sentiment word first when with_tag)."""
+        spoken = f"{sentiment.capitalize()}. {text}" if with_tag else text
+        return self.tts.synthesize(spoken).resampled(RATE_HZ)
 
     def _serve(self) -> None:
         """The thread: an event loop running the websocket server until stop()."""
@@ -171,9 +181,8 @@ class RealtimeReferenceServer:
     def reply_for(self, words: str, with_tag: bool) -> tuple[str, str, Audio]:
         """(sentiment, spoken text, audio) for the person's words; with_tag speaks the sentiment first."""
         sentiment, text = choose_reply(words)
-        if with_tag:
-            text = f"{sentiment.capitalize()}. {text}"
-        return sentiment, text, self.tts.synthesize(text).resampled(RATE_HZ)
+        audio = self._spoken.get((text, with_tag)) or self._synthesize(text, sentiment, with_tag)
+        return sentiment, f"{sentiment.capitalize()}. {text}" if with_tag else text, audio
 
     def due_s(self, start_s: float, chunk: int) -> float:
         """Monotonic time of output chunk `chunk`: first audio, then at `speed` times real time."""

@@ -28,6 +28,7 @@ import numpy as np
 from botson.audio import Audio
 from botson.brain.base import BackendError
 from botson.brain.redact import redact, register_secret
+from botson.events import now_ms
 
 log = logging.getLogger("botson.realtime")
 RATE_HZ = 24000
@@ -166,6 +167,8 @@ class RealtimeSession:
         self._logged: set[str] = set()
         self.heard: dict[str, str] = {}
         """Input transcripts by user item id."""
+        self.heard_at_ms: dict[str, float] = {}
+        """When each input transcript arrived (events.now_ms)."""
         self.last_user_item = ""
         self._heard_now = asyncio.Event()
 
@@ -282,6 +285,7 @@ class RealtimeSession:
             self.last_user_item = str(event.get("item_id", ""))
         elif kind == "conversation.item.input_audio_transcription.completed":
             self.heard[str(event.get("item_id", ""))] = str(event.get("transcript", "")).strip()
+            self.heard_at_ms[str(event.get("item_id", ""))] = now_ms()
             self._heard_now.set()
 
     def _log_once(self, key: str, message: str) -> None:

@@ -186,9 +186,11 @@ class Realtime:
     async def _heard(self, utterance: Utterance, turn: int) -> str:
         """The person's words: the server's input transcription, else Botson's own recogniser."""
         text = await self.session.heard_words(HEARD_WAIT_S)
+        at_ms = self.session.heard_at_ms.get(self.session.last_user_item, now_ms())
         if not text:
             text = await self._transcribe(utterance.audio, turn)
-        self.robot.bus.emit(Transcript(turn=turn, text=text))
+            at_ms = now_ms()
+        self.robot.bus.emit(Transcript(turn=turn, text=text, at_ms=at_ms))
         return text
 
     async def _cascaded_turn(self, utterance: Utterance, turn: int) -> TurnResult:
