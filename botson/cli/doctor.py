@@ -74,13 +74,14 @@ def _config_findings(args: argparse.Namespace) -> list[tuple[str, str, str]]:
 def _check_config_values(config: Any) -> None:
     """The checks the robot makes when it starts (body URI, model specs), so doctor doesn't call a bad value ok."""
     from botson.body.factory import check_uri
-    from botson.brain.factory import remote_settings
+    from botson.brain.factory import is_realtime, realtime_settings, remote_settings
 
     check_uri(config.body.uri)
+    realtime_settings(config)
     specs = [("brain.model", config.brain.model)]
     specs += [(f"brain.fallback[{i}]", spec) for i, spec in enumerate(config.brain.fallback)]
     for where, spec in specs:
-        if spec != "embedded":
+        if spec != "embedded" and not (is_realtime(spec) and where == "brain.model"):
             remote_settings(config.brain, spec, where)
 
 

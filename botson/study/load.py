@@ -188,9 +188,11 @@ def _check_model(r: _Reader, model: str, where: KeyPath) -> None:
     """The model is one of the forms the brain knows (checked offline: nothing is contacted)."""
     from dataclasses import replace
 
-    from botson.brain.factory import remote_settings
+    from botson.brain.factory import is_realtime, remote_settings
     from botson.config import BrainConfig
 
+    if is_realtime(model):
+        return
     try:
         remote_settings(replace(BrainConfig(), azure_endpoint="https://endpoint.invalid"), model, "model")
     except ConfigError as exc:
