@@ -46,12 +46,14 @@ async def run_realtime(config: Config, turns: int, first_audio_ms: float, style:
     """The realtime pipeline's turns against a fresh reference realtime server."""
     from botson.bench.realtime_server import RealtimeReferenceServer
     from botson.bench.runner import BenchOptions, describe_setup, run_bench
+    from botson.bench.utterances import BENCH_UTTERANCES
     from botson.conversation import build_robot
     from botson.ears.sources import FakeMic
     from botson.profile import load_profile
     from botson.voice.speakers import RecordingSpeaker
 
-    with RealtimeReferenceServer(first_audio_ms=first_audio_ms, sentiment_style=style) as server:
+    with RealtimeReferenceServer(first_audio_ms=first_audio_ms, sentiment_style=style,
+                                 script=BENCH_UTTERANCES) as server:
         config = realtime_config(config, server.base_url, sentiment)
         profile = load_profile(config.profile)
         loaded0 = time.monotonic()

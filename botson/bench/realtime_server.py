@@ -12,6 +12,10 @@ first, as the session asked: a call of its sentiment function (in the same
 response, or, with sentiment_style='tool_alone', as a response of its own, as
 real models often do), or, without tools, the first word of the spoken reply.
 
+With a script (the bench), the reply is chosen from the next scripted line
+the moment the turn is committed, and Whisper's transcript follows as the
+input transcription event, apart from the reply, as the API sends it.
+
 Every event it sends is kept in `sent` (a test parses each with the SDK's
 own types). `fault` makes it misbehave: 'drop' (closes mid-reply),
 'unknown' (an unknown event type and a line that is not JSON before each
@@ -59,13 +63,18 @@ class RealtimeReferenceServer:
     """The server in a thread of its own; point the openai SDK at base_url."""
 
     def __init__(self, first_audio_ms: float = 300.0, speed: float = 2.0, fault: str = "",
-                 sentiment_style: str = "tool_first", stt: Any = None, tts: Any = None, key: str = "") -> None:
+                 sentiment_style: str = "tool_first", stt: Any = None, tts: Any = None, key: str = "",
+                 script: tuple[str, ...] = ()) -> None:
         if fault not in FAULTS or sentiment_style not in STYLES:
             raise ValueError(f"fault must be one of {FAULTS}, sentiment_style one of {STYLES}")
         self.first_audio_ms, self.speed, self.fault, self.style = first_audio_ms, speed, fault, sentiment_style
         self.key = key
         """The key the server accepts (empty: any)."""
         self.stt, self.tts = stt, tts
+        self.script = script
+        """What the person says, turn by turn (the bench's utterances): the reply is chosen from it at once,
+        so the model's speed does not wait on this machine's Whisper; empty: from Whisper's transcript."""
+        self.scripted_turns = 0
         self._spoken: dict[tuple[str, bool], Audio] = {}
         self.sent: list[dict[str, Any]] = []
         self.received: list[dict[str, Any]] = []

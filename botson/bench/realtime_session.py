@@ -38,11 +38,10 @@ class ReferenceSession:
         self.quiet_ms = 0.0
         self.eager: tuple[int, asyncio.Future[str]] | None = None
         """(buffer length transcribed, its transcript) when the server transcribed during a pause."""
-        self.words = ""
-        """The last committed user turn's transcript."""
+        self.words: asyncio.Future[str] | None = None
+        """What the model answers to in the last committed turn."""
+        self.announcing: asyncio.Task[None] | None = None
         self.reply: asyncio.Task[None] | None = None
-        self.prepared: dict[tuple[str, bool], asyncio.Future[tuple[str, str, Audio]]] = {}
-        """Replies synthesised ahead, by (words, sentiment spoken first)."""
         self.owes_speech = False
         """tool_alone: the sentiment call was answered on its own; the next response speaks."""
 
@@ -98,17 +97,8 @@ class ReferenceSession:
             self.eager = (len(self.buffer), self._transcribe(bytes(self.buffer)))
 
     def _transcribe(self, pcm: bytes) -> asyncio.Future[str]:
-        """Whisper on the audio, then the reply synthesised ahead, in worker threads."""
-        return asyncio.ensure_future(self._hear_and_prepare(pcm))
-
-    async def _hear_and_prepare(self, pcm: bytes) -> str:
-        """The words, with their reply already being synthesised (as a model thinks while the person pauses)."""
-        words = await asyncio.to_thread(self.server.transcribe, pcm)
-        with_tag = not any(t.get("type") == "function" for t in self.config.get("tools") or [])
-        if (words, with_tag) not in self.prepared:
-            self.prepared[(words, with_tag)] = asyncio.ensure_future(
-                asyncio.to_thread(self.server.reply_for, words, with_tag))
-        return words
+        """Whisper on the audio, in a worker thread."""
+        return asyncio.ensure_future(asyncio.to_thread(self.server.transcribe, pcm))
 
     async def on_input_audio_buffer_clear(self, _event: dict[str, Any]) -> None:
         """Forget the buffer."""
@@ -124,12 +114,27 @@ class ReferenceSession:
         await self.send({"type": "conversation.item.created", "previous_item_id": None, "item": {
             "id": item_id, "type": "message", "role": "user", "status": "completed",
             "content": [{"type": "input_audio", "transcript": None}]}})
-        words = eager[1] if eager else self._transcribe(pcm)  # nothing but quiet came after the eager snapshot
-        self.words = await words
-        self.server.conversation.append({"id": item_id, "role": "user", "text": self.words})
-        await self.send({"type": "conversation.item.input_audio_transcription.completed", "item_id": item_id,
-                         "content_index": 0, "transcript": self.words,
-                         "usage": {"type": "duration", "seconds": round(len(pcm) / 2 / RATE_HZ, 2)}})
+        heard = eager[1] if eager else self._transcribe(pcm)
+        entry = {"id": item_id, "role": "user", "text": ""}
+        self.server.conversation.append(entry)
+        self.words = asyncio.ensure_future(self._words_for_reply(heard))
+        self.announcing = asyncio.create_task(self._announce(item_id, entry, heard, len(pcm)))
+
+    async def _words_for_reply(self, heard: asyncio.Future[str]) -> str:
+        """What the model answers: the next scripted line (the bench), else the person's transcribed words."""
+        script = self.server.script
+        if script:
+            self.server.scripted_turns += 1
+            return script[(self.server.scripted_turns - 1) % len(script)]
+        return await heard
+
+    async def _announce(self, item_id: str, entry: dict[str, Any], heard: asyncio.Future[str], size: int) -> None:
+        """The input transcription event, whenever Whisper is done (as the API sends it, apart from the reply)."""
+        entry["text"] = await heard
+        with contextlib.suppress(Exception):  # the client may have gone before Whisper was done
+            await self.send({"type": "conversation.item.input_audio_transcription.completed", "item_id": item_id,
+                             "content_index": 0, "transcript": entry["text"],
+                             "usage": {"type": "duration", "seconds": round(size / 2 / RATE_HZ, 2)}})
 
     async def on_conversation_item_create(self, event: dict[str, Any]) -> None:
         """A text item (a history replay, or a function call's output)."""
@@ -188,9 +193,8 @@ class ReferenceReply:
             await self.server.ws_send_raw(self.session.ws, "{not json")
         if self.server.fault == "no_audio":
             return
-        prepared = self.session.prepared.get((self.session.words, not tool))
-        sentiment, text, audio = await (prepared or asyncio.to_thread(self.server.reply_for, self.session.words,
-                                                                      not tool))
+        words = await self.session.words if self.session.words else ""
+        sentiment, text, audio = self.server.reply_for(words, not tool)
         try:
             if tool and not self.session.owes_speech:
                 await self._call(tool, sentiment)

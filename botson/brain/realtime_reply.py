@@ -132,6 +132,7 @@ class RealtimeReply:
         if self._cut:
             return
         self._cut = True
+        self.outcome.status = "cancelled"  # audio comes faster than real time: the response is often done already
         if self._playing_ms:
             self.outcome.played_ms += min(self._playing_ms, now_ms() - self._playing_since_ms)
         while not self._chunks.empty():  # what arrived but was not played yet is never played

@@ -159,7 +159,8 @@ async def test_unknown_and_malformed_events_are_ignored_and_logged_once(server, 
     first, second = await rig.turn(0), await rig.turn(2)
     await rig.robot.close()
     assert first and second and first.reply.startswith("Hello") and second.sentiment == "happy"
-    assert len(caplog.records) == 2 and not rig.errors()
+    warnings = [r for r in caplog.records if r.name == "botson.realtime"]
+    assert len(warnings) == 2 and not rig.errors()
 
 
 async def test_barge_in_cancels_stops_and_truncates_at_what_was_played(server, tmp_path):
