@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -84,18 +84,27 @@ class Realtime:
         """The reply being spoken (barge_in() cuts it)."""
         self._conversation = ""
 
-    async def hear_and_reply(self) -> TurnResult | None:
-        """One spoken turn: stream it up, then the realtime reply (or the cascaded one)."""
+    async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
+        """One spoken turn: stream it up, then the realtime reply (or the cascaded one); with no_speech_ms
+        (hands-free), nobody speaking within it ends the turn silently."""
         robot = self.robot
         turn = await robot.begin_turn()
         robot.bus.emit(ListeningStarted(turn=turn))
         connected = await self._open(turn)
         ears = robot.ears
         assert ears is not None
-        utterance = await ears.endpointer.listen(_StreamingSource(ears.source, self.session), robot.bus.emit, turn)
+        usual_ms = ears.endpointer.no_speech_timeout_ms
+        if no_speech_ms is not None:
+            ears.endpointer.no_speech_timeout_ms = no_speech_ms
+        try:
+            utterance = await ears.endpointer.listen(_StreamingSource(ears.source, self.session), robot.bus.emit,
+                                                     turn)
+        finally:
+            ears.endpointer.no_speech_timeout_ms = usual_ms
         if utterance is None:
             await self.session.clear_input()
-            await robot.speak_only(NOTHING_HEARD_TEXT, turn)
+            if no_speech_ms is None:
+                await robot.speak_only(NOTHING_HEARD_TEXT, turn)
             return None
         if robot.clock:
             robot.clock.zero_ms = utterance.speech_end_at_ms
@@ -225,6 +234,6 @@ async def _settle(tasks: list[asyncio.Task[bool]]) -> None:
         await asyncio.gather(*tasks, return_exceptions=True)
 
 
-def realtime_factory(settings: RealtimeSettings) -> Any:
+def realtime_factory(settings: RealtimeSettings) -> Callable[[Robot], Realtime]:
     """A turn-taking factory (Robot -> strategy) for this realtime model."""
     return lambda robot: Realtime(robot, settings)
