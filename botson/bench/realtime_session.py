@@ -41,6 +41,9 @@ class ReferenceSession:
         self.words: asyncio.Future[str] | None = None
         """What the model answers to in the last committed turn."""
         self.announcing: asyncio.Task[None] | None = None
+        self.speaking = False
+        """Server turn detection: the person is speaking."""
+        self.speech_item = ""
         self.reply: asyncio.Task[None] | None = None
         self.owes_speech = False
         """tool_alone: the sentiment call was answered on its own; the next response speaks."""
@@ -74,7 +77,7 @@ class ReferenceSession:
 
     async def on_session_update(self, event: dict[str, Any]) -> None:
         """Merge the session settings (fault 'pcmu': agree to another output format)."""
-        update = event.get("session", {})
+        update = dict(event.get("session", {}))
         audio = update.pop("audio", {})
         self.config.update(update)
         for side in ("input", "output"):
@@ -95,6 +98,27 @@ class ReferenceSession:
             self.eager = None
         elif was_quiet_ms < EAGER_SILENCE_MS <= self.quiet_ms:
             self.eager = (len(self.buffer), self._transcribe(bytes(self.buffer)))
+        await self._detect_turn(bool(loud), was_quiet_ms)
+
+    async def _detect_turn(self, loud: bool, was_quiet_ms: float) -> None:
+        """Server turn detection (server_vad / semantic_vad, both by silence here): speech started, stopped,
+        then the server commits and replies itself."""
+        detection = self.config["audio"]["input"].get("turn_detection") or {}
+        if not detection:
+            return
+        at_ms = int(len(self.buffer) / 2 / RATE_HZ * 1000)
+        if loud and not self.speaking:
+            self.speaking, self.speech_item = True, _id("item")
+            await self.send({"type": "input_audio_buffer.speech_started", "audio_start_ms": at_ms,
+                             "item_id": self.speech_item})
+        silence_ms = int(detection.get("silence_duration_ms") or 500)
+        if self.speaking and was_quiet_ms < silence_ms <= self.quiet_ms:
+            self.speaking = False
+            await self.send({"type": "input_audio_buffer.speech_stopped", "audio_end_ms": at_ms,
+                             "item_id": self.speech_item})
+            await self.on_input_audio_buffer_commit({})
+            if detection.get("create_response", True):
+                await self.on_response_create({})
 
     def _transcribe(self, pcm: bytes) -> asyncio.Future[str]:
         """Whisper on the audio, in a worker thread."""

@@ -344,8 +344,8 @@ class RealtimeSession:
         """One reply: commit and response.create (Botson's turn-taking), then its parts as they come."""
         if not self.connected:
             raise BackendError(f"{self.name}: not connected", transient=True)
-        self._drain()
         if self.settings.turn_detection == "botson":
+            self._drain()  # with server turn detection the reply may already be under way: keep its events
             await self._conn.input_audio_buffer.commit()
             await self._conn.response.create()
         turn = _Turn()

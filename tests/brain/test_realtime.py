@@ -103,14 +103,16 @@ async def test_a_realtime_turn_speaks_gestures_first_and_records_both_sides(serv
         == ["input_audio_buffer.commit", "response.create"]
     database = (tmp_path / "log.sqlite").read_bytes()
     assert KEY.encode() not in database
+    _check_protocol(server)
 
 
-def test_every_event_the_server_sent_parses_with_the_sdk_types(server):
+def _check_protocol(server: RealtimeReferenceServer) -> None:
     """The reference server cannot drift from the protocol: the SDK's own types validate all it sent."""
     adapter = TypeAdapter(RealtimeServerEvent)
     assert server.sent
     for event in server.sent:
-        adapter.validate_python(event)
+        if event["type"] != "response.thinking.delta":  # the 'unknown' fault's deliberate stranger
+            adapter.validate_python(event)
 
 
 async def test_the_session_keeps_the_conversation_and_a_new_one_is_replayed(server, tmp_path):
@@ -190,6 +192,7 @@ async def test_barge_in_cancels_stops_and_truncates_at_what_was_played(server, t
     assert 0 < len(result.reply) < len(full)
     assert server.conversation[1]["text"] != full  # the model's memory matches what was heard
     assert any(e.kind == "audio_ended" and e.stopped for e in rig.events)
+    _check_protocol(server)
 
 
 async def test_sentiment_as_its_own_response_and_as_a_spoken_prefix(server, tmp_path):
@@ -211,6 +214,23 @@ async def test_sentiment_as_its_own_response_and_as_a_spoken_prefix(server, tmp_
     assert spoken is not None and spoken.sentiment == "serious" and spoken.reply.startswith("That is a good question")
     updates = [e["session"] for e in server.received if e["type"] == "session.update"]
     assert "tools" in updates[-2] and "tools" not in updates[-1]
+    _check_protocol(server)
+
+
+async def test_server_turn_detection_commits_and_replies_by_itself(server, tmp_path):
+    """server_vad: the server hears the end, commits and replies; Botson sends neither commit nor response.create."""
+    rig = Rig(server, tmp_path, realtime_turn_detection="server_vad")
+    await rig.robot.start()
+    before = len(server.received)
+    result = await rig.turn(0)
+    await rig.robot.close()
+    assert result is not None and result.reply.startswith("Hello there!") and not rig.errors()
+    sent_by_botson = {e["type"] for e in server.received[before:]}
+    assert "input_audio_buffer.commit" not in sent_by_botson and "response.create" not in sent_by_botson
+    update = next(e for e in reversed(server.received) if e["type"] == "session.update")
+    assert update["session"]["audio"]["input"]["turn_detection"]["type"] == "server_vad"
+    assert any(e["type"] == "input_audio_buffer.speech_stopped" for e in server.sent)
+    _check_protocol(server)
 
 
 async def test_azure_realtime_sends_the_key_as_api_key_with_the_deployment(server):
