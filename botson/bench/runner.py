@@ -32,9 +32,10 @@ STAGES = {
     "gesture_start": "gesture_started",
     "first_audio": "audio_started",
     "turn_done": "turn_done",
-    "server_first_audio": "reply_audio_arrived",
 }
 """Reported stage → the event whose first occurrence in the turn marks it."""
+REALTIME_STAGES = {"server_first_audio": "reply_audio_arrived"}
+"""Stages only a realtime model's turns have."""
 PIPELINES = ("streaming", "paper")
 PAPER_TURN_BASE = 100000
 """Paper turns are numbered from here, so their events never mix with the robot's turns."""
@@ -85,7 +86,7 @@ class EventLog:
             return {}
         zero = ended.speech_end_at_ms
         table = {stage: round(self.first[(turn, kind)].at_ms - zero, 1)
-                 for stage, kind in STAGES.items() if (turn, kind) in self.first}
+                 for stage, kind in {**STAGES, **REALTIME_STAGES}.items() if (turn, kind) in self.first}
         if "gesture_start" in table and "first_audio" in table:
             table["gesture_lead"] = round(table["first_audio"] - table["gesture_start"], 1)
         if "server_first_audio" in table and "first_audio" in table:  # a realtime model: Botson's own overhead
