@@ -34,6 +34,8 @@ STAGES = {
     "turn_done": "turn_done",
 }
 """Reported stage → the event whose first occurrence in the turn marks it."""
+REALTIME_STAGES = {"server_first_audio": "reply_audio_arrived"}
+"""Stages only a realtime model's turns have."""
 PIPELINES = ("streaming", "paper")
 PAPER_TURN_BASE = 100000
 """Paper turns are numbered from here, so their events never mix with the robot's turns."""
@@ -84,9 +86,11 @@ class EventLog:
             return {}
         zero = ended.speech_end_at_ms
         table = {stage: round(self.first[(turn, kind)].at_ms - zero, 1)
-                 for stage, kind in STAGES.items() if (turn, kind) in self.first}
+                 for stage, kind in {**STAGES, **REALTIME_STAGES}.items() if (turn, kind) in self.first}
         if "gesture_start" in table and "first_audio" in table:
             table["gesture_lead"] = round(table["first_audio"] - table["gesture_start"], 1)
+        if "server_first_audio" in table and "first_audio" in table:  # a realtime model: Botson's own overhead
+            table["own_overhead"] = round(table["first_audio"] - table["server_first_audio"], 1)
         return table
 
 
