@@ -18,6 +18,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import unicodedata
 from collections.abc import AsyncGenerator, AsyncIterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -37,6 +38,9 @@ APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in 
 SENTENCE_ENDS = (".", "!", "?", "…", '"', "'", ")")
 REPLY_TIMEOUT_S = 30.0
 """Default longest wait for one backend's whole reply, seconds."""
+CHARS_PER_TOKEN_MAX = 8
+"""A reply longer than this many characters per allowed token ignored max_tokens: it is cut there."""
+FOREIGN_NOTE = "reply not in a script the voice reads"
 
 
 def reply_schema(profile: Profile) -> dict[str, Any]:
@@ -55,6 +59,18 @@ def reply_schema(profile: Profile) -> dict[str, Any]:
 def reply_tokens(profile: Profile) -> int:
     """Tokens a reply may use: room for about three budgets of words, so an overrun can be held."""
     return 40 + 3 * profile.word_budget
+
+
+def reply_chars_max(profile: Profile) -> int:
+    """Longest raw reply read from a model; an endless one (ignoring max_tokens) is cut here."""
+    return CHARS_PER_TOKEN_MAX * reply_tokens(profile)
+
+
+def readable(sentence: str) -> bool:
+    """True unless most of the sentence's letters are outside the Latin script (the voices are English)."""
+    letters = [ch for ch in sentence if ch.isalpha()]
+    latin = sum(unicodedata.name(ch, "").startswith("LATIN") for ch in letters)
+    return not letters or 2 * latin >= len(letters)
 
 
 @dataclass
@@ -79,6 +95,10 @@ class _Reply:
     """Text the budget held back, offered in the next turn."""
     turn: int = 0
     """The turn this reply answers (an interrupted reply amends its own exchange)."""
+    notes: list[str] = field(default_factory=list)
+    """What was cut or dropped on the way (for ReplyDone.repaired)."""
+    foreign: int = 0
+    """Sentences dropped because the voice can't read their script."""
 
     @property
     def started(self) -> bool:
@@ -155,7 +175,13 @@ class Brain:
                 yield StageError(turn=turn, stage="brain", message=message)
                 if not reply.started:
                     continue
-            for event in self._finish(text, reader, reply, backend.name, turn):
+            finished = self._finish(text, reader, reply, backend.name, turn)
+            if not reply.started and reply.foreign:
+                message = f"{backend.name}: {FOREIGN_NOTE}"
+                reply.errors.append(message)
+                yield StageError(turn=turn, stage="brain", message=message)
+                continue
+            for event in finished:
                 yield event
             return
         for event in self._apology(reply, turn):
@@ -194,6 +220,9 @@ class Brain:
                         yield event
                 if word_count(reply.budget.held_text) >= self.profile.word_budget:
                     return  # enough held for the next turn: stop the model rather than wait
+                if len(reader.raw) > reply_chars_max(self.profile):
+                    reply.notes.append(f"cut at {len(reader.raw)} characters (the model ignored max_tokens)")
+                    return
 
     def _emit(self, item: Any, reply: _Reply, turn: int) -> list[Event]:
         """Events for one streamed item: the sentiment once, sentences within the budget."""
@@ -222,11 +251,17 @@ class Brain:
         repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []
         if reply.budget.repeated_clauses:
             repeats.append(f"{reply.budget.repeated_clauses} repeated clauses dropped")
-        repaired = [*parsed.repaired, *dropped, *repeats, *self._hold(reply), *(["backend failed: " + e for e in reply.errors])]
+        repaired = [*parsed.repaired, *dropped, *repeats, *reply.notes,
+                    *([f"{reply.foreign} sentences dropped: {FOREIGN_NOTE}"] if reply.foreign else []),
+                    *self._hold(reply),
+                    *(["backend failed: " + e for e in reply.errors])]
         return [*out, *self._close(text, reply, repaired, reader.raw, model, turn)]
 
     def _emit_sentence(self, sentence: str, reply: _Reply, turn: int) -> list[Event]:
-        """A sentence through the budget."""
+        """A sentence through the budget (none the voice cannot read)."""
+        if not readable(sentence):
+            reply.foreign += 1
+            return []
         spoken = reply.budget.take(sentence)
         return [ReplySentence(turn=turn, text=spoken)] if spoken else []
 

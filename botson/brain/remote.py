@@ -3,7 +3,10 @@
 Streaming, with the reply schema as `response_format` where the server takes
 it (downgraded to json_object, then to plain text, on a 400 that says it is
 unsupported). Transient failures (429 honouring Retry-After, 5xx, connection
-errors, timeouts before the first token) are retried with backoff; 401, 403,
+errors) are retried with backoff, and after a request failed every retry the
+model gets no retries for DOWN_COOLDOWN_S (a model that is down costs each turn
+one quick attempt, not the whole backoff); a stall (no data for stall_timeout_s)
+is not retried; 401, 403,
 404 and a missing key fail at once with one clear line. Keys never appear in
 messages: they are registered with redact() and never formatted.
 """
@@ -28,6 +31,8 @@ BACKOFF_BASE_S = 0.5
 BACKOFF_MAX_S = 8.0
 RETRY_AFTER_MAX_S = 15.0
 """A longer Retry-After is not waited for: the fallback answers instead."""
+DOWN_COOLDOWN_S = 30.0
+"""After a request failed every retry, later ones get no retries for this long (the fallback answers at once)."""
 LOCAL_KEY = "not-needed"
 """Placeholder key for local servers (Ollama, llama.cpp) that take none."""
 
@@ -98,6 +103,8 @@ class RemoteBackend:
         self._key = os.environ.get(settings.key_env, "")
         register_secret(self._key)
         self._client: Any = None
+        self._down_until_s = 0.0
+        """Monotonic time until which this model counts as down (one attempt, no retries)."""
         self._client_factory = client_factory or self._make_client
 
     def missing_key(self) -> str | None:
@@ -125,17 +132,21 @@ class RemoteBackend:
         problem = self.missing_key()
         if problem:
             raise BackendError(problem)
-        for attempt in range(self.settings.max_retries + 1):
+        loop = asyncio.get_running_loop()
+        retries = self.settings.max_retries if loop.time() >= self._down_until_s else 0
+        for attempt in range(retries + 1):
             started = False
             try:
                 async for delta in self._once(messages, schema, max_tokens):
                     started = True
                     yield delta
+                self._down_until_s = 0.0
                 return
             except BackendError as exc:
                 wait_s = backoff_s(attempt, exc.retry_after_s)
-                if started or not exc.transient or attempt == self.settings.max_retries \
-                        or wait_s > RETRY_AFTER_MAX_S:
+                if started or not exc.transient or attempt == retries or wait_s > RETRY_AFTER_MAX_S:
+                    if exc.transient and not started:
+                        self._down_until_s = loop.time() + DOWN_COOLDOWN_S
                     raise
             await asyncio.sleep(wait_s)
 
@@ -159,7 +170,7 @@ class RemoteBackend:
                 if text:
                     yield text
         except Exception as exc:  # noqa: BLE001 - a broken stream is a backend failure
-            raise self._error(exc) from None
+            raise self._error(exc, streaming=True) from None
         finally:
             close = getattr(stream, "close", None)
             if close:
@@ -188,7 +199,7 @@ class RemoteBackend:
         self.format = FORMATS[FORMATS.index(self.format) + 1]
         return True
 
-    def _error(self, exc: Exception) -> BackendError:
+    def _error(self, exc: Exception, streaming: bool = False) -> BackendError:
         """A one-line BackendError for an SDK or stream failure; transient when retrying may help."""
         status = getattr(exc, "status_code", None)
         s, where = self.settings, self.settings.where
@@ -207,9 +218,11 @@ class RemoteBackend:
             return BackendError(f"{status} from {where}: {redact(_first_line(exc))}")
         name = type(exc).__name__
         if "Timeout" in name:
-            return BackendError(f"{where} timed out (no data for {s.stall_timeout_s:g} s)", transient=True)
-        if "Connection" in name:
-            return BackendError(f"cannot connect to {where}", transient=True)
+            # Not retried: the person has already waited stall_timeout_s in silence; the fallback answers.
+            return BackendError(f"{where} timed out (no data for {s.stall_timeout_s:g} s)")
+        if "Connection" in name or "RemoteProtocol" in name:
+            what = "the connection to {} broke mid-reply" if streaming else "cannot connect to {}"
+            return BackendError(what.format(where), transient=True)
         return BackendError(f"malformed reply stream from {where} ({name}: {redact(_first_line(exc))})")
 
     def close(self) -> None:
