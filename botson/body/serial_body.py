@@ -34,6 +34,8 @@ POLL_S = 0.1
 
 ASYNC_PREFIXES = ("DONE", "READY", "ERR watchdog")
 """Lines the board sends on its own, not as the reply to a command."""
+CLOSE_REST_S = 0.5
+"""Longest wait for the board to accept REST when the body closes (a stop must end within 2 s), seconds."""
 
 
 class SerialBody:
@@ -364,8 +366,12 @@ class SerialBody:
         self._motion_ended(self._current)
 
     async def close(self) -> None:
-        """Stop retrying and streaming, and close the port."""
+        """Send the servos to rest (waiting CLOSE_REST_S at most), stop retrying and streaming, close the port."""
         self._closed = True
+        self._cancel_task(self._stream_task)
+        if self.available:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._exchange("REST"), CLOSE_REST_S)
         for task in [*self._tasks, self._retry_task]:
             self._cancel_task(task)
         link, self._link = self._link, None

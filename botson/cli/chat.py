@@ -9,6 +9,7 @@ import sys
 from typing import Any
 
 from botson.cli.common import add_robot_options, config_from_args, describe_gesture, output_folder
+from botson.cli.stop import run_stoppable
 
 
 def register(subparsers: Any) -> None:
@@ -21,7 +22,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the chat until end of input or 'quit'."""
-    return asyncio.run(_chat(args))
+    return run_stoppable(_chat(args))
 
 
 async def _chat(args: argparse.Namespace) -> int:

@@ -15,6 +15,7 @@ import sys
 
 import botson.cli
 from botson import __version__
+from botson.cli.stop import Stopped
 from botson.errors import BotsonError
 
 CONFIG_HELP = "path to botson.toml (default: $BOTSON_CONFIG or ./botson.toml)"
@@ -69,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("botson: stopped", file=sys.stderr)
         return 130
+    except Stopped:
+        print("botson: stopped (SIGTERM)", file=sys.stderr)
+        return 0
     except BrokenPipeError:  # `botson doctor | head -1`: the reader left; say nothing more
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

@@ -8,6 +8,7 @@ import contextlib
 from typing import Any
 
 from botson.cli.common import add_robot_options, config_from_args
+from botson.cli.stop import run_stoppable
 from botson.errors import DeviceError
 
 
@@ -39,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     forced = {"trigger.kind": args.trigger} if args.trigger else {}
     config, profile = config_from_args(args, **forced)
     check_audio_devices(config.ears.mic, config.voice.speaker)
-    return asyncio.run(_live(args, config, profile))
+    return run_stoppable(_live(args, config, profile))
 
 
 async def _live(args: argparse.Namespace, config: Any, profile: Any) -> int:

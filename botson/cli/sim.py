@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import asyncio
 from typing import Any
+
+from botson.cli.stop import run_stoppable
 
 
 def register(subparsers: Any) -> None:
@@ -27,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     if args.port is not None:
         forced["web.port"] = args.port  # validated like web.port
     config, profile = config_from_args(args, **forced)
-    asyncio.run(_sim(args, config, profile))
+    run_stoppable(_sim(args, config, profile))
     return 0
 
 

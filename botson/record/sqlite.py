@@ -95,6 +95,7 @@ class Recorder:
         self._failure = ""
         """The last write failure, '' once the file takes writes again."""
         self._emit: Callable[[Event], object] | None = None
+        self._closed = False
 
     @property
     def unwritten(self) -> int:
@@ -151,6 +152,8 @@ class Recorder:
 
     def _write(self, transaction: list[Write]) -> bool:
         """Write this transaction after any kept ones; on failure keep them all and say so once."""
+        if self._closed:
+            return False
         self._unwritten.append(transaction)
         with self._lock:
             try:
@@ -232,6 +235,9 @@ class Recorder:
 
     def close(self) -> None:
         """Keep an unfinished turn as interrupted, write what is kept (waiting a little longer), close."""
+        if self._closed:
+            return
+        self._closed = True
         self._keep_interrupted()
         with self._lock:
             self.db.execute(f"PRAGMA busy_timeout = {int(CLOSE_TIMEOUT_S * 1000)}")

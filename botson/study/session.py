@@ -355,5 +355,7 @@ def run_session_cli(args: argparse.Namespace) -> int:
                       typed=bool(args.text), config_path=getattr(args, "config", None),
                       speaker_device=getattr(args, "speaker", None) or "", resume=bool(args.resume),
                       survey_port=int(args.survey_port) if args.survey == "web" else 0)
-    asyncio.run(session.run())
+    from botson.cli.stop import run_stoppable
+
+    run_stoppable(session.run())  # SIGTERM: the condition's robot closes, the turn in progress is kept as interrupted
     return 0
