@@ -190,3 +190,35 @@ def server_info(server: FaultServer) -> dict[str, Any]:
     for fault in server.met:
         counts[fault] = counts.get(fault, 0) + 1
     return counts
+
+
+class VoiceFault(RuntimeError):
+    """The voice engine failed on a sentence (injected)."""
+
+
+class FlakyVoice:
+    """A voice engine that fails on chosen sentences: fail_next(n), or a seeded share of them."""
+
+    def __init__(self, voice: Any, fault_rate: float = 0.0, seed: int = 0) -> None:
+        self.voice, self.fault_rate = voice, fault_rate
+        self.name = getattr(voice, "name", "voice")
+        self.failed = 0
+        """Sentences failed so far."""
+        self._queued = 0
+        self._random = random.Random(seed)
+        self._lock = threading.Lock()
+
+    def fail_next(self, sentences: int = 1) -> None:
+        """The next `sentences` syntheses fail."""
+        with self._lock:
+            self._queued += sentences
+
+    def synthesize(self, text: str) -> Any:
+        """The voice's audio, or VoiceFault."""
+        with self._lock:
+            fail = self._queued > 0 or (self.fault_rate > 0 and self._random.random() < self.fault_rate)
+            self._queued = max(0, self._queued - 1)
+            self.failed += fail
+        if fail:
+            raise VoiceFault(f"voice fault injected on {text[:30]!r}")
+        return self.voice.synthesize(text)
