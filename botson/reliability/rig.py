@@ -18,9 +18,9 @@ from botson.bench.reference_server import ReferenceServer
 from botson.body.base import Body
 from botson.body.sim import SimBody
 from botson.config import load_config
+from botson.conversation import Robot, TurnResult, build_robot
 from botson.ears.sources import FakeMic
 from botson.events import Event, EventBus
-from botson.orchestrator import Robot, TurnResult, build_robot
 from botson.profile import load_profile
 from botson.record.sqlite import Recorder
 from botson.reliability.faults import FaultServer
