@@ -79,12 +79,8 @@ class VoicePipeline:
     async def _synthesise(self) -> None:
         """Text queue → audio queue, in a thread per sentence."""
         while (text := await self._texts.get()) is not None:
-            try:
-                audio = await asyncio.to_thread(self.tts.synthesize, text)
-            except Exception as exc:  # noqa: BLE001 - skip the sentence, keep talking
-                self.emit(StageError(turn=self.turn, stage="voice", message=str(exc)))
-                continue
-            if len(audio.samples):
+            audio = await self._synthesise_one(text)
+            if audio is not None and len(audio.samples):
                 await self._audio.put((text, audio))
         await self._audio.put(None)
 
@@ -114,6 +110,15 @@ class VoicePipeline:
             sentence = text.split()
             words += sentence if fraction >= 1.0 else sentence[: round(len(sentence) * fraction)]
         return " ".join(words)
+
+    async def _synthesise_one(self, text: str) -> Audio | None:
+        """One sentence's audio, tried twice (an engine's passing failure); None when it is skipped."""
+        for attempt in ("retried", "sentence skipped"):
+            try:
+                return await asyncio.to_thread(self.tts.synthesize, text)
+            except Exception as exc:  # noqa: BLE001 - skip the sentence, keep talking
+                self.emit(StageError(turn=self.turn, stage="voice", message=f"{exc} ({attempt})"))
+        return None
 
     async def _play(self) -> None:
         """Audio queue → speaker (once released), muting the mic meanwhile."""
