@@ -49,6 +49,8 @@ class FaultServer(ReferenceServer):
         self.stall_s, self.retry_after_s = stall_s, retry_after_s
         self.met: list[str] = []
         """Every fault served, in order (tests and the soak read it)."""
+        self.refused: list[str] = []
+        """The Authorization header of every request refused with refuse_key (the canary test reads it)."""
         self._queued: deque[str] = deque()
         self._random = random.Random(seed)
         self._lock = threading.Lock()
@@ -110,7 +112,9 @@ class _FaultHandler(_ChatHandler):
         self._error(500, "internal server error")
 
     def _fault_refuse_key(self) -> None:
-        self._error(401, "Incorrect API key provided")
+        """401, quoting the key back as careless servers do (the robot must never repeat it)."""
+        self.reference.refused.append(self.headers.get("Authorization", ""))
+        self._error(401, f"Incorrect API key provided: {self.headers.get('Authorization', '')}")
 
     def _fault_drop(self) -> None:
         """Start streaming, then break the connection mid-reply."""

@@ -89,6 +89,9 @@ async def _turns(rig: Rig, turns: int, audio: bool, log: SoakLog) -> None:
         if index and index % TURNS_PER_CONVERSATION == 0:
             await rig.robot.new_conversation({"mode": "soak"})
         rig.events.clear()  # the soak keeps no history of its own (it would grow)
+        rig.server.requests.clear()
+        if rig.backup:
+            rig.backup.requests.clear()
         text = BENCH_UTTERANCES[index % len(BENCH_UTTERANCES)]
         result = await (rig.speak(wavs[index % len(wavs)]) if audio else rig.say(text))
         turn = result.turn if result else rig.robot.turn

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import threading
+from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,8 @@ from botson.voice.base import Speaker
 
 STEP_MS = 20
 """Granularity of playback pacing and of stop(), milliseconds."""
+KEEP_PLAYBACKS = 100
+"""Playbacks a recording speaker keeps (the newest): `botson sim` and `chat` run for hours on one."""
 FADE_MS = 20
 """A stopped playback fades out over this long instead of clicking, milliseconds."""
 
@@ -36,18 +39,18 @@ def with_fade(audio: Audio, played: int) -> Audio:
 
 
 class RecordingSpeaker:
-    """Captures what is played (up to a stop), paced in real time when realtime=True so timings are honest."""
+    """Captures what is played (up to a stop; the newest `keep` playbacks), paced in real time when realtime=True."""
 
     name = "recording"
 
-    def __init__(self, realtime: bool = True) -> None:
+    def __init__(self, realtime: bool = True, keep: int = KEEP_PLAYBACKS) -> None:
         self.realtime = realtime
-        self._played: list[Audio] = []
+        self._played: deque[Audio] = deque(maxlen=keep)
         self._stop: asyncio.Event | None = None
-        self.starts_ms: list[float] = []
-        """Monotonic time at which each playback's first sample went out."""
-        self.stops_ms: list[float] = []
-        """Monotonic time at which each stopped playback's sound ended (its fade included)."""
+        self.starts_ms: deque[float] = deque(maxlen=keep)
+        """Monotonic time at which each of the newest playbacks' first sample went out."""
+        self.stops_ms: deque[float] = deque(maxlen=keep)
+        """Monotonic time at which each of the newest stopped playbacks' sound ended (its fade included)."""
         self.played_s = 0.0
         """How much of the last playback went out before it ended or was stopped, seconds."""
 

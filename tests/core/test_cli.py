@@ -73,7 +73,7 @@ def test_unwritable_log_path_is_one_line(tmp_path):
 
 def test_doctor_reports_models_and_keys_without_values(tmp_path):
     done = botson("doctor", "--json", cwd=tmp_path, env_extra={"OPENAI_API_KEY": "sk-secret-value-123"})
-    findings = json.loads(done.stdout)
+    findings = json.loads(done.stdout)["findings"]
     by_what = {f["what"]: f for f in findings}
     assert by_what["model LLM SmolLM2-135M-Instruct"]["status"] == "ok"
     assert by_what["env OPENAI_API_KEY"]["detail"] == "set"
