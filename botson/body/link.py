@@ -31,7 +31,8 @@ class SerialLink:
         self._on_line = on_line
         self._on_lost = on_lost
         self._stop = threading.Event()
-        self._serial = serial.Serial(port, baud, timeout=0.05, write_timeout=write_timeout_s)
+        # exclusive: a second program on the port (a serial monitor, another botson) is refused, not shared
+        self._serial = serial.Serial(port, baud, timeout=0.05, write_timeout=write_timeout_s, exclusive=True)
         self._thread = threading.Thread(target=self._read_loop, name=f"botson-serial {port}", daemon=True)
         self._thread.start()
 

@@ -110,6 +110,8 @@ class SerialBody:
         try:
             link = await asyncio.to_thread(SerialLink, port, self.baud, self._line_from_thread, self._lost_from_thread)
         except (OSError, ValueError, SerialException) as exc:
+            if "exclusively lock" in str(exc):
+                return f"{port} is in use by another program (a serial monitor, avrdude, another botson); close it"
             return f"cannot open {port}: {exc}"
         self._drain()
         self._link, self.device, self._ready = link, port, False

@@ -75,6 +75,11 @@ class Rig:
             self.backup.stop()
 
 
+def _default_body(bus: EventBus, overrides: dict[str, Any] | None, time_scale: float) -> Body | None:
+    """A quick simulated body, unless body.uri is given (then the robot builds that one)."""
+    return None if overrides and "body.uri" in overrides else SimBody(bus, seed=1, time_scale=time_scale)
+
+
 def robot_config(folder: Path, model_url: str, fallback: list[str], voice: str,
                  overrides: dict[str, Any] | None = None) -> Any:
     """botson.toml's values for a rig: the reference model first, a real voice, a log in the folder."""
@@ -101,7 +106,7 @@ async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "esp
     speaker = RecordingSpeaker(realtime=False)
     mic = FakeMic(realtime=True) if audio else None
     robot = build_robot(config, load_profile(config.profile), source=mic, speaker=speaker,
-                        body=body or SimBody(bus, seed=1, time_scale=body_time_scale), bus=bus,
+                        body=body or _default_body(bus, overrides, body_time_scale), bus=bus,
                         recorder=recorder, with_ears=audio, out_dir=out_dir)
     await robot.start()
     await robot.new_conversation({"mode": "reliability"})

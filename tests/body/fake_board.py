@@ -57,6 +57,8 @@ class FakeBoard:
         self.time_scale = time_scale
         self.mute = False
         """Swallow commands without replying (to test timeouts)."""
+        self.garbage = False
+        """Answer every line with noise (a wrong baud rate, another sketch flashed)."""
         self.mute_after_kf: int | None = None
         """Go mute after this many KF lines (the host then stalls and the watchdog fires)."""
         self._dir = Path(tempfile.mkdtemp(prefix="botson-fakeboard-"))
@@ -100,6 +102,10 @@ class FakeBoard:
         for fd in (master, watch):
             if fd is not None:
                 os.close(fd)
+
+    def reset(self) -> None:
+        """The board resets by itself (a brown-out when the servos draw too much): motion dropped, READY again."""
+        self._on_open()
 
     def replug(self) -> None:
         """Plug the cable back in: a fresh pty at the same path."""
@@ -206,6 +212,9 @@ class FakeBoard:
             self.mute_after_kf -= 1
             self.mute = self.mute or self.mute_after_kf < 0
         if not line.strip() or self.mute:
+            return
+        if self.garbage:
+            self._send("\x7f#?K~ 0x1b")
             return
         words = line.split()
         if len(words) == 1 and words[0] in "abcde":
