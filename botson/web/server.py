@@ -26,13 +26,14 @@ from pydantic import BaseModel
 from botson.errors import DeviceError
 from botson.events import Event, StageError
 from botson.web.auth import TokenGuard, resolve_token
+from botson.web.limits import MAX_SAY_CHARS, MAX_WS_MESSAGE_BYTES, BodyLimit
 
 STATIC_DIR = Path(__file__).parent / "static"
 """The page's HTML, JS and CSS, shipped in the package (nothing comes from the internet)."""
 HISTORY_EVENTS = 500
 """Events of the current conversation replayed to a page that (re)connects."""
 SEND_TIMEOUT_S = 5.0
-"""Longest wait to push one event to a browser before dropping it."""
+"""Longest wait to push one event to a browser before dropping that browser's connection."""
 START_TIMEOUT_S = 10.0
 """Longest wait for uvicorn to start listening."""
 STOP_TIMEOUT_S = 3.0
@@ -126,6 +127,7 @@ def create_app(robot: Any, token: str | None = None, *, trigger: Any = None) -> 
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     _add_page_routes(app, robot, runner, trigger)
     _add_event_stream(app, robot, history)
+    app.add_middleware(BodyLimit)
     app.add_middleware(TokenGuard, token=token)
     return app
 
@@ -146,6 +148,8 @@ def _add_page_routes(app: FastAPI, robot: Any, runner: TurnRunner, trigger: Any)
         text = request.text.strip()
         if not text:
             raise HTTPException(422, "say: the text is empty")
+        if len(text) > MAX_SAY_CHARS:
+            raise HTTPException(413, f"say: the text is {len(text)} characters; at most {MAX_SAY_CHARS}")
         _started(runner.start(lambda: robot.reply_to_text(text)))
         return {"accepted": True}
 
@@ -207,8 +211,10 @@ async def _forward(websocket: WebSocket, queue: asyncio.Queue[Event]) -> None:
                 getter.cancel()
                 return
             text = json.dumps(getter.result().to_dict(), default=str)
-            with contextlib.suppress(TimeoutError):
+            try:
                 await asyncio.wait_for(websocket.send_text(text), SEND_TIMEOUT_S)
+            except TimeoutError:
+                return  # a page that stopped reading is dropped (it reconnects and gets the history)
     finally:
         reader.cancel()
 
@@ -255,6 +261,7 @@ class WebServer:
         self._socket = bind_socket(host, port)
         self.port = int(self._socket.getsockname()[1])
         config = uvicorn.Config(self.app, log_level="warning", lifespan="off", ws="websockets-sansio",
+                                ws_max_size=MAX_WS_MESSAGE_BYTES,
                                 timeout_graceful_shutdown=int(STOP_TIMEOUT_S))
         self._server = _HostedServer(config)
         self._task: asyncio.Task[None] | None = None
