@@ -100,9 +100,11 @@ async def test_a_page_that_never_reads_is_dropped_and_the_others_carry_on(page: 
                     await asyncio.sleep(0)
             assert (await say(server, "Hello, how are you?")).status_code == 202
             await wait_turn_done(websocket)
-            async with asyncio.timeout(WAIT_S):
-                while len(rig.robot.bus._queues) >= subscribers:
-                    await asyncio.sleep(0.2)
+            for _ in range(int(WAIT_S / 0.2)):  # dropped after SEND_TIMEOUT_S of a full socket
+                if len(rig.robot.bus._queues) < subscribers:
+                    break
+                await asyncio.sleep(0.2)
+            assert len(rig.robot.bus._queues) < subscribers
         assert rig.heard(1)
     finally:
         stuck.close()
