@@ -11,12 +11,16 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import random
+from collections import deque
 
 from botson.body.gesture import Gesture, GestureError, Keyframe
 from botson.body.joints import REST_ANGLES, as_dict
 from botson.body.library import bundled, resolve
 from botson.body.motion import Segment, plan
 from botson.events import EventBus, GestureDone, GestureStarted, PoseSent, StageError
+
+KEEP_POSES = 5000
+"""Poses the simulated body remembers (the newest): `botson sim` runs for hours at 50 poses a second."""
 
 
 def next_seed(base: int | None, plays: int) -> int:
@@ -47,7 +51,7 @@ class SimBody:
         """Wall seconds per body second (tests use < 1 to play faster)."""
         self._pose: tuple[float, ...] = tuple(float(a) for a in REST_ANGLES)
         self._played: list[str] = []
-        self._poses: list[dict[str, float]] = []
+        self._poses: deque[dict[str, float]] = deque(maxlen=KEEP_POSES)
         self._task: asyncio.Task[None] | None = None
         self._idle = asyncio.Event()
         self._idle.set()

@@ -28,6 +28,8 @@ from botson.voice.speakers import RecordingSpeaker
 
 FALLBACKS = ("backup", "embedded", "none")
 MODEL_NAME = "botson-reference"
+SPEAKER_KEEP = 20
+"""Playbacks the rig's speaker keeps: enough for any test, too few to count in the soak's memory."""
 
 
 @dataclass
@@ -103,7 +105,7 @@ async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "esp
     events: list[Event] = []
     bus.listen(events.append)
     recorder = Recorder(config.record.sqlite_path())
-    speaker = RecordingSpeaker(realtime=False)
+    speaker = RecordingSpeaker(realtime=False, keep=SPEAKER_KEEP)
     mic = FakeMic(realtime=True) if audio else None
     robot = build_robot(config, load_profile(config.profile), source=mic, speaker=speaker,
                         body=body or _default_body(bus, overrides, body_time_scale), bus=bus,
