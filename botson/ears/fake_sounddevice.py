@@ -1,7 +1,7 @@
 """A stand-in for the sounddevice module, for machines without audio hardware (tests, CI).
 
 Pass an instance as `backend=` to SoundDeviceMic or SoundDeviceSpeaker. Verbs:
-add_device(), unplug(), speak_into() for the mic side, played() for the speaker side.
+add_device(), unplug(), replug(), speak_into() for the mic side, played() for the speaker side.
 Streams run their callbacks from a thread at real-time pace, as PortAudio does.
 """
 
@@ -65,6 +65,12 @@ class FakeSoundDevice:
         for dev in self.devices:
             if dev.name == name:
                 dev.present = False
+
+    def replug(self, name: str) -> None:
+        """The device is back (same index): new streams open again."""
+        for dev in self.devices:
+            if dev.name == name:
+                dev.present = True
 
     def speak_into(self, audio: Audio) -> None:
         """Sound reaching every fake mic (resampled to the stream's rate when read)."""

@@ -226,3 +226,30 @@ class FlakyVoice:
         if fail:
             raise VoiceFault(f"voice fault injected on {text[:30]!r}")
         return self.voice.synthesize(text)
+
+
+class RecogniserFault(RuntimeError):
+    """The speech recogniser failed (injected)."""
+
+
+class FlakyRecogniser:
+    """A speech recogniser that raises on its next calls: fail_next(n)."""
+
+    def __init__(self, stt: Any) -> None:
+        self.stt = stt
+        self.name = getattr(stt, "name", "stt")
+        self._queued = 0
+        self._lock = threading.Lock()
+
+    def fail_next(self, calls: int = 1) -> None:
+        """The next `calls` transcriptions raise."""
+        with self._lock:
+            self._queued += calls
+
+    def transcribe(self, audio: Any) -> str:
+        """The recogniser's text, or RecogniserFault."""
+        with self._lock:
+            fail, self._queued = self._queued > 0, max(0, self._queued - 1)
+        if fail:
+            raise RecogniserFault("recogniser fault injected")
+        return str(self.stt.transcribe(audio))
