@@ -112,8 +112,11 @@ class VoicePipeline:
         return " ".join(words)
 
     async def _synthesise_one(self, text: str) -> Audio | None:
-        """One sentence's audio, tried twice (an engine's passing failure); None when it is skipped."""
-        for attempt in ("retried", "sentence skipped"):
+        """One sentence's audio, tried three times (an engine's passing failure); None when it is skipped.
+
+        Twice was not enough: in a 2,000-turn soak with 10% voice faults, 11 one-sentence replies failed
+        both tries and the person heard nothing."""
+        for attempt in ("retried", "retried again", "sentence skipped"):
             try:
                 return await asyncio.to_thread(self.tts.synthesize, text)
             except Exception as exc:  # noqa: BLE001 - skip the sentence, keep talking

@@ -16,12 +16,12 @@ async def test_the_voice_failing_on_one_sentence_still_says_the_rest(tmp_path: P
     try:
         flaky = FlakyVoice(rig.robot.tts)
         rig.robot.tts = flaky
-        flaky.fail_next(2)  # the first sentence fails, and fails again on its retry
+        flaky.fail_next(3)  # the first sentence fails, and fails again on both retries
         result = await rig.say("Hello, how are you?")
         assert result.reply.startswith("Hello there! It is lovely")
         assert rig.heard(1)[0].startswith("It is lovely")  # "Hello there!" was skipped, the rest was said
         assert any("sentence skipped" in message for message in rig.errors(1))
-        flaky.fail_next(1)  # one passing failure: retried, nothing lost
+        flaky.fail_next(2)  # passing failures: retried, nothing lost
         await rig.say("Hello again!")
         assert " ".join(rig.heard(2)) == rig.recorder.turns()[-1]["reply"]
     finally:
