@@ -1,7 +1,7 @@
 """A stand-in for the sounddevice module, for machines without audio hardware (tests, CI).
 
 Pass an instance as `backend=` to SoundDeviceMic or SoundDeviceSpeaker. Verbs:
-add_device(), unplug(), speak_into() for the mic side, played() for the speaker side,
+add_device(), unplug(), replug(), speak_into() for the mic side, played() for the speaker side,
 place_in_room() to let the mics hear the speakers through a simulated room (ears.room).
 Streams run their callbacks from a thread at real-time pace, as PortAudio does, and pass
 PortAudio's time stamps (inputBufferAdcTime, outputBufferDacTime, currentTime, seconds).
@@ -71,6 +71,12 @@ class FakeSoundDevice:
         for dev in self.devices:
             if dev.name == name:
                 dev.present = False
+
+    def replug(self, name: str) -> None:
+        """The device is back (same index): new streams open again."""
+        for dev in self.devices:
+            if dev.name == name:
+                dev.present = True
 
     def speak_into(self, audio: Audio) -> None:
         """Sound reaching every fake mic (in a room: the person says it now)."""
