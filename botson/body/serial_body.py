@@ -85,6 +85,8 @@ class SerialBody:
         self._stream_task: asyncio.Task[None] | None = None
         self._closed = False
         self._ready = False
+        self._unknown_to_board: set[str] = set()
+        """Library gestures the connected firmware has no table for (streamed instead)."""
 
     @property
     def available(self) -> bool:
@@ -266,7 +268,8 @@ class SerialBody:
         builtin = self.plays_builtin(found.name)
         if builtin:
             accepted = await self._play_builtin(found.name, chosen)
-        else:
+            builtin = accepted or found.name not in self._unknown_to_board
+        if not builtin:
             accepted = await self._start_stream(frames)
         if not accepted:
             self._current = ""
@@ -278,12 +281,24 @@ class SerialBody:
         return True
 
     def plays_builtin(self, name: str) -> bool:
-        """True if this gesture is played from the firmware's own table (PLAY), not streamed."""
-        return name in BUILT_IN and not self.stream_builtins
+        """True if this gesture is played from the firmware's own table (PLAY), not streamed.
+
+        The board carries the whole bundled library (firmware/gestures.h); a gesture
+        file of the same name loaded from elsewhere is streamed, and so is one an
+        older firmware doesn't know (see _play_builtin)."""
+        ours = bundled().get(name)
+        return ours is not None and self.library.get(name) is ours and name not in self._unknown_to_board \
+            and not self.stream_builtins
 
     async def _play_builtin(self, name: str, seed: int) -> bool:
-        """PLAY name seed: the firmware's own table, randomized by the same seed."""
+        """PLAY name seed: the firmware's own table, randomized by the same seed.
+
+        A board flashed before this gesture joined the library says `ERR unknown
+        gesture`: it is remembered and streamed from then on (BUILT_IN always play)."""
         reply = await self._exchange(f"PLAY {name} {seed}")
+        if reply == "ERR unknown gesture" and name not in BUILT_IN:
+            self._unknown_to_board.add(name)
+            return False
         return self._accepted(reply, "OK play")
 
     def _accepted(self, reply: str | None, ok_prefix: str) -> bool:

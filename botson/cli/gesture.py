@@ -37,9 +37,9 @@ def run_list(args: argparse.Namespace) -> int:
     from botson.body.gesture import duration_ms
     from botson.body.library import bundled
 
-    for gesture in sorted(bundled().values(), key=lambda g: g.letter or g.name):
+    for gesture in sorted(bundled().values(), key=lambda g: (not g.letter, g.letter, g.name)):
         seconds = [duration_ms(gesture.keyframes(seed)) / 1000 for seed in range(50)]
-        print(f"{gesture.letter or '-'}  {gesture.name:<9} {min(seconds):.1f}-{max(seconds):.1f} s  {gesture.about}")
+        print(f"{gesture.letter or '-'}  {gesture.name:<10} {min(seconds):.1f}-{max(seconds):.1f} s  {gesture.about}")
     return 0
 
 

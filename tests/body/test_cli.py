@@ -10,12 +10,13 @@ import pytest
 from botson.cli.main import main
 
 
-def test_list_shows_the_five_gestures_with_letters(capsys: pytest.CaptureFixture[str]) -> None:
+def test_list_shows_the_five_gestures_with_letters_then_the_library(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["gesture", "list"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[:2] for line in lines] == [
+    assert [line.split()[:2] for line in lines[:5]] == [
         ["a", "greeting"], ["b", "happy"], ["c", "sad"], ["d", "serious"], ["e", "dance"]
     ]
+    assert [line.split()[0] for line in lines[5:]] == ["-"] * (len(lines) - 5) and len(lines) > 10
 
 
 def test_play_on_the_sim_body_reports_table_and_measured(capsys: pytest.CaptureFixture[str]) -> None:

@@ -19,7 +19,7 @@ ARM = {"left_arm": JOINTS.index("left_arm"), "right_arm": JOINTS.index("right_ar
 
 def test_the_five_gestures_are_bundled_with_their_letters() -> None:
     library = bundled()
-    assert sorted(library) == sorted(BUILT_IN)
+    assert set(BUILT_IN) <= set(library)
     for index, name in enumerate(BUILT_IN):
         assert library[name].letter == "abcde"[index]
         assert resolve("abcde"[index]).name == name
@@ -128,5 +128,5 @@ def test_not_json_is_refused(tmp_path: Path) -> None:
 
 
 def test_unknown_gesture_lists_the_known_ones() -> None:
-    with pytest.raises(GestureError, match="known gestures are dance, greeting"):
+    with pytest.raises(GestureError, match="known gestures are bow, celebrate, dance, greeting"):
         resolve("moonwalk")
