@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -19,12 +20,23 @@ from botson.body.gesture import (
 from botson.body.joints import REST_ANGLES, out_of_limits
 from botson.body.table import percent_range
 
+MAX_MOVE_MS = 10000
+"""Longest move or oscillation period, ms (the firmware's POSE_MAX_MS; its tables hold uint16)."""
+MAX_STEPS_PER_CYCLE = 64
+MAX_CYCLES = 255
+"""An oscillation's most cycles (the firmware keeps them in a uint8)."""
+MAX_PLAY_FRAMES = 2000
+"""Most keyframes one play of a file may expand to (checked before expanding)."""
+MAX_FILE_BYTES = 1_000_000
+LARGEST_NUMBER = 100_000.0
+"""No number in a gesture file is larger than this (in magnitude): angles, ms, factors."""
+
 
 def _pair(value: Any, where: str, kind: type) -> tuple[Any, Any]:
     """A [low, high] pair from the file, checked."""
-    if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, int | float) for v in value)):
-        raise GestureError(f"{where}: expected [low, high], got {value!r}")
-    low, high = kind(value[0]), kind(value[1])
+    if not (isinstance(value, list) and len(value) == 2):
+        raise GestureError(f"{where}: expected [low, high], got {str(value)[:40]!r}")
+    low, high = kind(_number(value[0], where)), kind(_number(value[1], where))
     if low > high or low <= 0:
         raise GestureError(f"{where}: expected 0 < low <= high, got {value!r}")
     return low, high
@@ -43,8 +55,18 @@ def _joints(table: Any, where: str) -> dict[str, Any]:
 def _number(value: Any, where: str) -> float:
     """A number from the file, checked."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise GestureError(f"{where}: expected a number, got {value!r}")
+        raise GestureError(f"{where}: expected a number, got {str(value)[:40]!r}")
+    if isinstance(value, float) and not math.isfinite(value) or abs(value) > LARGEST_NUMBER:
+        raise GestureError(f"{where}: {str(value)[:20]} is not a usable number (finite, at most {LARGEST_NUMBER:g})")
     return float(value)
+
+
+def _whole(value: Any, where: str, low: int, high: int) -> int:
+    """A whole number low..high from the file (ms, steps, cycles)."""
+    number = _number(value, where)
+    if not low <= number <= high:
+        raise GestureError(f"{where}: {number:g} is outside {low}..{high}")
+    return int(number)
 
 
 def _oscillator(spec: Any, where: str) -> Oscillator:
@@ -65,18 +87,19 @@ def _move(spec: Any, where: str) -> Move:
     if "to" in spec:
         to = spec["to"]
         pose = dict(zip(JOINTS, map(float, REST_ANGLES), strict=True)) if to == "rest" else _joints(to, f"{where}.to")
-        ms = int(_number(spec.get("ms", 0), f"{where}.ms"))
+        ms = _whole(spec.get("ms", 0), f"{where}.ms", 0, MAX_MOVE_MS)
         return Move(ms=ms, to={j: _number(a, f"{where}.to.{j}") for j, a in pose.items()})
     if "oscillate" in spec:
         table = _joints(spec["oscillate"], f"{where}.oscillate")
-        period_ms = int(_number(spec.get("period_ms", 0), f"{where}.period_ms"))
-        steps = int(_number(spec.get("steps_per_cycle", 8), f"{where}.steps_per_cycle"))
-        if period_ms <= 0 or steps < 2:
-            raise GestureError(f"{where}: period_ms must be > 0 and steps_per_cycle >= 2")
+        period_ms = _whole(spec.get("period_ms", 0), f"{where}.period_ms", 1, MAX_MOVE_MS)
+        steps = _whole(spec.get("steps_per_cycle", 8), f"{where}.steps_per_cycle", 2, MAX_STEPS_PER_CYCLE)
+        cycles = _pair(spec.get("cycles", [1, 1]), f"{where}.cycles", int)
+        if cycles[1] > MAX_CYCLES:
+            raise GestureError(f"{where}.cycles: at most {MAX_CYCLES} cycles, got {cycles[1]}")
         return Move(
             oscillate={j: _oscillator(s, f"{where}.oscillate.{j}") for j, s in table.items()},
             period_ms=period_ms,
-            cycles=_pair(spec.get("cycles", [1, 1]), f"{where}.cycles", int),
+            cycles=cycles,
             steps_per_cycle=steps,
         )
     raise GestureError(f"{where}: a move needs 'to' or 'oscillate'")
@@ -101,8 +124,16 @@ def _bounds(spec: Any, where: str) -> Bounds:
     )
 
 
+def _check_size(gesture: Gesture) -> None:
+    """Refuse a file whose longest play would expand to more than MAX_PLAY_FRAMES keyframes (before expanding it)."""
+    frames = sum(1 + m.steps_per_cycle * m.cycles[1] if m.oscillate else 1 for m in gesture.moves)
+    if frames > MAX_PLAY_FRAMES:
+        raise GestureError(f"{gesture.path}: a play could have {frames} keyframes; at most {MAX_PLAY_FRAMES}")
+
+
 def _validate(gesture: Gesture) -> None:
     """Refuse a gesture that leaves a joint limit at its largest amplitude, or that doesn't end at rest."""
+    _check_size(gesture)
     for index, frame in enumerate(gesture.extreme_keyframes()):
         problem = out_of_limits(frame.angles)
         if problem:
@@ -115,6 +146,8 @@ def parse_gesture(table: Any, path: Path) -> Gesture:
     """A validated Gesture from a file's parsed JSON."""
     if not isinstance(table, dict) or not isinstance(table.get("moves"), list) or not table["moves"]:
         raise GestureError(f"{path}: expected a table with a non-empty 'moves' list")
+    if len(table["moves"]) > MAX_PLAY_FRAMES:
+        raise GestureError(f"{path}: {len(table['moves'])} moves; at most {MAX_PLAY_FRAMES}")
     gesture = Gesture(
         name=str(table.get("name", path.stem)),
         letter=str(table.get("letter", "")),
@@ -130,13 +163,23 @@ def parse_gesture(table: Any, path: Path) -> Gesture:
 def load_gesture(path: str | Path) -> Gesture:
     """Read and validate one gesture file."""
     path = Path(path)
+    return parse_gesture(read_json(path), path)
+
+
+def read_json(path: Path) -> Any:
+    """A gesture file's JSON; GestureError naming the file when it is missing, too large or not JSON."""
     try:
-        table = json.loads(path.read_text(encoding="utf-8"))
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise GestureError(f"{path}: {path.stat().st_size} bytes; a gesture file is at most {MAX_FILE_BYTES}")
+        return json.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise GestureError(f"{path}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise GestureError(f"{path}: not text (expected a JSON gesture file)") from None
     except json.JSONDecodeError as exc:
         raise GestureError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    return parse_gesture(table, path)
+    except RecursionError:
+        raise GestureError(f"{path}: JSON nested too deeply") from None
 
 
 def load_library(directory: str | Path = GESTURE_DIR) -> dict[str, Gesture]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import re
+from collections.abc import Awaitable
 
 from serial import SerialException
 
@@ -262,23 +263,30 @@ class SerialBody:
             self.bus.emit(StageError(stage="body", message=str(exc), turn=turn))
             return False
         chosen = seed if seed is not None else next_seed(self.seed, self._plays)
-        frames = found.keyframes(chosen)
-        self._turn, self._current = turn, found.name
+        if self.plays_builtin(found.name):
+            started = await self._start(found.name, turn, self._play_builtin(found.name, chosen))
+            if started or found.name not in self._unknown_to_board:
+                return started
+        return await self.play_keyframes(found.name, found.keyframes(chosen), turn)
+
+    async def _start(self, name: str, turn: int, accepted: Awaitable[bool], frames: list[Keyframe] | None = None) -> bool:
+        """Await the board's acceptance of a motion; GestureStarted and the pose echo if it was, else idle again."""
+        self._turn, self._current = turn, name
         self._idle.clear()
-        builtin = self.plays_builtin(found.name)
-        if builtin:
-            accepted = await self._play_builtin(found.name, chosen)
-            builtin = accepted or found.name not in self._unknown_to_board
-        if not builtin:
-            accepted = await self._start_stream(frames)
-        if not accepted:
+        if not await accepted:
             self._current = ""
             self._idle.set()
             return False
         self._plays += 1
-        self.bus.emit(GestureStarted(gesture=found.name, body=self.name, turn=turn))
-        self._echo_task = self._spawn(self._poll_pose() if builtin else self._echo(frames))
+        self.bus.emit(GestureStarted(gesture=name, body=self.name, turn=turn))
+        self._echo_task = self._spawn(self._poll_pose() if frames is None else self._echo(frames))
         return True
+
+    async def play_keyframes(self, name: str, frames: list[Keyframe], turn: int = 0) -> bool:
+        """Stream checked keyframes (a composed gesture) as KF lines; False if unavailable, busy or refused."""
+        if not self.available or self.busy or not frames:
+            return False
+        return await self._start(name, turn, self._start_stream(frames), frames)
 
     def plays_builtin(self, name: str) -> bool:
         """True if this gesture is played from the firmware's own table (PLAY), not streamed.

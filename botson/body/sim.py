@@ -102,6 +102,10 @@ class SimBody:
         self._task = asyncio.get_running_loop().create_task(self._run(name, frames))
         return True
 
+    async def play_keyframes(self, name: str, frames: list[Keyframe], turn: int = 0) -> bool:
+        """Start checked keyframes (a composed gesture) as a gesture called name; False if busy."""
+        return self.play_frames(name, frames, turn)
+
     async def _run(self, name: str, frames: list[Keyframe]) -> None:
         """Play the frames, then make sure we end at rest, then GestureDone."""
         try:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from botson.errors import DeviceError
@@ -18,6 +19,10 @@ def register(subparsers: Any) -> None:
     play.add_argument("name", help="greeting, happy, sad, serious, dance, a letter a..e, or a gesture .json file")
     _body_options(play)
     play.set_defaults(func=run_play)
+    check = verbs.add_parser("check", help="check a gesture file (library or composed) against the body's limits")
+    check.add_argument("file", help="a gesture .json file: the library format, or composed keyframes")
+    check.add_argument("--json", action="store_true", help="print the verdict as JSON (exit 1 when refused)")
+    check.set_defaults(func=run_check)
     timing = verbs.add_parser("time", help="play every gesture and compare its duration with its table")
     _body_options(timing)
     timing.add_argument("--plays", type=int, default=1, help="plays per gesture (seeds seed, seed+1, ...)")
@@ -43,6 +48,22 @@ def run_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_check(args: argparse.Namespace) -> int:
+    """Print the verdict on a gesture file: exit 0 when it can be played, else one line naming the problem."""
+    from botson.body.check import check_file
+    from botson.body.gesture import GestureError
+
+    verdict = check_file(args.file)
+    if args.json:
+        print(json.dumps(verdict.as_dict()))
+        return 0 if verdict.playable else 1
+    if not verdict.playable:
+        raise GestureError(verdict.problem)
+    notes = f" ({'; '.join(verdict.notes)})" if verdict.notes else ""
+    print(f"{verdict.name}: {verdict.verdict}, {len(verdict.frames)} frames, {verdict.total_ms} ms{notes}")
+    return 0
+
+
 def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
     """The body, its bus and a gesture name, from --body/--config and NAME (which may be a file)."""
     from botson.body.factory import make_body
@@ -56,7 +77,9 @@ def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
     body = make_body(uri, bus)
     name = getattr(args, "name", "")
     library = dict(bundled())
-    if name.endswith(".json"):
+    if name.endswith(".json") and _composed(name):
+        args.composed = name
+    elif name.endswith(".json"):
         gesture = load_gesture(name)
         library[gesture.name] = gesture
         name, args.stream = gesture.name, True
@@ -88,6 +111,31 @@ def run_play(args: argparse.Namespace) -> int:
     return asyncio.run(_play(args))
 
 
+def _composed(path: str) -> bool:
+    """True for a gesture file of composed keyframes rather than the library format."""
+    from botson.body.library import read_json
+
+    table = read_json(Path(path))
+    return not (isinstance(table, dict) and "moves" in table)
+
+
+async def play_composed(body: Any, path: str, as_json: bool) -> int:
+    """Check a composed gesture file and play what the check allows (refused: one line, exit 2)."""
+    from botson.body.check import check_file
+    from botson.body.gesture import GestureError
+    from botson.body.perform import perform
+
+    verdict = check_file(path)
+    if not verdict.playable:
+        raise GestureError(verdict.problem)
+    played = await perform(body, verdict, fallback="")
+    finished = bool(played) and await body.wait_idle(verdict.total_ms / 1000 + 30)
+    row = {**verdict.as_dict(), "body": body.name, "finished": finished}
+    print(json.dumps(row) if as_json else f"{verdict.name} on {body.name}: {verdict.verdict}, "
+          f"{verdict.total_ms} ms, {'played' if finished else 'did not finish'}")
+    return 0 if finished else 1
+
+
 async def _play(args: argparse.Namespace) -> int:
     """Start, play, wait, print, close."""
     from botson.body.sim import next_seed
@@ -95,6 +143,11 @@ async def _play(args: argparse.Namespace) -> int:
 
     body, bus, name = _open_body(args)
     await _started(body, bus)
+    if getattr(args, "composed", None):
+        try:
+            return await play_composed(body, args.composed, args.json)
+        finally:
+            await body.close()
     try:
         seed = args.seed if args.seed is not None else next_seed(None, 0)
         timing = await time_play(body, bus, name, seed)

@@ -40,13 +40,18 @@ def play_and_capture(board: Board, name: str, seed: int) -> tuple[str, list[Puls
     seen = len(board.sim.pulses())
     ok = board.link.command(f"PLAY {name} {seed}")
     assert board.link.wait_for("DONE ", GESTURE_WAIT_S) == f"DONE {name}"
+    return ok, capture_after(board, seen, name)
+
+
+def capture_after(board: Board, seen: int, name: str) -> list[PulseFrame]:
+    """The pulse frames of the motion after frame `seen`, once the file holds it and a few rest frames."""
     deadline = time.monotonic() + GESTURE_WAIT_S
     while time.monotonic() < deadline:
         frames = board.sim.pulses()[seen:]
         moving = [i for i, frame in enumerate(frames) if is_moving(frame)]
         if moving and len(frames) - moving[-1] > 3:
             first = max((i for i in range(moving[0]) if not is_moving(frames[i])), default=0)
-            return ok, frames[first : moving[-1] + 2]
+            return frames[first : moving[-1] + 2]
         time.sleep(0.1)
     raise AssertionError(f"{name}: the pulse file never showed the play")
 
