@@ -100,6 +100,8 @@ class SentimentKnown(Event):
 
     kind: ClassVar[str] = "sentiment_known"
     sentiment: str = ""
+    gesture: str = ""
+    """The gesture the model chose, when the profile asks for one: a library name or composed keyframes as JSON."""
 
 
 @dataclass(kw_only=True)

@@ -12,6 +12,9 @@ from botson.config import build
 from botson.errors import ConfigError
 
 VOICES = ("piper", "espeak", "openai")
+GESTURE_FIELDS = ("", "library", "compose")
+"""What a profile's reply schema asks the model about the gesture: nothing (the sentiment's gesture),
+a name from the library, or composed keyframes."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,8 @@ class Profile:
     espeak_voice: str = "en-us"
     espeak_rate_wpm: int = 175
     espeak_pitch: int = 50
+    gesture_field: str = ""
+    """"library": the reply has a Gesture field naming a library gesture; "compose": keyframes; "": none."""
 
     def sentiment(self, name_or_letter: str) -> Sentiment | None:
         """The sentiment with this name or letter (any case), or None."""
@@ -110,6 +115,9 @@ def _validate(profile: Profile, origin: str) -> None:
             f"profile {origin}: fallback_sentiment = {profile.fallback_sentiment!r}: "
             f"allowed values are {', '.join(profile.sentiment_names)}"
         )
+    if profile.gesture_field not in GESTURE_FIELDS:
+        raise ConfigError(f"profile {origin}: gesture_field = {profile.gesture_field!r}: "
+                          f"allowed values are {', '.join(repr(v) for v in GESTURE_FIELDS)}")
     _validate_sentiments(profile, origin)
     for key in ("end_silence_ms", "short_end_silence_ms", "word_budget"):
         low = 1 if key == "word_budget" else 0

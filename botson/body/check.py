@@ -15,6 +15,7 @@ same as {"name": .., "keyframes": [..]}; a frame may also be {"ms": .., "to": {.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,6 +122,17 @@ def check_gesture_value(value: Any, name: str = "composed") -> Verdict:
     if isinstance(value, str):
         return check_name(value)
     return check_composed(value, name)
+
+
+def check_chosen(text: str) -> Verdict:
+    """A SentimentKnown.gesture: composed keyframes as JSON text, or a library name."""
+    stripped = text.strip()
+    if stripped[:1] in ("[", "{"):
+        try:
+            return check_gesture_value(json.loads(stripped))
+        except (ValueError, RecursionError):
+            return refused("composed", f"not a gesture: {_glimpse(stripped)} is not valid JSON")
+    return check_name(stripped)
 
 
 def check_name(name: str) -> Verdict:

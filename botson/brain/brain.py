@@ -24,6 +24,7 @@ from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
 from botson.brain.budget import OFFER_MORE, WordBudget, asks_for_more, word_count
+from botson.brain.gesture_field import gesture_schema, gesture_tokens, read_gesture
 from botson.brain.history import History
 from botson.brain.parse import parse_reply
 from botson.brain.prompt import prompt_messages
@@ -41,20 +42,15 @@ REPLY_TIMEOUT_S = 30.0
 
 def reply_schema(profile: Profile) -> dict[str, Any]:
     """JSON schema with the paper's field names, Sentiment first so the gesture can start early."""
-    return {
-        "type": "object",
-        "properties": {
-            "Sentiment": {"type": "string", "enum": profile.sentiment_names},
-            "Response": {"type": "string"},
-        },
-        "required": ["Sentiment", "Response"],
-        "additionalProperties": False,
-    }
+    properties: dict[str, Any] = {"Sentiment": {"type": "string", "enum": profile.sentiment_names}}
+    properties.update(gesture_schema(profile))  # {} unless the profile lets the model choose the gesture
+    properties["Response"] = {"type": "string"}
+    return {"type": "object", "properties": properties, "required": list(properties), "additionalProperties": False}
 
 
 def reply_tokens(profile: Profile) -> int:
     """Tokens a reply may use: room for about three budgets of words, so an overrun can be held."""
-    return 40 + 3 * profile.word_budget
+    return 40 + 3 * profile.word_budget + gesture_tokens(profile)
 
 
 @dataclass
@@ -201,7 +197,7 @@ class Brain:
             if reply.sentiment is not None:
                 return []
             reply.sentiment = item.name
-            return [SentimentKnown(turn=turn, sentiment=item.name)]
+            return [SentimentKnown(turn=turn, sentiment=item.name, gesture=item.gesture)]
         return self._emit_sentence(item.text, reply, turn)
 
     def _finish(self, text: str, reader: ReplyStream, reply: _Reply, model: str, turn: int) -> list[Event]:
@@ -215,7 +211,8 @@ class Brain:
             out += self._emit(item, reply, turn)
         parsed = parse_reply(reader.raw, self.profile)
         if reply.sentiment is None:
-            out += self._emit(StreamedSentiment(reader.sentiment or parsed.sentiment), reply, turn)
+            chosen = (read_gesture(reader.raw) or "") if self.profile.gesture_field else ""
+            out += self._emit(StreamedSentiment(reader.sentiment or parsed.sentiment, chosen), reply, turn)
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self._emit_sentence(sentence, reply, turn)

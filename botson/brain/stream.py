@@ -13,6 +13,7 @@ import json
 import re
 from dataclasses import dataclass
 
+from botson.brain.gesture_field import read_gesture
 from botson.brain.sentences import SentenceSplitter
 from botson.brain.sentiment import glued_letter, read_sentiment
 from botson.brain.speakable import has_words, is_placeholder, speakable
@@ -25,9 +26,11 @@ _ESCAPES = {"n": " ", "t": " ", "r": " ", "b": "", "f": ""}
 
 @dataclass(frozen=True)
 class StreamedSentiment:
-    """The sentiment field is complete."""
+    """The sentiment field is complete (and the gesture field, for a profile that has one)."""
 
     name: str
+    gesture: str = ""
+    """The model's Gesture value: a library name, composed keyframes as JSON, or '' when none."""
 
 
 @dataclass(frozen=True)
@@ -77,41 +80,44 @@ class ReplyStream:
         self._spoken_chars = 0
         self._splitter = SentenceSplitter(profile.first_clause_chars)
         self._nested = False
+        self.gesture: str | None = None
+        """The Gesture field's value once complete (profiles with gesture_field)."""
+        self._announced = False
 
     def feed(self, delta: str) -> list[StreamedSentiment | StreamedSentence]:
         """Add a delta; return what became known."""
         self.raw += delta
-        found: list[StreamedSentiment | StreamedSentence] = []
         if self.sentiment is None:
-            found.extend(self._sentiment())
-        known = self.sentiment
+            self._sentiment()
+        found = self._announce()
         found.extend(StreamedSentence(s) for s in self._new_sentences())
-        if known is None and self.sentiment is not None:  # the paper's letter at the end of the text
-            found.append(StreamedSentiment(self.sentiment))
-        return found
+        return found + self._announce()  # the paper's letter at the end of the text
+
+    def _announce(self, finished: bool = False) -> list[StreamedSentiment | StreamedSentence]:
+        """The sentiment, once; for a gesture profile only when the Gesture is complete (or skipped)."""
+        if self._announced or self.sentiment is None:
+            return []
+        if self.profile.gesture_field and self.gesture is None:
+            self.gesture = read_gesture(self.raw)
+            if self.gesture is None and not finished and not _RESPONSE_OPEN.search(self.raw):
+                return []
+        self._announced = True
+        return [StreamedSentiment(self.sentiment, self.gesture or "")]
 
     def finish(self) -> list[StreamedSentiment | StreamedSentence]:
         """The stream ended: whatever sentence was still open (a cut-off reply) comes out."""
         if self.response_closed or self._nested or not _RESPONSE_OPEN.search(self.raw):
             return []
         self.response_closed = True
-        known = self.sentiment
         found: list[StreamedSentiment | StreamedSentence] = [
             StreamedSentence(s) for s in self._clean(self._splitter.flush(), last=True)]
-        if known is None and self.sentiment is not None:
-            found.append(StreamedSentiment(self.sentiment))
-        return found
+        return found + self._announce(finished=True)
 
-    def _sentiment(self) -> list[StreamedSentiment]:
+    def _sentiment(self) -> None:
         """The sentiment, once its value's closing quote has arrived."""
         match = _SENTIMENT_DONE.search(self.raw)
-        if not match:
-            return []
-        name, _ = read_sentiment(match.group(2), self.profile)
-        if name is None:
-            return []
-        self.sentiment = name
-        return [StreamedSentiment(name)]
+        if match:
+            self.sentiment, _ = read_sentiment(match.group(2), self.profile)
 
     def _new_sentences(self) -> list[str]:
         """Sentences of the Response field completed since the last call."""

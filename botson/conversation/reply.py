@@ -33,6 +33,8 @@ class ReplyOutput:
         self.result = TurnResult(turn=turn, transcript=transcript)
         self._held: list[Event] | None = [] if held else None
         self._sentiment: str | None = None
+        self._chosen = ""
+        """The gesture the model chose (profiles with a Gesture field), '' for the sentiment's."""
         self._gesture_task: asyncio.Task[bool] | None = None
         self.voice = VoicePipeline(robot.tts, robot.speaker, self.emit, turn, robot.mic_to_mute(), held=held)
         self.voice.start()
@@ -55,7 +57,7 @@ class ReplyOutput:
         """One brain event: emitted; the sentiment starts the gesture, a sentence goes to the voice."""
         self.emit(event)
         if isinstance(event, SentimentKnown) and self._sentiment is None:
-            self._sentiment = event.sentiment
+            self._sentiment, self._chosen = event.sentiment, event.gesture
             if not self.held:
                 self._start_gesture()
         elif isinstance(event, ReplySentence):
@@ -77,6 +79,10 @@ class ReplyOutput:
     def _start_gesture(self) -> None:
         """The gesture for the reply's sentiment, in a task of its own."""
         self.result.gesture = self.robot.gesture_for(self._sentiment or "")
+        if self._chosen and self.robot.gesture_mode == "sentiment":
+            self.result.gesture, play = self.robot.chosen_gesture(self._chosen, self.result.gesture, self.turn)
+            self._gesture_task = asyncio.create_task(play)
+            return
         self._gesture_task = asyncio.create_task(self.robot.play_gesture(self.result.gesture, self.turn))
 
     async def finish(self) -> TurnResult:

@@ -13,10 +13,10 @@ import contextlib
 import importlib
 import random
 import uuid
-from collections.abc import AsyncGenerator, Callable
+from collections.abc import AsyncGenerator, Callable, Coroutine
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from botson.audio import Audio, write_wav
 from botson.body.base import Body
@@ -38,6 +38,9 @@ from botson.events import (
     Transcript,
     now_ms,
 )
+
+if TYPE_CHECKING:
+    from botson.body.check import Verdict
 from botson.profile import Profile
 from botson.record.sqlite import Recorder
 from botson.voice.base import Speaker, TextToSpeech
@@ -235,6 +238,27 @@ class Robot:
             await self.body.rest()
         except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
             self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+
+    def chosen_gesture(self, chosen: str, fallback: str, turn: int) -> tuple[str, Coroutine[Any, Any, bool]]:
+        """The model's gesture, checked, and the coroutine that plays it; refused: reported, fallback instead."""
+        from botson.body.check import check_chosen
+
+        verdict = check_chosen(chosen)
+        if not verdict.playable:
+            self.bus.emit(StageError(turn=turn, stage="body", message=f"gesture refused ({verdict.problem}); "
+                                                                      f"playing {fallback or 'none'}"))
+        return (verdict.name if verdict.playable else fallback), self._perform(verdict, fallback, turn)
+
+    async def _perform(self, verdict: Verdict, fallback: str, turn: int) -> bool:
+        """Play a checked gesture; an unplugged or failing body never ends the turn."""
+        from botson.body.perform import perform
+
+        seed = self.config.body.seed if self.config.body.seed >= 0 else None
+        try:
+            return bool(await perform(self.body, verdict, fallback, seed=seed, turn=turn))
+        except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
+            self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+            return False
 
     def save_reply_audio(self, audio: Audio | None, turn: int) -> str:
         """Write the turn's spoken reply as WAV when an output folder is set."""

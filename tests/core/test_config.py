@@ -118,7 +118,7 @@ PAPER_PROFILE = resources.files("botson.profiles").joinpath("paper.toml").read_t
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
-    ('gesture = "dance"', 'gesture = "moonwalk"', "sentiment 'dance': gesture = 'moonwalk': allowed values are dance,"),
+    ('gesture = "dance"', 'gesture = "moonwalk"', "sentiment 'dance': gesture = 'moonwalk': allowed values are bow, celebrate, dance,"),
     ('letter = "e"', 'letter = "a"', "sentiment letter 'a' is used twice"),
     ('name = "sad"', 'name = "happy"', "sentiment name 'happy' is used twice"),
     ("end_silence_ms = 1000", "end_silence_ms = -5", "end_silence_ms = -5: allowed values are 0 or more"),
