@@ -23,6 +23,14 @@ def register(subparsers: Any) -> None:
     check.add_argument("file", help="a gesture .json file: the library format, or composed keyframes")
     check.add_argument("--json", action="store_true", help="print the verdict as JSON (exit 1 when refused)")
     check.set_defaults(func=run_check)
+    compose = verbs.add_parser("compose", help="ask the configured model for a gesture for a line of text")
+    compose.add_argument("text", nargs="?", default="", help="the line to gesture to")
+    compose.add_argument("--measure", action="store_true",
+                         help="compose for the built-in set of lines and count accepted/slowed/clamped/refused")
+    compose.add_argument("--play", action="store_true", help="play the gesture on --body (a refused one is not played)")
+    compose.add_argument("--model", help="brain model (default: botson.toml's brain.model)")
+    _body_options(compose)
+    compose.set_defaults(func=run_compose)
     timing = verbs.add_parser("time", help="play every gesture and compare its duration with its table")
     _body_options(timing)
     timing.add_argument("--plays", type=int, default=1, help="plays per gesture (seeds seed, seed+1, ...)")
@@ -64,6 +72,64 @@ def run_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_compose(args: argparse.Namespace) -> int:
+    """Print the model's gesture for TEXT and its verdict (--play: and play it), or --measure the set."""
+    import asyncio
+
+    from botson.brain.factory import make_backends
+    from botson.config import load_config
+    from botson.errors import ConfigError
+
+    if not args.text and not args.measure:
+        raise ConfigError("gesture compose: give a line of text, or --measure")
+    overrides = {"brain.model": args.model} if args.model else {}
+    backends = make_backends(load_config(getattr(args, "config", None), overrides).brain)
+    try:
+        return asyncio.run(_measure(backends) if args.measure else _compose(args, backends))
+    finally:
+        for backend in backends:
+            backend.close()
+
+
+async def _measure(backends: list[Any]) -> int:
+    """Print the verdict counts over the built-in lines (JSON)."""
+    from botson.brain.compose import measure
+
+    print(json.dumps(await measure(backends)))
+    return 0
+
+
+async def _compose(args: argparse.Namespace, backends: list[Any]) -> int:
+    """Compose, print, and play if asked; exit 1 when the gesture was refused."""
+    from botson.brain.compose import compose
+
+    composed = await compose(backends, args.text)
+    verdict = composed.verdict
+    if args.json:
+        print(json.dumps(composed.as_dict()))
+    else:
+        what = verdict.problem if not verdict.playable else f"{len(verdict.frames)} frames, {verdict.total_ms} ms"
+        print(f"{verdict.verdict}: {what}")
+        for frame in verdict.frames:
+            print(f"  {frame.ms:>5} ms  " + " ".join(f"{a:>3}" for a in frame.angles))
+    if args.play and verdict.playable:
+        return await _play_verdict(args, verdict)
+    return 0 if verdict.playable else 1
+
+
+async def _play_verdict(args: argparse.Namespace, verdict: Any) -> int:
+    """Play a checked gesture on --body and wait for it."""
+    from botson.body.perform import perform
+
+    body, bus, _ = _open_body(args)
+    await _started(body, bus)
+    try:
+        played = await perform(body, verdict, fallback="")
+        return 0 if played and await body.wait_idle(verdict.total_ms / 1000 + 30) else 1
+    finally:
+        await body.close()
+
+
 def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
     """The body, its bus and a gesture name, from --body/--config and NAME (which may be a file)."""
     from botson.body.factory import make_body
@@ -75,7 +141,7 @@ def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
     uri = load_config(getattr(args, "config", None), overrides).body.uri
     bus = EventBus()
     body = make_body(uri, bus)
-    name = getattr(args, "name", "")
+    name = getattr(args, "name", "") or ""
     library = dict(bundled())
     if name.endswith(".json") and _composed(name):
         args.composed = name
