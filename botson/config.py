@@ -149,6 +149,9 @@ class BodyConfig:
     """'sim://', 'none://' (voice only), 'serial:///dev/ttyACM0', 'serial://auto', 'firmware-sim://'."""
     seed: int = -1
     """Seed for gesture randomization (-1: random each play)."""
+    timed_to_speech: bool = False
+    """Loop the gesture on sentence starts while the robot speaks and cut it back to rest when the voice ends
+    (false: the paper's way, the gesture plays once, whole)."""
 
 
 @dataclass(frozen=True)

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import asyncio
+from functools import partial
 from typing import TYPE_CHECKING
 
 from botson.conversation.result import TurnResult
+from botson.conversation.timed_gesture import SpeechTimedGesture
 from botson.conversation.voice_out import VoicePipeline
 from botson.events import (
+    AudioStarted,
     Event,
     ReplyDone,
     ReplyInterrupted,
@@ -36,6 +39,8 @@ class ReplyOutput:
         self._chosen = ""
         """The gesture the model chose (profiles with a Gesture field), '' for the sentiment's."""
         self._gesture_task: asyncio.Task[bool] | None = None
+        self._timed: SpeechTimedGesture | None = None
+        """The gesture's loop and cut to the speech (body.timed_to_speech)."""
         self.voice = VoicePipeline(robot.tts, robot.speaker, self.emit, turn, robot.mic_to_mute(), held=held)
         self.voice.start()
         if not held:
@@ -48,6 +53,8 @@ class ReplyOutput:
 
     def emit(self, event: Event) -> None:
         """To the bus, or into the buffer while held."""
+        if isinstance(event, AudioStarted) and self._timed:
+            self._timed.sentence_started()
         if self._held is None:
             self.robot.bus.emit(event)
         else:
@@ -78,18 +85,26 @@ class ReplyOutput:
 
     def _start_gesture(self) -> None:
         """The gesture for the reply's sentiment, in a task of its own."""
-        self.result.gesture = self.robot.gesture_for(self._sentiment or "")
+        gesture = self.robot.gesture_for(self._sentiment or "")
         if self._chosen and self.robot.gesture_mode == "sentiment":
-            self.result.gesture, play = self.robot.chosen_gesture(self._chosen, self.result.gesture, self.turn)
-            self._gesture_task = asyncio.create_task(play)
-            return
-        self._gesture_task = asyncio.create_task(self.robot.play_gesture(self.result.gesture, self.turn))
+            gesture, play = self.robot.chosen_gesture(self._chosen, gesture, self.turn)
+            replay = partial(self.robot.replay_chosen, self._chosen, gesture, self.turn)
+        else:
+            play = self.robot.play_gesture(gesture, self.turn)
+            replay = partial(self.robot.play_gesture, gesture, self.turn)
+        self.result.gesture = gesture
+        self._gesture_task = asyncio.create_task(play)
+        if gesture and self.robot.config.body.timed_to_speech:
+            self._timed = SpeechTimedGesture(self.robot.body, replay)
+            self._gesture_task.add_done_callback(self._timed.start)
 
     async def finish(self) -> TurnResult:
         """Wait for the voice and the gesture, save the audio, time the turn and announce TurnDone."""
         audio = await self.voice.finish()
         if self._gesture_task:
             await self._gesture_task
+            if self._timed:
+                await self._timed.voice_ended()
             await self.robot.body.wait_idle(GESTURE_WAIT_S)
         return self._done(audio)
 
@@ -99,6 +114,8 @@ class ReplyOutput:
         await self.voice.interrupt()
         if self._gesture_task:
             await self._gesture_task
+        if self._timed:
+            await self._timed.voice_ended()
         await robot.play_rest(self.turn)
         spoken = self.voice.spoken_text()
         sentiment = self.result.sentiment or self._sentiment or robot.profile.fallback_sentiment

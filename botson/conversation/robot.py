@@ -249,6 +249,12 @@ class Robot:
                                                                       f"playing {fallback or 'none'}"))
         return (verdict.name if verdict.playable else fallback), self._perform(verdict, fallback, turn)
 
+    async def replay_chosen(self, chosen: str, fallback: str, turn: int) -> bool:
+        """Play the model's gesture again (a gesture timed to speech loops); checked again, refusals not re-reported."""
+        from botson.body.check import check_chosen
+
+        return await self._perform(check_chosen(chosen), fallback, turn)
+
     async def _perform(self, verdict: Verdict, fallback: str, turn: int) -> bool:
         """Play a checked gesture; an unplugged or failing body never ends the turn."""
         from botson.body.perform import perform
