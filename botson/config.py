@@ -155,6 +155,17 @@ class BodyConfig:
 
 
 @dataclass(frozen=True)
+class FaceConfig:
+    """The robot's face: eyes and a mouth showing the sentiment, blinking, the mouth moving while it speaks."""
+
+    kind: Literal["none", "web", "oled", "screen"] = "none"
+    """'none', 'web' (drawn on the web page beside the body), 'oled' (SSD1306/SH1106 over I2C), 'screen'."""
+    oled_driver: Literal["ssd1306", "sh1106"] = "ssd1306"
+    i2c_port: int = 1
+    i2c_address: int = 0x3C
+
+
+@dataclass(frozen=True)
 class TriggerConfig:
     """What starts a conversation."""
 
@@ -201,6 +212,7 @@ class Config:
     trigger: TriggerConfig = field(default_factory=TriggerConfig)
     record: RecordConfig = field(default_factory=RecordConfig)
     web: WebConfig = field(default_factory=WebConfig)
+    face: FaceConfig = field(default_factory=FaceConfig)
 
 
 RANGES: dict[str, tuple[float | None, float | None, str]] = {
