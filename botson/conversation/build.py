@@ -36,12 +36,16 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
         from botson.brain.factory import make_brain
 
         brain = make_brain(config, profile)
-    return Robot(
+    robot = Robot(
         config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
         speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
         out_dir=out_dir, turn_taking=turn_taking,
     )
+    from botson.face.factory import make_face
+
+    robot.face = make_face(config.face, bus)
+    return robot
 
 
 def _build_ears(config: Config, profile: Profile, source: AudioSource | None) -> Ears:

@@ -82,6 +82,8 @@ class Robot:
         self.config, self.profile, self.brain, self.tts = config, profile, brain, tts
         self.speaker, self.body, self.bus, self.recorder, self.ears = speaker, body, bus, recorder, ears
         self.gesture_mode = gesture_mode
+        self.face: Any = None
+        """The face organ (botson.face), started and closed with the robot; None for face.kind none/web."""
         self.out_dir = out_dir
         self.conversation_id = ""
         self.turn = 0
@@ -118,6 +120,8 @@ class Robot:
     async def start(self) -> None:
         """Connect the body and warm the engines (models are loaded when the Robot is built)."""
         await self.body.start()
+        if self.face:
+            await self.face.start()
         await asyncio.to_thread(self._warm_up)
         await self._warm_local_models()
 
@@ -300,6 +304,8 @@ class Robot:
             self.recorder.end_conversation()
         with contextlib.suppress(Exception):
             await self.body.close()
+        if self.face:
+            await self.face.close()
         self.speaker.close()
         if self.ears:
             self.ears.source.close()

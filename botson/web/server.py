@@ -110,6 +110,7 @@ def robot_info(robot: Any) -> dict[str, Any]:
         "mic": getattr(ears.source, "name", "mic") if ears is not None else None,
         "gestures": gesture_names(robot),
         "sentiments": robot.profile.sentiment_names,
+        "face": getattr(getattr(getattr(robot, "config", None), "face", None), "kind", "none"),
     }
 
 

@@ -71,3 +71,11 @@ def test_face_kind_is_checked_and_none_makes_no_face() -> None:
     assert make_face(FaceConfig(), EventBus()) is None
     with pytest.raises(ConfigError, match="face.kind = 'hologram': allowed values are none, web, oled, screen"):
         load_config(None, {"face.kind": "hologram"})
+
+
+def test_a_robot_built_with_face_kind_oled_on_a_machine_without_i2c_says_which_bus() -> None:
+    from botson.errors import DeviceError
+    from botson.face.oled import oled_device
+
+    with pytest.raises(DeviceError, match="face.kind = 'oled': no I2C bus 9 at address 0x3c"):
+        oled_device("ssd1306", 9, 0x3C)

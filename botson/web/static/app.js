@@ -182,9 +182,12 @@ const HANDLERS = {
   error: (e) => notify(`${e.stage}: ${e.message}`),
 };
 
+let face = null;
+
 function handle(event) {
   const handler = HANDLERS[event.kind];
   if (handler) handler(event);
+  if (face) face.handle(event);
 }
 
 function connect() {
@@ -206,6 +209,7 @@ function connect() {
 
 async function loadInfo() {
   const info = await (await fetch("api/info")).json();
+  if (info.face === "web") face = new FaceView($("face"));
   $("info-profile").textContent = info.profile;
   $("info-profile").title = info.description || "";
   $("info-voice").textContent = info.voice;
