@@ -31,6 +31,9 @@ def register(subparsers: Any) -> None:
     withdraw = _add(verbs, "withdraw", "delete one participant's data (withdrawal of consent)", _withdraw)
     withdraw.add_argument("--participant", required=True, help="pseudonymous ID, e.g. P03")
     withdraw.add_argument("--data", help="data folder (default: the study file's data_dir)")
+    from botson.cli.legibility import add_verbs as add_legibility_verbs
+
+    add_legibility_verbs(verbs)
 
 
 def _add(verbs: Any, name: str, help_text: str, func: Any) -> argparse.ArgumentParser:
