@@ -175,6 +175,20 @@ class BodyConfig:
     """'sim://', 'none://' (voice only), 'serial:///dev/ttyACM0', 'serial://auto', 'firmware-sim://'."""
     seed: int = -1
     """Seed for gesture randomization (-1: random each play)."""
+    timed_to_speech: bool = False
+    """Loop the gesture on sentence starts while the robot speaks and cut it back to rest when the voice ends
+    (false: the paper's way, the gesture plays once, whole)."""
+
+
+@dataclass(frozen=True)
+class FaceConfig:
+    """The robot's face: eyes and a mouth showing the sentiment, blinking, the mouth moving while it speaks."""
+
+    kind: Literal["none", "web", "oled", "screen"] = "none"
+    """'none', 'web' (drawn on the web page beside the body), 'oled' (SSD1306/SH1106 over I2C), 'screen'."""
+    oled_driver: Literal["ssd1306", "sh1106"] = "ssd1306"
+    i2c_port: int = 1
+    i2c_address: int = 0x3C
 
 
 @dataclass(frozen=True)
@@ -224,6 +238,7 @@ class Config:
     trigger: TriggerConfig = field(default_factory=TriggerConfig)
     record: RecordConfig = field(default_factory=RecordConfig)
     web: WebConfig = field(default_factory=WebConfig)
+    face: FaceConfig = field(default_factory=FaceConfig)
 
 
 RANGES: dict[str, tuple[float | None, float | None, str]] = {

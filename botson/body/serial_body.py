@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import re
+from collections.abc import Awaitable
 
 from serial import SerialException
 
@@ -87,6 +88,8 @@ class SerialBody:
         self._stream_task: asyncio.Task[None] | None = None
         self._closed = False
         self._ready = False
+        self._unknown_to_board: set[str] = set()
+        """Library gestures the connected firmware has no table for (streamed instead)."""
 
     @property
     def available(self) -> bool:
@@ -264,30 +267,50 @@ class SerialBody:
             self.bus.emit(StageError(stage="body", message=str(exc), turn=turn))
             return False
         chosen = seed if seed is not None else next_seed(self.seed, self._plays)
-        frames = found.keyframes(chosen)
-        self._turn, self._current = turn, found.name
+        if self.plays_builtin(found.name):
+            started = await self._start(found.name, turn, self._play_builtin(found.name, chosen))
+            if started or found.name not in self._unknown_to_board:
+                return started
+        return await self.play_keyframes(found.name, found.keyframes(chosen), turn)
+
+    async def _start(self, name: str, turn: int, accepted: Awaitable[bool], frames: list[Keyframe] | None = None) -> bool:
+        """Await the board's acceptance of a motion; GestureStarted and the pose echo if it was, else idle again."""
+        self._turn, self._current = turn, name
         self._idle.clear()
-        builtin = self.plays_builtin(found.name)
-        if builtin:
-            accepted = await self._play_builtin(found.name, chosen)
-        else:
-            accepted = await self._start_stream(frames)
-        if not accepted:
+        if not await accepted:
             self._current = ""
             self._idle.set()
             return False
         self._plays += 1
-        self.bus.emit(GestureStarted(gesture=found.name, body=self.name, turn=turn))
-        self._echo_task = self._spawn(self._poll_pose() if builtin else self._echo(frames))
+        self.bus.emit(GestureStarted(gesture=name, body=self.name, turn=turn))
+        self._echo_task = self._spawn(self._poll_pose() if frames is None else self._echo(frames))
         return True
 
+    async def play_keyframes(self, name: str, frames: list[Keyframe], turn: int = 0) -> bool:
+        """Stream checked keyframes (a composed gesture) as KF lines; False if unavailable, busy or refused."""
+        if not self.available or self.busy or not frames:
+            return False
+        return await self._start(name, turn, self._start_stream(frames), frames)
+
     def plays_builtin(self, name: str) -> bool:
-        """True if this gesture is played from the firmware's own table (PLAY), not streamed."""
-        return name in BUILT_IN and not self.stream_builtins
+        """True if this gesture is played from the firmware's own table (PLAY), not streamed.
+
+        The board carries the whole bundled library (firmware/gestures.h); a gesture
+        file of the same name loaded from elsewhere is streamed, and so is one an
+        older firmware doesn't know (see _play_builtin)."""
+        ours = bundled().get(name)
+        return ours is not None and self.library.get(name) is ours and name not in self._unknown_to_board \
+            and not self.stream_builtins
 
     async def _play_builtin(self, name: str, seed: int) -> bool:
-        """PLAY name seed: the firmware's own table, randomized by the same seed."""
+        """PLAY name seed: the firmware's own table, randomized by the same seed.
+
+        A board flashed before this gesture joined the library says `ERR unknown
+        gesture`: it is remembered and streamed from then on (BUILT_IN always play)."""
         reply = await self._exchange(f"PLAY {name} {seed}")
+        if reply == "ERR unknown gesture" and name not in BUILT_IN:
+            self._unknown_to_board.add(name)
+            return False
         return self._accepted(reply, "OK play")
 
     def _accepted(self, reply: str | None, ok_prefix: str) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from botson.errors import DeviceError
@@ -18,6 +19,18 @@ def register(subparsers: Any) -> None:
     play.add_argument("name", help="greeting, happy, sad, serious, dance, a letter a..e, or a gesture .json file")
     _body_options(play)
     play.set_defaults(func=run_play)
+    check = verbs.add_parser("check", help="check a gesture file (library or composed) against the body's limits")
+    check.add_argument("file", help="a gesture .json file: the library format, or composed keyframes")
+    check.add_argument("--json", action="store_true", help="print the verdict as JSON (exit 1 when refused)")
+    check.set_defaults(func=run_check)
+    compose = verbs.add_parser("compose", help="ask the configured model for a gesture for a line of text")
+    compose.add_argument("text", nargs="?", default="", help="the line to gesture to")
+    compose.add_argument("--measure", action="store_true",
+                         help="compose for the built-in set of lines and count accepted/slowed/clamped/refused")
+    compose.add_argument("--play", action="store_true", help="play the gesture on --body (a refused one is not played)")
+    compose.add_argument("--model", help="brain model (default: botson.toml's brain.model)")
+    _body_options(compose)
+    compose.set_defaults(func=run_compose)
     timing = verbs.add_parser("time", help="play every gesture and compare its duration with its table")
     _body_options(timing)
     timing.add_argument("--plays", type=int, default=1, help="plays per gesture (seeds seed, seed+1, ...)")
@@ -37,10 +50,84 @@ def run_list(args: argparse.Namespace) -> int:
     from botson.body.gesture import duration_ms
     from botson.body.library import bundled
 
-    for gesture in sorted(bundled().values(), key=lambda g: g.letter or g.name):
+    for gesture in sorted(bundled().values(), key=lambda g: (not g.letter, g.letter, g.name)):
         seconds = [duration_ms(gesture.keyframes(seed)) / 1000 for seed in range(50)]
-        print(f"{gesture.letter or '-'}  {gesture.name:<9} {min(seconds):.1f}-{max(seconds):.1f} s  {gesture.about}")
+        print(f"{gesture.letter or '-'}  {gesture.name:<10} {min(seconds):.1f}-{max(seconds):.1f} s  {gesture.about}")
     return 0
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """Print the verdict on a gesture file: exit 0 when it can be played, else one line naming the problem."""
+    from botson.body.check import check_file
+    from botson.body.gesture import GestureError
+
+    verdict = check_file(args.file)
+    if args.json:
+        print(json.dumps(verdict.as_dict()))
+        return 0 if verdict.playable else 1
+    if not verdict.playable:
+        raise GestureError(verdict.problem)
+    notes = f" ({'; '.join(verdict.notes)})" if verdict.notes else ""
+    print(f"{verdict.name}: {verdict.verdict}, {len(verdict.frames)} frames, {verdict.total_ms} ms{notes}")
+    return 0
+
+
+def run_compose(args: argparse.Namespace) -> int:
+    """Print the model's gesture for TEXT and its verdict (--play: and play it), or --measure the set."""
+    import asyncio
+
+    from botson.brain.factory import make_backends
+    from botson.config import load_config
+    from botson.errors import ConfigError
+
+    if not args.text and not args.measure:
+        raise ConfigError("gesture compose: give a line of text, or --measure")
+    overrides = {"brain.model": args.model} if args.model else {}
+    backends = make_backends(load_config(getattr(args, "config", None), overrides).brain)
+    try:
+        return asyncio.run(_measure(backends) if args.measure else _compose(args, backends))
+    finally:
+        for backend in backends:
+            backend.close()
+
+
+async def _measure(backends: list[Any]) -> int:
+    """Print the verdict counts over the built-in lines (JSON)."""
+    from botson.brain.compose import measure
+
+    print(json.dumps(await measure(backends)))
+    return 0
+
+
+async def _compose(args: argparse.Namespace, backends: list[Any]) -> int:
+    """Compose, print, and play if asked; exit 1 when the gesture was refused."""
+    from botson.brain.compose import compose
+
+    composed = await compose(backends, args.text)
+    verdict = composed.verdict
+    if args.json:
+        print(json.dumps(composed.as_dict()))
+    else:
+        what = verdict.problem if not verdict.playable else f"{len(verdict.frames)} frames, {verdict.total_ms} ms"
+        print(f"{verdict.verdict}: {what}")
+        for frame in verdict.frames:
+            print(f"  {frame.ms:>5} ms  " + " ".join(f"{a:>3}" for a in frame.angles))
+    if args.play and verdict.playable:
+        return await _play_verdict(args, verdict)
+    return 0 if verdict.playable else 1
+
+
+async def _play_verdict(args: argparse.Namespace, verdict: Any) -> int:
+    """Play a checked gesture on --body and wait for it."""
+    from botson.body.perform import perform
+
+    body, bus, _ = _open_body(args)
+    await _started(body, bus)
+    try:
+        played = await perform(body, verdict, fallback="")
+        return 0 if played and await body.wait_idle(verdict.total_ms / 1000 + 30) else 1
+    finally:
+        await body.close()
 
 
 def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
@@ -54,9 +141,11 @@ def _open_body(args: argparse.Namespace) -> tuple[Any, Any, str]:
     uri = load_config(getattr(args, "config", None), overrides).body.uri
     bus = EventBus()
     body = make_body(uri, bus)
-    name = getattr(args, "name", "")
+    name = getattr(args, "name", "") or ""
     library = dict(bundled())
-    if name.endswith(".json"):
+    if name.endswith(".json") and _composed(name):
+        args.composed = name
+    elif name.endswith(".json"):
         gesture = load_gesture(name)
         library[gesture.name] = gesture
         name, args.stream = gesture.name, True
@@ -88,6 +177,31 @@ def run_play(args: argparse.Namespace) -> int:
     return asyncio.run(_play(args))
 
 
+def _composed(path: str) -> bool:
+    """True for a gesture file of composed keyframes rather than the library format."""
+    from botson.body.library import read_json
+
+    table = read_json(Path(path))
+    return not (isinstance(table, dict) and "moves" in table)
+
+
+async def play_composed(body: Any, path: str, as_json: bool) -> int:
+    """Check a composed gesture file and play what the check allows (refused: one line, exit 2)."""
+    from botson.body.check import check_file
+    from botson.body.gesture import GestureError
+    from botson.body.perform import perform
+
+    verdict = check_file(path)
+    if not verdict.playable:
+        raise GestureError(verdict.problem)
+    played = await perform(body, verdict, fallback="")
+    finished = bool(played) and await body.wait_idle(verdict.total_ms / 1000 + 30)
+    row = {**verdict.as_dict(), "body": body.name, "finished": finished}
+    print(json.dumps(row) if as_json else f"{verdict.name} on {body.name}: {verdict.verdict}, "
+          f"{verdict.total_ms} ms, {'played' if finished else 'did not finish'}")
+    return 0 if finished else 1
+
+
 async def _play(args: argparse.Namespace) -> int:
     """Start, play, wait, print, close."""
     from botson.body.sim import next_seed
@@ -95,6 +209,11 @@ async def _play(args: argparse.Namespace) -> int:
 
     body, bus, name = _open_body(args)
     await _started(body, bus)
+    if getattr(args, "composed", None):
+        try:
+            return await play_composed(body, args.composed, args.json)
+        finally:
+            await body.close()
     try:
         seed = args.seed if args.seed is not None else next_seed(None, 0)
         timing = await time_play(body, bus, name, seed)

@@ -42,12 +42,16 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
     from botson.conversation.turns.realtime import realtime_factory
 
     realtime = realtime_settings(config) if with_ears else None
-    return Robot(
+    robot = Robot(
         config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
         speaker=speaker or make_speaker(config.voice, reference=reference), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
         out_dir=out_dir, turn_taking=realtime_factory(realtime) if realtime else turn_taking,
     )
+    from botson.face.factory import make_face
+
+    robot.face = make_face(config.face, bus)
+    return robot
 
 
 def _echo_reference(config: Config, profile: Profile, source: AudioSource | None, speaker: Speaker | None) -> Any:

@@ -13,10 +13,10 @@ import contextlib
 import importlib
 import random
 import uuid
-from collections.abc import AsyncGenerator, Callable
+from collections.abc import AsyncGenerator, Callable, Coroutine
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from botson.audio import Audio, write_wav
 from botson.body.base import Body
@@ -38,6 +38,9 @@ from botson.events import (
     Transcript,
     now_ms,
 )
+
+if TYPE_CHECKING:
+    from botson.body.check import Verdict
 from botson.profile import Profile
 from botson.record.sqlite import Recorder
 from botson.voice.base import Speaker, TextToSpeech
@@ -79,6 +82,8 @@ class Robot:
         self.config, self.profile, self.brain, self.tts = config, profile, brain, tts
         self.speaker, self.body, self.bus, self.recorder, self.ears = speaker, body, bus, recorder, ears
         self.gesture_mode = gesture_mode
+        self.face: Any = None
+        """The face organ (botson.face), started and closed with the robot; None for face.kind none/web."""
         self.out_dir = out_dir
         self.conversation_id = ""
         self.turn = 0
@@ -115,6 +120,8 @@ class Robot:
     async def start(self) -> None:
         """Connect the body and warm the engines (models are loaded when the Robot is built)."""
         await self.body.start()
+        if self.face:
+            await self.face.start()
         await asyncio.to_thread(self._warm_up)
         await self._warm_local_models()
 
@@ -236,6 +243,33 @@ class Robot:
         except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
             self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
 
+    def chosen_gesture(self, chosen: str, fallback: str, turn: int) -> tuple[str, Coroutine[Any, Any, bool]]:
+        """The model's gesture, checked, and the coroutine that plays it; refused: reported, fallback instead."""
+        from botson.body.check import check_chosen
+
+        verdict = check_chosen(chosen)
+        if not verdict.playable:
+            self.bus.emit(StageError(turn=turn, stage="body", message=f"gesture refused ({verdict.problem}); "
+                                                                      f"playing {fallback or 'none'}"))
+        return (verdict.name if verdict.playable else fallback), self._perform(verdict, fallback, turn)
+
+    async def replay_chosen(self, chosen: str, fallback: str, turn: int) -> bool:
+        """Play the model's gesture again (a gesture timed to speech loops); checked again, refusals not re-reported."""
+        from botson.body.check import check_chosen
+
+        return await self._perform(check_chosen(chosen), fallback, turn)
+
+    async def _perform(self, verdict: Verdict, fallback: str, turn: int) -> bool:
+        """Play a checked gesture; an unplugged or failing body never ends the turn."""
+        from botson.body.perform import perform
+
+        seed = self.config.body.seed if self.config.body.seed >= 0 else None
+        try:
+            return bool(await perform(self.body, verdict, fallback, seed=seed, turn=turn))
+        except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
+            self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+            return False
+
     def save_reply_audio(self, audio: Audio | None, turn: int) -> str:
         """Write the turn's spoken reply as WAV when an output folder is set."""
         if audio is None or self.out_dir is None:
@@ -270,6 +304,8 @@ class Robot:
             self.recorder.end_conversation()
         with contextlib.suppress(Exception):
             await self.body.close()
+        if self.face:
+            await self.face.close()
         self.speaker.close()
         if self.ears:
             self.ears.source.close()
