@@ -2,8 +2,9 @@
 #ifndef BOTSON_CONFIG_H
 #define BOTSON_CONFIG_H
 
-#define FW_VERSION "1.0.0"
-#define PROTO_VERSION 1
+#define FW_VERSION "1.1.0"
+#define PROTO_VERSION 2
+#define PROTO_VERSION_TEXT "2"     /* the same, for flash strings */
 #define SERIAL_BAUD 115200UL
 
 #define LINE_MAX_CHARS 64          /* longer lines: ERR line too long */
@@ -15,5 +16,6 @@
 #define POSE_MAX_MS 10000
 #define TRIM_MAX_DEG 30
 #define REST_MOVE_MS 400           /* duration of a move to rest */
+#define NECK_JOINT 6               /* the joint NECK moves */
 
 #endif

@@ -10,7 +10,7 @@
 #include "servo_pins.h"
 
 /* What the body is doing. RESTING is reported as `pose` (a move that ends in DONE rest). */
-enum State { ST_IDLE, ST_GESTURE, ST_POSE, ST_STREAM, ST_RESTING };
+enum State { ST_IDLE, ST_GESTURE, ST_POSE, ST_STREAM, ST_RESTING, ST_NECK };
 
 /* One queued stream keyframe. */
 struct StreamFrame {
@@ -84,6 +84,17 @@ bool engine_kf_end(uint32_t now_ms) {
   return true;
 }
 
+/* The neck alone (head tracking): the other joints hold; a new NECK replaces the last; no DONE. */
+bool engine_neck(uint16_t duration_ms, int16_t neck_deg, uint32_t now_ms) {
+  if (state != ST_IDLE && state != ST_NECK) return false;
+  int16_t deg[JOINT_COUNT];
+  for (uint8_t j = 0; j < JOINT_COUNT; j++) deg[j] = motion_target_deg(j);
+  deg[NECK_JOINT] = neck_deg;
+  set_moving(ST_NECK);
+  motion_move_to(deg, duration_ms, now_ms);
+  return true;
+}
+
 void engine_rest(uint32_t now_ms) {
   queue_len = 0;
   set_moving(ST_RESTING);
@@ -125,6 +136,9 @@ static void advance(uint32_t now_ms, bool reached) {
     case ST_RESTING:
       if (reached) state = ST_IDLE, reply(F("DONE rest"));
       break;
+    case ST_NECK:
+      if (reached) state = ST_IDLE;
+      break;
     case ST_STREAM:
       finish_stream_step(now_ms, reached);
       break;
@@ -154,6 +168,7 @@ const char *engine_state_name() {
     case ST_GESTURE: return "gesture";
     case ST_POSE: case ST_RESTING: return "pose";
     case ST_STREAM: return "stream";
+    case ST_NECK: return "neck";
     default: return "idle";
   }
 }

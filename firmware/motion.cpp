@@ -79,3 +79,5 @@ bool motion_at_rest() {
 }
 
 uint8_t motion_angle_deg(uint8_t joint) { return (uint8_t)((current_cdeg[joint] + CDEG / 2) / CDEG); }
+
+int16_t motion_target_deg(uint8_t joint) { return (int16_t)((to_cdeg[joint] + CDEG / 2) / CDEG); }

@@ -6,6 +6,7 @@
  *   motion_step(now_ms)         one step; true once the target is reached
  *   motion_at_rest()            every joint at 90
  *   motion_angle_deg(j)         a joint's current angle, rounded
+ *   motion_target_deg(j)        the angle a joint is moving to (or holds), rounded
  *
  * Positions are centi-degrees. Pulses: 500 + (angle + trim) * 2000 / 180 us.
  */
@@ -20,6 +21,7 @@ void motion_hold();
 bool motion_step(uint32_t now_ms);
 bool motion_at_rest();
 uint8_t motion_angle_deg(uint8_t joint);
+int16_t motion_target_deg(uint8_t joint);
 void motion_refresh_pulses();
 
 #endif

@@ -117,6 +117,16 @@ static void cmd_kf(char *tokens[], uint8_t n, uint32_t now_ms) {
   reply(engine_kf(ms, deg, now_ms) ? F("OK kf") : F("BUSY"));
 }
 
+/* NECK <ms> <deg>: the neck alone, for head tracking. */
+static void cmd_neck(char *tokens[], uint8_t n, uint32_t now_ms) {
+  long values[2];
+  if (n != 3) return reply(F("ERR need 2 numbers"));
+  if (!parse_all(tokens + 1, 2, values)) return reply(F("ERR bad number"));
+  if (values[0] < 0 || values[0] > POSE_MAX_MS) return reply(F("ERR bad ms"));
+  if (values[1] < 0 || values[1] > 180) return reply(F("ERR bad angle"));
+  reply(engine_neck((uint16_t)values[0], (int16_t)values[1], now_ms) ? F("OK neck") : F("BUSY"));
+}
+
 static void cmd_trim(char *tokens[], uint8_t n) {
   long values[2];
   if (n != 3) return reply(F("ERR need 2 numbers"));
@@ -151,7 +161,7 @@ static bool cmd_simple(const char *verb, uint32_t now_ms) {
   else if (!strcmp(verb, "STOP")) engine_stop(), reply(F("OK stop"));
   else if (!strcmp(verb, "SAVE")) trims_save(), reply(F("OK save"));
   else if (!strcmp(verb, "TRIMS")) send_list(F("TRIMS "), true), reply(F(""));
-  else if (!strcmp(verb, "VERSION")) reply(F("VERSION botson-fw " FW_VERSION " proto=1"));
+  else if (!strcmp(verb, "VERSION")) reply(F("VERSION botson-fw " FW_VERSION " proto=" PROTO_VERSION_TEXT));
   else if (!strcmp(verb, "STATUS")) send_status();
   else return false;
   return true;
@@ -167,6 +177,7 @@ static void run_line(char *text, uint32_t now_ms) {
   if (!strcmp(tokens[0], "PLAY")) cmd_play(tokens, n);
   else if (!strcmp(tokens[0], "POSE")) cmd_pose(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "KF")) cmd_kf(tokens, n, now_ms);
+  else if (!strcmp(tokens[0], "NECK")) cmd_neck(tokens, n, now_ms);
   else if (!strcmp(tokens[0], "TRIM")) cmd_trim(tokens, n);
   else if (!cmd_simple(tokens[0], now_ms)) reply(F("ERR unknown command"));
 }

@@ -1,4 +1,4 @@
-/* The serial protocol v1 (docs/protocol.md): line reader, parser, replies.
+/* The serial protocol v2 (docs/protocol.md): line reader, parser, replies.
  *
  *   protocol_begin()        open Serial and send the READY banner
  *   protocol_poll(now)      read what has arrived (never waits), run each full line

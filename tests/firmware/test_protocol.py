@@ -10,15 +10,15 @@ from hypothesis import strategies as st
 
 from .helpers import REST_WAIT_S, Board
 
-STATUS_RE = re.compile(r"STATUS state=(idle|gesture|pose|stream) angles=(\d+(?:,\d+){6}) attached=([01])$")
+STATUS_RE = re.compile(r"STATUS state=(idle|gesture|pose|stream|neck) angles=(\d+(?:,\d+){6}) attached=([01])$")
 
 
 def test_ready_banner_names_version_protocol_and_joints(board: Board) -> None:
-    assert re.fullmatch(r"READY botson-fw \d+\.\d+\.\d+ proto=1 joints=7", board.banner)
+    assert re.fullmatch(r"READY botson-fw \d+\.\d+\.\d+ proto=2 joints=7", board.banner)
 
 
 def test_version_and_status_answer(idle_board: Board) -> None:
-    assert re.fullmatch(r"VERSION botson-fw \d+\.\d+\.\d+ proto=1", idle_board.link.command("VERSION"))
+    assert re.fullmatch(r"VERSION botson-fw \d+\.\d+\.\d+ proto=2", idle_board.link.command("VERSION"))
     status = STATUS_RE.match(idle_board.link.command("STATUS"))
     assert status and status.group(1) == "idle" and status.group(2) == "90,90,90,90,90,90,90"
 
@@ -103,7 +103,7 @@ def test_status_round_trips_stay_answered(idle_board: Board) -> None:
     assert all(STATUS_RE.match(r) for r in replies)
 
 
-VERBS = ["", "PLAY ", "POSE ", "KF ", "TRIM ", "a", "STATUS", "REST", "STOP", "TRIMS", "VERSION", "e"]
+VERBS = ["", "PLAY ", "POSE ", "KF ", "NECK ", "TRIM ", "a", "STATUS", "REST", "STOP", "TRIMS", "VERSION", "e"]
 REPLY_PREFIXES = ("OK ", "BUSY", "ERR ", "STATUS ", "TRIMS ", "VERSION ")
 
 
