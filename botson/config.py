@@ -64,6 +64,9 @@ class BrainConfig:
     """Longest silence from a remote model before its reply counts as stalled, seconds."""
     remote_context_tokens: int = 16384
     """Context window assumed for remote models (context_tokens is the embedded model's)."""
+    vision: bool = False
+    """Send the camera frame at the end of the person's turn with the message (needs eyes.camera and
+    a vision-capable remote model); the embedded model gets one line from the face detector instead."""
 
 
 @dataclass(frozen=True)
@@ -155,12 +158,39 @@ class BodyConfig:
 class TriggerConfig:
     """What starts a conversation."""
 
-    kind: Literal["keyboard", "gpio", "web", "always", "hands-free"] = "keyboard"
-    """'hands-free': Botson listens all the time; speaking to it starts a conversation."""
+    kind: Literal["keyboard", "gpio", "web", "always", "hands-free", "presence"] = "keyboard"
+    """'hands-free': Botson listens all the time; speaking to it starts a conversation.
+    'presence': a face in front of the camera for presence_ms starts one."""
     gpio_pin: int = 17
     """BCM pin of the push-button (wired to ground, internal pull-up)."""
     quiet_s: float = 20.0
     """Hands-free: a conversation ends after this long with nobody speaking, seconds."""
+    presence_ms: int = 1000
+    """presence: a face seen this long (in most frames) starts a conversation."""
+    absent_ms: int = 8000
+    """presence: nobody seen this long ends the conversation."""
+
+
+@dataclass(frozen=True)
+class EyesConfig:
+    """The camera and the face detector (off by default: no frame is taken unless camera is set)."""
+
+    camera: str = ""
+    """'' (off), 'camera:0' (OpenCV/V4L2 index or /dev/videoN), 'picamera:', 'video:FILE', 'folder:DIR'."""
+    detector: Literal["mediapipe", "mediapipe-short", "haar"] = "mediapipe"
+    """mediapipe's full-range model (found every face of the test set), its short-range model, or OpenCV's Haar cascade."""
+    min_score: float = 0.6
+    """Detections scoring below this are dropped (a blurred background gave one at 0.5)."""
+    track: bool = False
+    """Turn the neck to the person in front (needs a body that speaks protocol 2, or sim://)."""
+    mount: Literal["head", "body"] = "head"
+    """Where the camera sits: on the head (it turns with the neck) or fixed on the body."""
+    fov_deg: float = 62.0
+    """Horizontal field of view of the camera (Pi camera v2: 62)."""
+    fps: float = 10.0
+    """Frames a second the eyes take."""
+    width: int = 320
+    """Frames are scaled to this width before detection."""
 
 
 @dataclass(frozen=True)
@@ -198,6 +228,7 @@ class Config:
     trigger: TriggerConfig = field(default_factory=TriggerConfig)
     record: RecordConfig = field(default_factory=RecordConfig)
     web: WebConfig = field(default_factory=WebConfig)
+    eyes: EyesConfig = field(default_factory=EyesConfig)
 
 
 RANGES: dict[str, tuple[float | None, float | None, str]] = {
@@ -223,6 +254,12 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "voice.threads": (0, 64, "0 (onnxruntime's default) to 64"),
     "body.seed": (-1, 65535, "-1 (random) or 0 to 65535"),
     "trigger.gpio_pin": (0, 27, "0 to 27 (BCM numbering)"),
+    "trigger.presence_ms": (0, None, "0 or more"),
+    "trigger.absent_ms": (1, None, "more than 0"),
+    "eyes.min_score": (0, 1, "0 to 1"),
+    "eyes.fov_deg": (1, 179, "1 to 179 degrees"),
+    "eyes.fps": (0.1, 60, "0.1 to 60"),
+    "eyes.width": (32, 4096, "32 to 4096 pixels"),
     "web.port": (0, 65535, "0 (any free port) to 65535"),
 }
 """Numeric keys with a range: (lowest, highest, the range in words); a value outside is refused naming it."""

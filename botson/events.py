@@ -208,6 +208,26 @@ class StageError(Event):
     message: str = ""
 
 
+@dataclass(kw_only=True)
+class CameraChanged(Event):
+    """The camera went on or off (the web page shows it; no frame is ever in an event)."""
+
+    kind: ClassVar[str] = "camera"
+    on: bool = False
+    source: str = ""
+    message: str = ""
+
+
+@dataclass(kw_only=True)
+class FacesSeen(Event):
+    """The number of faces in front changed (emitted on change only, not every frame)."""
+
+    kind: ClassVar[str] = "faces"
+    count: int = 0
+    x: float = 0.5
+    """Centre of the nearest face, fraction of the frame's width from the left."""
+
+
 Listener = Callable[[Event], None]
 
 

@@ -1,0 +1,1 @@
+"""The eyes: camera frames → faces, where to look, and what to tell (or show) the model."""

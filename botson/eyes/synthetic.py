@@ -1,0 +1,60 @@
+"""A synthetic video of a face moving across the frame, for the tracking measurement and tests.
+
+`python -m botson.eyes.synthetic OUT.avi` writes it (MJPG, 15 fps, 320×240) with
+OpenCV's built-in encoder; face_x_at() is the ground truth at any time.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from botson.eyes.scenes import FRAME_SIZE, background, paste
+
+FPS = 15.0
+FACE_PX = 60
+PATH = ((0.0, 0.25), (1.5, 0.25), (3.5, 0.8), (6.0, 0.8), (7.0, 0.4), (9.5, 0.4))
+"""(time s, face centre x): holds, moves right over 2 s, holds, moves back over 1 s, holds."""
+
+STOPS_S = (3.5, 7.0)
+"""When the face stops after a move."""
+
+
+def face_x_at(t_s: float) -> float:
+    """Ground-truth face centre (fraction of the width) at time t_s, linear between PATH points."""
+    times, xs = zip(*PATH, strict=True)
+    return float(np.interp(t_s, times, xs))
+
+
+def duration_s() -> float:
+    """Length of the video."""
+    return PATH[-1][0]
+
+
+def frame_at(t_s: float, base: np.ndarray | None = None) -> np.ndarray:
+    """The RGB frame at time t_s."""
+    frame = (background("coffee") if base is None else base).copy()
+    paste(frame, FACE_PX, face_x_at(t_s), 0.45)
+    return frame
+
+
+def write_video(path: str | Path, fps: float = FPS) -> Path:
+    """Write the video; returns its path."""
+    import cv2
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"MJPG")  # type: ignore[attr-defined], fps, FRAME_SIZE)
+    if not writer.isOpened():
+        raise OSError(f"{out}: OpenCV cannot write an MJPG video here")
+    base = background("coffee")
+    for index in range(int(duration_s() * fps) + 1):
+        writer.write(cv2.cvtColor(frame_at(index / fps, base), cv2.COLOR_RGB2BGR))
+    writer.release()
+    return out
+
+
+if __name__ == "__main__":
+    print(write_video(sys.argv[1] if len(sys.argv) > 1 else "face-moving.avi"))

@@ -1,0 +1,109 @@
+"""Head tracking: from the nearest face to a neck angle, smoothly, with a dead band and no hunting.
+
+The bearing of the face (degrees, neck frame: 90 ahead, above 90 towards the robot's
+right arm) is smoothed with a time constant; the neck starts moving only when the
+smoothed bearing leaves the dead band around it, then follows within a speed limit
+until it is within settle_deg, and stops (hysteresis: small jitter never restarts it).
+With nobody seen for lost_s it goes back to centre. Paused while a gesture owns the neck.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from botson.eyes.faces import Face, nearest
+
+CENTRE_DEG = 90.0
+NECK_LIMITS_DEG = (45.0, 135.0)
+"""The neck's joint limit (docs/protocol.md)."""
+
+
+@dataclass(frozen=True)
+class TrackSettings:
+    """How the neck follows a face."""
+
+    fov_deg: float = 62.0
+    """Horizontal field of view of the camera."""
+    mount: str = "head"
+    """'head': the camera turns with the neck; 'body': it is fixed, looking ahead."""
+    dead_band_deg: float = 5.0
+    """The neck stays put while the face is within this of where it looks."""
+    settle_deg: float = 1.5
+    """A move ends once the neck is this close to the smoothed bearing."""
+    max_speed_deg_s: float = 120.0
+    """Well under the firmware's 300 deg/s."""
+    smoothing_s: float = 0.15
+    """Time constant of the bearing's exponential smoothing."""
+    lost_s: float = 3.0
+    """Nobody seen this long: back to centre."""
+
+
+class NeckTracker:
+    """Turns per-frame faces into neck angles; step() says where to send the neck, or None to hold."""
+
+    def __init__(self, settings: TrackSettings | None = None) -> None:
+        self.settings = settings or TrackSettings()
+        self.neck_deg = CENTRE_DEG
+        """Where the neck was last sent."""
+        self.paused = False
+        self._smoothed: float | None = None
+        self._moving = False
+        self._last_t_s: float | None = None
+        self._last_seen_s: float | None = None
+
+    def bearing_deg(self, face: Face, neck_at_frame_deg: float) -> float:
+        """The face's direction in the neck's frame of reference."""
+        offset = (face.x - 0.5) * self.settings.fov_deg
+        base = neck_at_frame_deg if self.settings.mount == "head" else CENTRE_DEG
+        return base + offset
+
+    def pause(self) -> None:
+        """A gesture uses the neck: hold off."""
+        self.paused = True
+
+    def resume(self, neck_deg: float = CENTRE_DEG) -> None:
+        """The gesture is over and left the neck at neck_deg (rest: 90)."""
+        self.paused, self.neck_deg, self._moving = False, neck_deg, False
+        self._smoothed, self._last_t_s = None, None
+
+    def step(self, t_s: float, faces: list[Face]) -> float | None:
+        """One frame at time t_s: the new neck angle to send, or None to hold where it is."""
+        dt_s = 0.0 if self._last_t_s is None else max(0.0, t_s - self._last_t_s)
+        self._last_t_s = t_s
+        if self.paused:
+            return None
+        goal = self._goal(t_s, dt_s, nearest(faces))
+        if goal is None:
+            return None
+        return self._move_towards(goal, dt_s)
+
+    def _goal(self, t_s: float, dt_s: float, face: Face | None) -> float | None:
+        """Where the neck should end up: the smoothed face bearing, centre when nobody is there, None to hold."""
+        if face is None:
+            if self._last_seen_s is not None and t_s - self._last_seen_s < self.settings.lost_s:
+                return None
+            self._smoothed = None
+            return CENTRE_DEG
+        self._last_seen_s = t_s
+        bearing = self.bearing_deg(face, self.neck_deg)
+        if self._smoothed is None or dt_s <= 0:
+            self._smoothed = bearing
+        else:
+            self._smoothed += (1 - math.exp(-dt_s / self.settings.smoothing_s)) * (bearing - self._smoothed)
+        return self._smoothed
+
+    def _move_towards(self, goal: float, dt_s: float) -> float | None:
+        """Dead band to start, settle_deg to stop, the speed limit in between."""
+        low, high = NECK_LIMITS_DEG
+        goal = min(high, max(low, goal))
+        error = goal - self.neck_deg
+        if not self._moving and abs(error) < self.settings.dead_band_deg:
+            return None
+        self._moving = abs(error) > self.settings.settle_deg
+        limit = self.settings.max_speed_deg_s * (dt_s if dt_s > 0 else 0.1)
+        step = max(-limit, min(limit, error))
+        if abs(step) < 0.5:
+            return None
+        self.neck_deg += step
+        return self.neck_deg
