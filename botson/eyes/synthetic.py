@@ -46,7 +46,8 @@ def write_video(path: str | Path, fps: float = FPS) -> Path:
 
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"MJPG")  # type: ignore[attr-defined], fps, FRAME_SIZE)
+    fourcc = cv2.VideoWriter_fourcc(*"MJPG")  # type: ignore[attr-defined]
+    writer = cv2.VideoWriter(str(out), fourcc, fps, FRAME_SIZE)
     if not writer.isOpened():
         raise OSError(f"{out}: OpenCV cannot write an MJPG video here")
     base = background("coffee")
