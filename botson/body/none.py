@@ -20,6 +20,10 @@ class NoBody:
         """Refuse quietly: the conversation goes on voice-only."""
         return False
 
+    async def look(self, neck_deg: float, ms: int = 100) -> bool:
+        """No neck to turn."""
+        return False
+
     async def wait_idle(self, timeout_s: float) -> bool:
         """Always idle."""
         return True

@@ -68,6 +68,8 @@ class SerialBody:
         """Stream even the five built-in gestures from the host library instead of PLAY."""
         self.firmware = ""
         """Firmware version from the banner, once connected."""
+        self.proto = 0
+        """Protocol version from the banner (NECK needs 2)."""
         self._link: SerialLink | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self._replies: asyncio.Queue[str] = asyncio.Queue()
@@ -130,7 +132,7 @@ class SerialBody:
         """Keep the firmware version from a banner line."""
         match = BANNER.match(line)
         if match:
-            self.firmware = match.group(2)
+            self.firmware, self.proto = match.group(2), int(match.group(3))
         return bool(match)
 
     def _line_from_thread(self, line: str) -> None:
@@ -344,6 +346,12 @@ class SerialBody:
         """Cancel a background task unless it's the one running now."""
         if task and not task.done() and task is not asyncio.current_task():
             task.cancel()
+
+    async def look(self, neck_deg: float, ms: int = 100) -> bool:
+        """NECK ms deg (protocol 2): turn the neck alone; False if unavailable, busy, refused or a proto 1 board."""
+        if not self.available or self.busy or self.proto < 2:
+            return False
+        return await self._exchange(f"NECK {max(0, min(10000, int(ms)))} {max(0, min(180, round(neck_deg)))}") == "OK neck"
 
     async def wait_idle(self, timeout_s: float) -> bool:
         """Wait for the board's DONE (or for the board to vanish); False on timeout."""

@@ -134,6 +134,17 @@ class SimBody:
         self._poses.append(pose)
         self.bus.emit(PoseSent(angles_deg=pose, turn=self._turn))
 
+    async def look(self, neck_deg: float, ms: int = 100) -> bool:
+        """Turn the neck alone (head tracking, like the firmware's NECK); False while a gesture plays."""
+        if self.busy:
+            return False
+        low, high = 45.0, 135.0
+        pose = list(self._pose)
+        pose[-1] = min(high, max(low, float(neck_deg)))
+        self._pose = tuple(pose)
+        self._emit_pose()
+        return True
+
     async def wait_idle(self, timeout_s: float) -> bool:
         """Wait until the gesture is done and the body is at rest; False on timeout."""
         try:

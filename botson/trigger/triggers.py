@@ -134,9 +134,13 @@ def make_trigger(config: TriggerConfig) -> PressTrigger:
         return GpioButtonTrigger(config.gpio_pin)
     if config.kind == "hands-free":
         return HandsFreeTrigger(config.quiet_s)
+    if config.kind == "presence":
+        from botson.trigger.presence import PresenceTrigger
+
+        return PresenceTrigger(config.presence_ms, config.absent_ms)
     if config.kind in ("web", "always"):
         trigger = PressTrigger()
         if config.kind == "always":
             trigger.press()
         return trigger
-    raise ConfigError(f"trigger.kind = {config.kind!r}: allowed values are keyboard, gpio, web, always, hands-free")
+    raise ConfigError(f"trigger.kind = {config.kind!r}: allowed values are keyboard, gpio, web, always, hands-free, presence")

@@ -1,0 +1,180 @@
+"""The eyes at run time: take frames, find faces, turn the neck, keep the latest frame for the model.
+
+Off unless eyes.camera is set. A missing camera is one StageError and the robot goes
+on without eyes; a camera lost mid-run stops tracking (the conversation goes on)
+and is retried every retry_s until it is back. Frames live only in memory:
+`snapshot_jpeg()` hands the latest one to the brain; nothing is written anywhere.
+Tracking pauses on GestureStarted (a gesture owns the neck) and resumes on GestureDone.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from collections.abc import Callable
+from typing import Any, Protocol, runtime_checkable
+
+from botson.config import EyesConfig
+from botson.errors import BotsonError
+from botson.events import (
+    CameraChanged,
+    Event,
+    EventBus,
+    FacesSeen,
+    GestureDone,
+    GestureStarted,
+    StageError,
+)
+from botson.eyes.detectors import FaceDetector, make_detector
+from botson.eyes.faces import Face, describe, nearest
+from botson.eyes.sources import CameraLost, Frame, FrameSource, make_source
+from botson.eyes.track import NeckTracker, TrackSettings
+from botson.eyes.vision import jpeg_of
+
+FacesListener = Callable[[float, list[Face]], None]
+"""Called with (frame time s, faces) for every frame (the presence trigger listens)."""
+
+
+@runtime_checkable
+class Looks(Protocol):
+    """A body with a neck the eyes can turn (sim://, serial bodies on protocol 2)."""
+
+    async def look(self, neck_deg: float, ms: int = 100) -> bool:
+        """Turn the neck alone; False when refused."""
+        ...
+
+
+class Eyes:
+    """Camera → faces → neck, and the last frame kept for the brain."""
+
+    def __init__(self, config: EyesConfig, bus: EventBus, body: Any = None,
+                 open_source: Callable[[], FrameSource] | None = None,
+                 detector: FaceDetector | None = None, retry_s: float = 2.0) -> None:
+        self.config = config
+        self.bus = bus
+        self.body = body if isinstance(body, Looks) else None
+        self._open_source = open_source or (lambda: make_source(config.camera, config.width, config.fps))
+        self._detector = detector
+        self.retry_s = retry_s
+        self.tracker = NeckTracker(TrackSettings(fov_deg=config.fov_deg, mount=config.mount))
+        self.faces: list[Face] = []
+        self.frame: Frame | None = None
+        self.listeners: list[FacesListener] = []
+        self._source: FrameSource | None = None
+        self._task: asyncio.Task[None] | None = None
+        self._reported = False
+        bus.listen(self._on_event)
+
+    @property
+    def camera_on(self) -> bool:
+        """True while frames are being taken."""
+        return self._source is not None
+
+    async def start(self) -> None:
+        """Load the detector and start taking frames in the background (never raises for a missing camera)."""
+        if self._detector is None:
+            self._detector = await asyncio.to_thread(make_detector, self.config.detector, self.config.min_score)
+        self._task = asyncio.get_running_loop().create_task(self._run())
+
+    async def _run(self) -> None:
+        """Open the camera (again and again while it is missing), then take frames until it ends."""
+        while True:
+            if await self._open() and await self._take_frames():
+                return  # a file source ended
+            await asyncio.sleep(self.retry_s)
+
+    async def _open(self) -> bool:
+        """Open the source; one StageError per outage."""
+        try:
+            self._source = await asyncio.to_thread(self._open_source)
+        except BotsonError as exc:
+            self._lost(str(exc))
+            return False
+        self._reported = False
+        self.bus.emit(CameraChanged(on=True, source=self._source.name))
+        return True
+
+    def _lost(self, message: str) -> None:
+        """The camera is missing or went away: say so once, stop tracking, go on."""
+        if self._source is not None:
+            with contextlib.suppress(Exception):
+                self._source.close()
+            self._source = None
+            self.bus.emit(CameraChanged(on=False, message=message))
+        self._see([], None)
+        if not self._reported:
+            self._reported = True
+            self.bus.emit(StageError(stage="eyes", message=f"{message}; going on without eyes"))
+
+    async def _take_frames(self) -> bool:
+        """Frames at eyes.fps until the camera is lost (False) or a file ends (True)."""
+        period_s = 1.0 / self.config.fps
+        loop = asyncio.get_running_loop()
+        while self._source is not None:
+            started = loop.time()
+            try:
+                frame = await asyncio.to_thread(self._source.read)
+            except CameraLost as exc:
+                self._lost(str(exc))
+                return False
+            if frame is None:
+                self._source.close()
+                self._source = None
+                self.bus.emit(CameraChanged(on=False, message="the video ended"))
+                return True
+            await self.see(frame)
+            await asyncio.sleep(max(0.0, period_s - (loop.time() - started)))
+        return False
+
+    async def see(self, frame: Frame) -> list[Face]:
+        """One frame: detect, tell the listeners, turn the neck."""
+        assert self._detector is not None
+        faces = await asyncio.to_thread(self._detector.detect, frame.rgb)
+        self._see(faces, frame)
+        for listener in list(self.listeners):
+            listener(frame.t_s, faces)
+        await self._aim(frame.t_s, faces)
+        return faces
+
+    def _see(self, faces: list[Face], frame: Frame | None) -> None:
+        """Keep the latest faces and frame; FacesSeen when the count changes."""
+        if len(faces) != len(self.faces):
+            face = nearest(faces)
+            self.bus.emit(FacesSeen(count=len(faces), x=face.x if face else 0.5))
+        self.faces, self.frame = faces, frame
+
+    async def _aim(self, t_s: float, faces: list[Face]) -> None:
+        """Send the neck where the tracker says (eyes.track only)."""
+        if not self.config.track or self.body is None:
+            return
+        angle = self.tracker.step(t_s, faces)
+        if angle is not None and not await self.body.look(angle, round(1000 / self.config.fps)):
+            self.tracker.neck_deg = angle  # refused (busy): the next accepted step starts from here
+
+    def _on_event(self, event: Event) -> None:
+        """Gestures own the neck: pause tracking while one plays."""
+        if isinstance(event, GestureStarted):
+            self.tracker.pause()
+        elif isinstance(event, GestureDone):
+            self.tracker.resume()
+
+    def describe(self) -> str:
+        """One line for a text-only model about who is in front."""
+        return describe(self.faces)
+
+    def snapshot_jpeg(self, max_side_px: int = 512) -> bytes | None:
+        """The latest frame as a downscaled JPEG (memory only), or None without a camera."""
+        return jpeg_of(self.frame.rgb, max_side_px) if self.frame is not None else None
+
+    async def close(self) -> None:
+        """Stop taking frames and release the camera."""
+        if self._task:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+        if self._source is not None:
+            self._source.close()
+            self._source = None
+            self.bus.emit(CameraChanged(on=False, message="closed"))
+        if self._detector is not None:
+            self._detector.close()
