@@ -39,6 +39,18 @@ def _last_user_text(messages: list[dict[str, Any]]) -> str:
     return ""
 
 
+def _image_types(messages: list[dict[str, Any]]) -> list[str]:
+    """Media types of the image_url content parts in the messages ('data:image/jpeg;...' → 'image/jpeg')."""
+    found = []
+    for message in messages:
+        content = message.get("content")
+        for part in content if isinstance(content, list) else []:
+            if isinstance(part, dict) and part.get("type") == "image_url":
+                url = str((part.get("image_url") or {}).get("url", ""))
+                found.append(url[5:].split(";")[0] if url.startswith("data:") else "url")
+    return found
+
+
 class ReferenceServer:
     """The server: start() or `with`, then point an OpenAI client at base_url."""
 
@@ -49,6 +61,8 @@ class ReferenceServer:
         self.ttft_ms, self.tokens_per_s = ttft_ms, tokens_per_s
         self.requests: list[dict[str, Any]] = []
         """Every request body received, in order (tests read it)."""
+        self.images: list[str] = []
+        """The media type of every image content part received (brain.vision sends one a turn)."""
         self._httpd = _QuietServer((host, port), _handler_for(self))
         self._httpd.daemon_threads = True
         self._thread: threading.Thread | None = None
@@ -84,6 +98,7 @@ class ReferenceServer:
     def plan(self, body: dict[str, Any]) -> list[str]:
         """The tokens of the reply to one request (max_tokens honoured)."""
         self.requests.append(body)
+        self.images.extend(_image_types(body.get("messages", [])))
         tokens = tokenize(reply_json(_last_user_text(body.get("messages", []))))
         limit = body.get("max_tokens") or body.get("max_completion_tokens")
         return tokens[: int(limit)] if limit else tokens

@@ -18,7 +18,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-from collections.abc import AsyncGenerator, AsyncIterator
+from collections.abc import AsyncGenerator, AsyncIterator, Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -97,6 +97,10 @@ class Brain:
         self.history = History()
         self.prompt = prompt_messages(profile.preprompt)
         self._held: _Held | None = None
+        self.sight: Callable[[], tuple[bytes | None, str]] | None = None
+        """The eyes' (JPEG at the end of the turn, one line about it), when there is a camera."""
+        self.vision = False
+        """brain.vision: remote models get the image; the embedded model gets the line."""
 
     def new_conversation(self) -> None:
         """Start again from the pre-prompt (a button press)."""
@@ -183,7 +187,7 @@ class Brain:
     async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: _Reply,
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
-        messages = self.messages_for(text, backend.context_tokens)
+        messages = self._with_sight(self.messages_for(text, backend.context_tokens), backend)
         async with contextlib.aclosing(self._deltas(backend, messages)) as deltas:
             async for delta in deltas:
                 if not reply.first_token:
@@ -194,6 +198,15 @@ class Brain:
                         yield event
                 if word_count(reply.budget.held_text) >= self.profile.word_budget:
                     return  # enough held for the next turn: stop the model rather than wait
+
+    def _with_sight(self, messages: list[Message], backend: ChatBackend) -> list[Message]:
+        """What the camera saw, added to this request only (never to the history)."""
+        if self.sight is None:
+            return messages
+        from botson.eyes.vision import with_sight
+
+        jpeg, line = self.sight()
+        return with_sight(messages, jpeg, line, self.vision and not backend.name.startswith("embedded"))
 
     def _emit(self, item: Any, reply: _Reply, turn: int) -> list[Event]:
         """Events for one streamed item: the sentiment once, sentences within the budget."""

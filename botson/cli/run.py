@@ -15,7 +15,8 @@ def register(subparsers: Any) -> None:
     """Add `botson run`."""
     parser = subparsers.add_parser("run", help="the live robot: press, speak, hear Botson answer")
     add_robot_options(parser)
-    parser.add_argument("--trigger", choices=["keyboard", "gpio", "web", "always", "hands-free"], help="what starts a conversation")
+    parser.add_argument("--trigger", choices=["keyboard", "gpio", "web", "always", "hands-free", "presence"],
+                        help="what starts a conversation")
     parser.add_argument("--no-web", action="store_true", help="don't serve the web page")
     parser.set_defaults(func=run)
 
@@ -51,6 +52,11 @@ async def _live(args: argparse.Namespace, config: Any, profile: Any) -> int:
     recorder = Recorder(config.record.sqlite_path())
     robot = build_robot(config, profile, recorder=recorder)
     trigger = make_trigger(config.trigger)
+    if config.trigger.kind == "presence":
+        from botson.trigger.presence import PresenceTrigger, attach_presence
+
+        assert isinstance(trigger, PresenceTrigger)
+        attach_presence(trigger, robot)
     await robot.start()
     web = None if args.no_web else await _start_web(robot, config, trigger)
     print(f"Botson is live: profile {profile.name}, brain {robot.brain.backends[0].name}, "

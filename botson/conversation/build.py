@@ -36,12 +36,25 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
         from botson.brain.factory import make_brain
 
         brain = make_brain(config, profile)
-    return Robot(
+    robot = Robot(
         config=config, profile=profile, brain=brain, tts=make_tts(config.voice, profile),
         speaker=speaker or make_speaker(config.voice), body=body or make_body(config.body.uri, bus),
         bus=bus, recorder=recorder, ears=ears, gesture_mode=gesture_mode,  # type: ignore[arg-type]
         out_dir=out_dir, turn_taking=turn_taking,
     )
+    robot.eyes = _build_eyes(config, robot)
+    return robot
+
+
+def _build_eyes(config: Config, robot: Robot) -> object | None:
+    """The eyes when eyes.camera is set (off by default); the brain gets what they saw at the end of each turn."""
+    if not config.eyes.camera:
+        return None
+    from botson.eyes.eyes import Eyes
+
+    eyes = Eyes(config.eyes, robot.bus, robot.body)
+    robot.brain.sight, robot.brain.vision = eyes.sight, config.brain.vision
+    return eyes
 
 
 def _build_ears(config: Config, profile: Profile, source: AudioSource | None) -> Ears:

@@ -90,6 +90,8 @@ class Robot:
         """The current turn's clock (its timing table)."""
         self.current_output: ReplyOutput | None = None
         """The reply being shown right now (a barge-in cuts it)."""
+        self.eyes: Any = None
+        """botson.eyes.eyes.Eyes when eyes.camera is set (camera, face tracking, the frame for the model)."""
         self._random = random.Random()
         if turn_taking is None:
             from botson.conversation.turns.half_duplex import HalfDuplex
@@ -115,6 +117,8 @@ class Robot:
     async def start(self) -> None:
         """Connect the body and warm the engines (models are loaded when the Robot is built)."""
         await self.body.start()
+        if self.eyes is not None:
+            await self.eyes.start()
         await asyncio.to_thread(self._warm_up)
         await self._warm_local_models()
 
@@ -259,7 +263,7 @@ class Robot:
         turns = 0
         while True:
             wait_ms = None if quiet_s is None else HANDS_FREE_FIRST_WAIT_MS if not turns else int(quiet_s * 1000)
-            if await self.hear_and_reply(wait_ms) is None:
+            if _person_left(self.trigger) or await self.hear_and_reply(wait_ms) is None:
                 return turns
             turns += 1
 
@@ -268,6 +272,8 @@ class Robot:
         await self.turn_taking.close()
         if self.recorder:
             self.recorder.end_conversation()
+        if self.eyes is not None:
+            await self.eyes.close()
         with contextlib.suppress(Exception):
             await self.body.close()
         self.speaker.close()
@@ -275,6 +281,12 @@ class Robot:
             self.ears.source.close()
         for backend in self.brain.backends:
             backend.close()
+
+
+def _person_left(trigger: Any) -> bool:
+    """A presence trigger saw the person go (nobody in front for trigger.absent_ms): end the conversation."""
+    gone = getattr(trigger, "gone", None)
+    return bool(gone is not None and gone.is_set())
 
 
 async def _first_delta(stream: Any) -> None:

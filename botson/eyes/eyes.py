@@ -23,6 +23,7 @@ from botson.events import (
     FacesSeen,
     GestureDone,
     GestureStarted,
+    SpeechEnded,
     StageError,
 )
 from botson.eyes.detectors import FaceDetector, make_detector
@@ -30,6 +31,9 @@ from botson.eyes.faces import Face, describe, nearest
 from botson.eyes.sources import CameraLost, Frame, FrameSource, make_source
 from botson.eyes.track import NeckTracker, TrackSettings
 from botson.eyes.vision import jpeg_of
+
+MAX_SIDE_PX = 512
+"""The frame the model gets is at most this wide or high (a few tens of kB as JPEG)."""
 
 FacesListener = Callable[[float, list[Face]], None]
 """Called with (frame time s, faces) for every frame (the presence trigger listens)."""
@@ -63,6 +67,9 @@ class Eyes:
         self._source: FrameSource | None = None
         self._task: asyncio.Task[None] | None = None
         self._reported = False
+        self.turn_frame: Frame | None = None
+        """The frame at the end of the person's last turn (SpeechEnded): what the model gets."""
+        self.turn_faces: list[Face] = []
         bus.listen(self._on_event)
 
     @property
@@ -152,19 +159,21 @@ class Eyes:
             self.tracker.neck_deg = angle  # refused (busy): the next accepted step starts from here
 
     def _on_event(self, event: Event) -> None:
-        """Gestures own the neck: pause tracking while one plays."""
-        if isinstance(event, GestureStarted):
+        """Gestures own the neck: pause tracking while one plays; keep the frame at the end of a turn."""
+        if isinstance(event, SpeechEnded):
+            self.turn_frame, self.turn_faces = self.frame, list(self.faces)
+        elif isinstance(event, GestureStarted):
             self.tracker.pause()
         elif isinstance(event, GestureDone):
             self.tracker.resume()
 
-    def describe(self) -> str:
-        """One line for a text-only model about who is in front."""
-        return describe(self.faces)
-
-    def snapshot_jpeg(self, max_side_px: int = 512) -> bytes | None:
-        """The latest frame as a downscaled JPEG (memory only), or None without a camera."""
-        return jpeg_of(self.frame.rgb, max_side_px) if self.frame is not None else None
+    def sight(self) -> tuple[bytes | None, str]:
+        """For the brain: the frame at the end of the turn as a small JPEG (memory only), and one line about it."""
+        frame = self.turn_frame or self.frame
+        faces = self.turn_faces if self.turn_frame is not None else self.faces
+        if frame is None:
+            return None, ""
+        return jpeg_of(frame.rgb, MAX_SIDE_PX), describe(faces)
 
     async def close(self) -> None:
         """Stop taking frames and release the camera."""

@@ -35,3 +35,23 @@ def user_content(text: str, jpeg: bytes | None) -> str | list[dict[str, Any]]:
     if jpeg is None:
         return text
     return [{"type": "text", "text": text}, image_part(jpeg)]
+
+
+def with_sight(messages: list[Any], jpeg: bytes | None, line: str, images: bool) -> list[Any]:
+    """The request's messages with what the camera saw added to the last user message.
+
+    images: the model sees (brain.vision): the frame goes as an image content part.
+    Otherwise one short line from the detector is put before the person's words.
+    The history keeps the words only: no frame is ever stored.
+    """
+    if not messages or messages[-1].get("role") != "user":
+        return messages
+    last = dict(messages[-1])
+    text = str(last.get("content", ""))
+    if images and jpeg is not None:
+        last["content"] = user_content(text, jpeg)
+    elif line:
+        last["content"] = f"(You see: {line}.) {text}"
+    else:
+        return messages
+    return [*messages[:-1], last]

@@ -13,7 +13,9 @@ from __future__ import annotations
 import asyncio
 from collections import deque
 from collections.abc import Callable
+from typing import Any
 
+from botson.errors import ConfigError
 from botson.eyes.faces import Face
 from botson.trigger.triggers import PressTrigger
 
@@ -74,3 +76,19 @@ class PresenceTrigger(PressTrigger):
             self.departures += 1
             self._window.clear()
             self.gone.set()
+
+
+def attach_presence(trigger: PresenceTrigger, robot: Any) -> None:
+    """Feed the trigger from the robot's eyes and wave (the greeting gesture) when someone arrives."""
+    if robot.eyes is None:
+        raise ConfigError('trigger.kind = "presence" needs a camera: set eyes.camera '
+                          "(camera:0, picamera:, video:FILE or folder:DIR)")
+    robot.eyes.listeners.append(trigger.on_faces)
+    waves: set[asyncio.Task[Any]] = set()
+
+    def wave() -> None:
+        task = asyncio.get_running_loop().create_task(robot.play_gesture("greeting", 0))
+        waves.add(task)
+        task.add_done_callback(waves.discard)
+
+    trigger.on_arrival = wave
