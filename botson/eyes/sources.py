@@ -17,6 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from botson.errors import ConfigError, DeviceError
+from botson.eyes.detectors import quiet_stderr
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".ppm", ".pgm")
 """Image files a folder source reads (others are ignored)."""
@@ -152,8 +153,11 @@ class VideoSource:
         self.width = width
         if not Path(path).is_file():
             raise DeviceError(f"{path}: no such video file")
-        self._capture = cv2.VideoCapture(path)
-        if not self._capture.isOpened():
+        self._first: np.ndarray | None = None
+        with quiet_stderr():  # FFmpeg's own complaints would bury the one-line error
+            self._capture = cv2.VideoCapture(path)
+            ok, self._first = self._capture.read() if self._capture.isOpened() else (False, None)
+        if not ok or self._first is None:
             raise DeviceError(f"{path}: not a video OpenCV can decode")
         self.fps = self._capture.get(cv2.CAP_PROP_FPS) or 25.0
         self._index = 0
@@ -162,7 +166,10 @@ class VideoSource:
         """The next decodable frame, None at the end."""
         import cv2
 
-        ok, bgr = self._capture.read()
+        if self._first is not None:
+            ok, bgr, self._first = True, self._first, None
+        else:
+            ok, bgr = self._capture.read()
         if not ok or bgr is None:
             return None
         frame = Frame(scaled(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.width), self._index / self.fps)

@@ -18,8 +18,8 @@ FACE_PX = 60
 PATH = ((0.0, 0.25), (1.5, 0.25), (3.5, 0.8), (6.0, 0.8), (7.0, 0.4), (9.5, 0.4))
 """(time s, face centre x): holds, moves right over 2 s, holds, moves back over 1 s, holds."""
 
-STOPS_S = (3.5, 7.0)
-"""When the face stops after a move."""
+HOLDS_S = ((3.5, 6.0), (7.0, 9.5))
+"""(stop, next move or end) of each hold after a move: where settling is measured."""
 
 
 def face_x_at(t_s: float) -> float:
