@@ -1,17 +1,17 @@
-"""`botson eval brain|ears`: measure an organ on the project's test sets."""
+"""`botson eval brain|ears|eyes`: measure an organ on the project's test sets."""
 
 from __future__ import annotations
 
 import importlib
 from typing import Any
 
-EVAL_TARGETS = {"brain": "botson.brain.evaluate", "ears": "botson.ears.evaluate"}
+EVAL_TARGETS = {"brain": "botson.brain.evaluate", "ears": "botson.ears.evaluate", "eyes": "botson.eyes.evaluate"}
 """Each target module defines add_arguments(parser) and run(args) -> int."""
 
 
 def register(subparsers: Any) -> None:
     """Add `botson eval` and one sub-command per target whose module exists."""
-    parser = subparsers.add_parser("eval", help="measure an organ (brain, ears)")
+    parser = subparsers.add_parser("eval", help="measure an organ (brain, ears, eyes)")
     targets = parser.add_subparsers(dest="target", metavar="TARGET", required=True)
     for name, module_name in EVAL_TARGETS.items():
         try:

@@ -3,7 +3,9 @@
 The bearing of the face (degrees, neck frame: 90 ahead, above 90 towards the robot's
 right arm) is smoothed with a time constant; the neck starts moving only when the
 smoothed bearing leaves the dead band around it, then follows within a speed limit
-until it is within settle_deg, and stops (hysteresis: small jitter never restarts it).
+until it is within settle_deg, and stops (hysteresis: small jitter never restarts it);
+for pursuit_s after a move it keeps following smaller errors, so a slowly moving face
+is followed smoothly rather than in steps.
 With nobody seen for lost_s it goes back to centre. Paused while a gesture owns the neck.
 """
 
@@ -37,6 +39,9 @@ class TrackSettings:
     """Time constant of the bearing's exponential smoothing."""
     lost_s: float = 3.0
     """Nobody seen this long: back to centre."""
+    pursuit_s: float = 0.5
+    """For this long after a move the neck follows errors above settle_deg (a face moving slowly is
+    pursued smoothly, not in dead-band steps); after it, only errors beyond the dead band move it."""
 
 
 class NeckTracker:
@@ -51,6 +56,7 @@ class NeckTracker:
         self._moving = False
         self._last_t_s: float | None = None
         self._last_seen_s: float | None = None
+        self._moved_at_s = -1e9
 
     def bearing_deg(self, face: Face, neck_at_frame_deg: float) -> float:
         """The face's direction in the neck's frame of reference."""
@@ -76,7 +82,7 @@ class NeckTracker:
         goal = self._goal(t_s, dt_s, nearest(faces))
         if goal is None:
             return None
-        return self._move_towards(goal, dt_s)
+        return self._move_towards(goal, t_s, dt_s)
 
     def _goal(self, t_s: float, dt_s: float, face: Face | None) -> float | None:
         """Where the neck should end up: the smoothed face bearing, centre when nobody is there, None to hold."""
@@ -93,12 +99,14 @@ class NeckTracker:
             self._smoothed += (1 - math.exp(-dt_s / self.settings.smoothing_s)) * (bearing - self._smoothed)
         return self._smoothed
 
-    def _move_towards(self, goal: float, dt_s: float) -> float | None:
-        """Dead band to start, settle_deg to stop, the speed limit in between."""
+    def _move_towards(self, goal: float, t_s: float, dt_s: float) -> float | None:
+        """Dead band to start (settle_deg while pursuing), settle_deg to stop, the speed limit in between."""
         low, high = NECK_LIMITS_DEG
         goal = min(high, max(low, goal))
         error = goal - self.neck_deg
-        if not self._moving and abs(error) < self.settings.dead_band_deg:
+        pursuing = t_s - self._moved_at_s <= self.settings.pursuit_s
+        start_deg = self.settings.settle_deg if pursuing else self.settings.dead_band_deg
+        if not self._moving and abs(error) < start_deg:
             return None
         self._moving = abs(error) > self.settings.settle_deg
         limit = self.settings.max_speed_deg_s * (dt_s if dt_s > 0 else 0.1)
@@ -106,4 +114,5 @@ class NeckTracker:
         if abs(step) < 0.5:
             return None
         self.neck_deg += step
+        self._moved_at_s = t_s
         return self.neck_deg
