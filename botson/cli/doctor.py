@@ -38,8 +38,10 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print every finding; exit 1 when something needed for the offline robot is missing."""
+    from botson.eyes.health import eyes_findings
+
     findings = [*_config_findings(args), *_model_findings(), *_program_findings(),
-                *_audio_findings(), *_serial_findings(), *_key_findings()]
+                *_audio_findings(), *_serial_findings(), *eyes_findings(), *_key_findings()]
     if args.json:
         import json
 

@@ -26,6 +26,7 @@ from pydantic import BaseModel
 from botson.errors import DeviceError
 from botson.events import Event, StageError
 from botson.web.auth import TokenGuard, resolve_token
+from botson.web.camera import add_camera_routes, camera_state
 
 STATIC_DIR = Path(__file__).parent / "static"
 """The page's HTML, JS and CSS, shipped in the package (nothing comes from the internet)."""
@@ -110,6 +111,7 @@ def robot_info(robot: Any) -> dict[str, Any]:
         "mic": getattr(ears.source, "name", "mic") if ears is not None else None,
         "gestures": gesture_names(robot),
         "sentiments": robot.profile.sentiment_names,
+        "camera": camera_state(robot),
     }
 
 
@@ -126,6 +128,7 @@ def create_app(robot: Any, token: str | None = None, *, trigger: Any = None) -> 
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     _add_page_routes(app, robot, runner, trigger)
     _add_event_stream(app, robot, history)
+    add_camera_routes(app, robot)
     app.add_middleware(TokenGuard, token=token)
     return app
 

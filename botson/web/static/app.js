@@ -180,7 +180,27 @@ const HANDLERS = {
   pose: (e) => view.setPose(e.angles_deg, e.at_ms),
   turn_done: showTurnDone,
   error: (e) => notify(`${e.stage}: ${e.message}`),
+  camera: (e) => showCamera(e.on ? "on" : "off"),
 };
+
+/* --- camera: the page always shows whether it is on ------------------------- */
+
+const CAMERA_PREVIEW_MS = 500;
+let cameraTimer = null;
+
+function showCamera(state) {
+  const badge = $("info-camera");
+  badge.textContent = { on: "ON", off: "off", none: "none" }[state] || state;
+  badge.className = `camera ${state}`;
+  const preview = $("camera-preview");
+  preview.hidden = state !== "on";
+  clearInterval(cameraTimer);
+  if (state === "on") {
+    const refresh = () => (preview.src = `api/camera.jpg?t=${Date.now()}${location.search.replace("?", "&")}`);
+    refresh();
+    cameraTimer = setInterval(refresh, CAMERA_PREVIEW_MS);
+  }
+}
 
 function handle(event) {
   const handler = HANDLERS[event.kind];
@@ -212,6 +232,7 @@ async function loadInfo() {
   $("info-model").textContent = info.model || "?";
   $("info-body").textContent = info.body;
   $("info-mic").textContent = info.mic || "none";
+  showCamera(info.camera || "none");
   if (!info.mic) {
     $("press").disabled = true;
     $("press").textContent = "No microphone";
