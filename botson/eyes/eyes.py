@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 from botson.config import EyesConfig
@@ -70,6 +71,9 @@ class Eyes:
         self.turn_frame: Frame | None = None
         """The frame at the end of the person's last turn (SpeechEnded): what the model gets."""
         self.turn_faces: list[Face] = []
+        self.frames_dir: Path | None = None
+        """Only a study file with keep_frames sets this: then each turn's frame is saved there as JPEG."""
+        self._turns_saved = 0
         bus.listen(self._on_event)
 
     @property
@@ -162,10 +166,20 @@ class Eyes:
         """Gestures own the neck: pause tracking while one plays; keep the frame at the end of a turn."""
         if isinstance(event, SpeechEnded):
             self.turn_frame, self.turn_faces = self.frame, list(self.faces)
+            self._keep_turn_frame(event.turn)
         elif isinstance(event, GestureStarted):
             self.tracker.pause()
         elif isinstance(event, GestureDone):
             self.tracker.resume()
+
+    def _keep_turn_frame(self, turn: int) -> None:
+        """Save the turn's frame, when (and only when) a study said to."""
+        if self.frames_dir is None or self.turn_frame is None:
+            return
+        self.frames_dir.mkdir(parents=True, exist_ok=True)
+        self._turns_saved += 1
+        name = f"{self._turns_saved:03d}-turn{turn:02d}.jpg"
+        (self.frames_dir / name).write_bytes(jpeg_of(self.turn_frame.rgb, MAX_SIDE_PX))
 
     def sight(self) -> tuple[bytes | None, str]:
         """For the brain: the frame at the end of the turn as a small JPEG (memory only), and one line about it."""

@@ -26,7 +26,7 @@ from botson.study.model import (
 from botson.study.orders import balance_problem, default_orders, order_problem, split_problem
 
 SECTIONS = ("study", "task", "conditions", "counterbalancing", "survey")
-STUDY_KEYS = ("name", "title", "participant_pattern", "keep_audio", "data_dir")
+STUDY_KEYS = ("name", "title", "participant_pattern", "keep_audio", "data_dir", "keep_frames")
 
 
 class _Reader:

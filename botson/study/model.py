@@ -42,10 +42,12 @@ class Condition:
     """'button': each turn starts with a press (the paper's); 'hands-free': always listening; '' keeps botson.toml's."""
     duplex: str = ""
     """'half': no interrupting the agent; 'full': the participant can talk over it (barge-in); '' keeps botson.toml's."""
+    head_tracking: bool = False
+    """The neck follows the participant's face (eyes.track; the camera is botson.toml's eyes.camera)."""
 
     def config_overrides(self) -> dict[str, Any]:
         """Dotted botson.toml overrides that make this condition's agent."""
-        overrides: dict[str, Any] = {"profile": self.profile, "body.uri": self.body}
+        overrides: dict[str, Any] = {"profile": self.profile, "body.uri": self.body, "eyes.track": self.head_tracking}
         if self.model:
             overrides["brain.model"] = self.model
         if self.voice:
@@ -142,6 +144,8 @@ class Study:
     participant_pattern: str = r"P\d+"
     keep_audio: bool = False
     data_dir: str = ""
+    keep_frames: bool = False
+    """Save the camera frame at the end of each turn (JPEG) beside the data; off: frames stay in memory."""
 
     def condition(self, name: str) -> Condition:
         """The condition with this name (KeyError if none)."""

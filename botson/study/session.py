@@ -170,6 +170,8 @@ class Session:
         except DeviceError as exc:  # the generic hint names --out, which `study run` doesn't have
             raise DeviceError(str(exc).replace("use --out FILE.wav", "pass --speaker none to record the voices "
                                                "instead")) from None
+        if robot.eyes is not None and self.study.keep_frames:  # only a study file may keep frames
+            robot.eyes.frames_dir = self.db_path.parent / "frames" / self.participant
         return robot, mic
 
     async def _inputs(self, condition: Condition, timer: Timer) -> AsyncIterator[tuple[str, Path | None]]:

@@ -22,5 +22,6 @@ def design_lines(study: Study) -> list[str]:
         lines.append(f"  order {n}: {' -> '.join(order)}" + (f"  ({', '.join(who)})" if who else ""))
     kinds = [i.kind for i in study.items]
     lines.append(f"survey: {len(kinds)} items ({', '.join(f'{kinds.count(k)} {k}' for k in dict.fromkeys(kinds))})")
-    lines.append(f"audio kept: {'yes' if study.keep_audio else 'no'}; data: {study.data_path()}")
+    lines.append(f"audio kept: {'yes' if study.keep_audio else 'no'}; camera frames kept: "
+                 f"{'yes' if study.keep_frames else 'no'}; data: {study.data_path()}")
     return lines
