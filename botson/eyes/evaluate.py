@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import argparse
+import asyncio
 import json
 import statistics
 import tempfile
@@ -14,10 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from botson.eyes.detectors import DETECTORS, FaceDetector, make_detector
-from botson.eyes.measure import Sample, bearing_of, settling, track_source
+from botson.eyes.measure import Sample, bearing_of, settling, track_head_view, track_source
 from botson.eyes.scenes import Scene, face_scenes, hit, no_face_scenes
 from botson.eyes.sources import VideoSource
-from botson.eyes.synthetic import HOLDS_S, face_x_at, write_video
+from botson.eyes.synthetic import HOLDS_S, HeadView, face_x_at, write_video
 from botson.eyes.track import TrackSettings
 
 
@@ -53,7 +54,7 @@ def tracking_report(samples: list[Sample], settings: TrackSettings) -> dict[str,
     """Settle time and reversals per hold, and the loop's cost per frame."""
     holds = []
     for stop_s, until_s in HOLDS_S:
-        target = bearing_of(face_x_at(stop_s), settings.fov_deg)
+        target = bearing_of(face_x_at(stop_s), settings.fov_deg)  # the same room angle for both mounts
         result = settling(samples, stop_s, until_s, target, settings.dead_band_deg)
         holds.append({"stop_s": stop_s, "settle_s": None if result.settle_s is None else round(result.settle_s, 2),
                       "reversals": result.reversals})
@@ -64,26 +65,50 @@ def tracking_report(samples: list[Sample], settings: TrackSettings) -> dict[str,
             "cpu_percent_at_10_fps": round(cpu_ms * 10 / 10, 1)}
 
 
-def plot(samples: list[Sample], settings: TrackSettings, path: str) -> None:
-    """Face bearing (true and detected) and the neck angle over time, as a PNG."""
+def plot(runs: dict[str, list[Sample]], settings: TrackSettings, path: str) -> None:
+    """Face bearing (true and detected) and the neck angle over time, one panel per camera mount, as a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    times = [s.t_s for s in samples]
-    figure, axes = plt.subplots(figsize=(8, 3.5))
-    axes.plot(times, [bearing_of(face_x_at(t), settings.fov_deg) for t in times], "k--", lw=1, label="face (truth)")
-    axes.plot(times, [bearing_of(s.face_x, settings.fov_deg) if s.face_x is not None else float("nan") for s in samples],
-              ".", ms=3, color="tab:orange", label="face (detected)")
-    axes.plot(times, [s.neck_deg for s in samples], "-", color="tab:blue", lw=2, label="neck sent")
-    axes.set_xlabel("time (s)")
-    axes.set_ylabel("angle (deg, 90 = ahead)")
-    axes.set_title("Head tracking on the synthetic moving-face video")
-    axes.legend(loc="lower right")
+    figure, panels = plt.subplots(len(runs), 1, figsize=(8, 3.2 * len(runs)), sharex=True)
+    for axes, (title, samples) in zip(panels, runs.items(), strict=True):
+        times = [s.t_s for s in samples]
+        head = title.startswith("camera on the head")
+        detected = [float("nan") if s.face_x is None else
+                    (s.view_neck_deg if head else 90.0) + (s.face_x - 0.5) * settings.fov_deg for s in samples]
+        axes.plot(times, [bearing_of(face_x_at(t), settings.fov_deg) for t in times], "k--", lw=1, label="face (truth)")
+        axes.plot(times, detected, ".", ms=3, color="tab:orange", label="face (detected)")
+        axes.plot(times, [s.neck_deg for s in samples], "-", color="tab:blue", lw=2, label="neck sent")
+        axes.set_ylabel("angle (deg, 90 = ahead)")
+        axes.set_title(title)
+        axes.legend(loc="lower right")
+    panels[-1].set_xlabel("time (s)")
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
+
+
+async def live_loop(video: Path, fps: float = 10.0) -> dict[str, Any]:
+    """The real run-time loop (Eyes, sim body, tracking on) over the video at eyes.fps: frames/s and CPU share."""
+    from botson.body.sim import SimBody
+    from botson.config import EyesConfig
+    from botson.events import EventBus
+    from botson.eyes.eyes import Eyes
+
+    bus = EventBus()
+    config = EyesConfig(camera=f"video:{video}", track=True, mount="body", fps=fps)
+    eyes = Eyes(config, bus, SimBody(bus))
+    frames: list[float] = []
+    eyes.listeners.append(lambda t_s, faces: frames.append(time.perf_counter()))
+    await eyes.start()
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    await asyncio.wait_for(eyes.finished(), timeout=600)
+    cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
+    await eyes.close()
+    return {"fps_target": fps, "fps": round((len(frames) - 1) / (frames[-1] - frames[0]), 1),
+            "cpu_percent": round(100 * cpu_s / wall_s, 1)}
 
 
 def measure(runs: int, plot_path: str | None = None) -> dict[str, Any]:
@@ -100,11 +125,18 @@ def measure(runs: int, plot_path: str | None = None) -> dict[str, Any]:
         video = write_video(Path(folder) / "face-moving.avi")
         reports = [tracking_report(samples := track_source(VideoSource(str(video)), detector, settings), settings)
                    for _ in range(runs)]
+        live = [asyncio.run(live_loop(video)) for _ in range(runs)]
+    head_settings = TrackSettings(mount="head")
+    head_samples = track_head_view(HeadView(head_settings.fov_deg), detector, head_settings)
+    head = tracking_report(head_samples, head_settings)
     detector.close()
     if plot_path:
-        plot(samples, settings, plot_path)
+        plot({"camera fixed on the body: the synthetic video": samples,
+              "camera on the head: the same scene, the view following the neck (closed loop)": head_samples},
+             settings, plot_path)
     best = sorted(reports, key=lambda r: r["cpu_ms_per_frame"])[len(reports) // 2]
-    return {"detectors": table, "tracking": best, "runs": runs}
+    live_median = sorted(live, key=lambda r: r["cpu_percent"])[len(live) // 2]
+    return {"detectors": table, "tracking": best, "tracking_head": head, "live_loop": live_median, "runs": runs}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -118,11 +150,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"{row['detector']:16} {row['found']:>3}/{row['faces']:<3} {row['false_on_face_scenes']:>14} "
               f"{row['false_on_empty_scenes']:>14} {row['ms_median']:>10} {row['ms_max']:>7}")
     track = result["tracking"]
-    for hold in track["holds"]:
-        print(f"tracking: face stopped at {hold['stop_s']} s: neck settled in {hold['settle_s']} s, "
-              f"{hold['reversals']} reversal(s) after")
+    for mount, report in (("body", track), ("head", result["tracking_head"])):
+        for hold in report["holds"]:
+            print(f"tracking, camera on the {mount}: face stopped at {hold['stop_s']} s: neck settled in "
+                  f"{hold['settle_s']} s, {hold['reversals']} reversal(s) after")
     print(f"loop: {track['cpu_ms_per_frame']} ms CPU a frame ({track['cpu_percent_at_10_fps']} % of a core at 10 fps), "
           f"up to {track['max_fps']} frames/s")
+    live = result["live_loop"]
+    print(f"live loop (Eyes + tracking + sim body at {live['fps_target']:g} frames/s): {live['fps']} frames/s, "
+          f"{live['cpu_percent']} % of one core (whole process)")
     if args.plot:
         print(f"plot: {args.plot}")
     return 0

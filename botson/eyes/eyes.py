@@ -189,6 +189,11 @@ class Eyes:
             return None, ""
         return jpeg_of(frame.rgb, MAX_SIDE_PX), describe(faces)
 
+    async def finished(self) -> None:
+        """Wait until a file source has played to its end (a camera never ends: use a timeout)."""
+        if self._task is not None:
+            await asyncio.shield(self._task)
+
     async def close(self) -> None:
         """Stop taking frames and release the camera."""
         if self._task:

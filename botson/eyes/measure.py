@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from botson.eyes.detectors import FaceDetector
 from botson.eyes.faces import nearest
 from botson.eyes.sources import FrameSource
+from botson.eyes.synthetic import HeadView, duration_s
 from botson.eyes.track import CENTRE_DEG, NeckTracker, TrackSettings
 
 
@@ -23,6 +24,8 @@ class Sample:
     cpu_ms: float
     """CPU time spent on this frame (all threads), milliseconds."""
     wall_ms: float
+    view_neck_deg: float = 90.0
+    """Where the neck pointed when the frame was taken (a head-mounted camera sees from there)."""
 
 
 def track_source(source: FrameSource, detector: FaceDetector, settings: TrackSettings) -> list[Sample]:
@@ -39,6 +42,24 @@ def track_source(source: FrameSource, detector: FaceDetector, settings: TrackSet
         face = nearest(faces)
         samples.append(Sample(frame.t_s, face.x if face else None, tracker.neck_deg,
                               (time.process_time() - cpu0) * 1000, (time.perf_counter() - wall0) * 1000))
+
+
+def track_head_view(view: HeadView, detector: FaceDetector, settings: TrackSettings,
+                    fps: float = 15.0) -> list[Sample]:
+    """Closed loop with a head-mounted camera: each frame is cut where the neck was sent last."""
+    tracker = NeckTracker(settings)
+    samples: list[Sample] = []
+    for index in range(int(duration_s() * fps) + 1):
+        t_s = index / fps
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        looking_deg = tracker.neck_deg
+        faces = detector.detect(view.frame(t_s, looking_deg))
+        tracker.step(t_s, faces)
+        face = nearest(faces)
+        samples.append(Sample(t_s, face.x if face else None, tracker.neck_deg,
+                              (time.process_time() - cpu0) * 1000, (time.perf_counter() - wall0) * 1000,
+                              looking_deg))
+    return samples
 
 
 def bearing_of(x: float, fov_deg: float) -> float:

@@ -57,5 +57,38 @@ def write_video(path: str | Path, fps: float = FPS) -> Path:
     return out
 
 
+class HeadView:
+    """The same scene seen by a camera on the head: a wide room, the view cut where the neck points.
+
+    The face walks the same path in room angles (bearing = 90 + (x - 0.5) × fov), so a
+    head-mounted tracker closes its loop through its own neck angle (latency included).
+    """
+
+    def __init__(self, fov_deg: float = 62.0, span_deg: float = 150.0) -> None:
+        self.fov_deg = fov_deg
+        self.span_deg = span_deg
+        width, height = FRAME_SIZE
+        self.px_per_deg = width / fov_deg
+        room_width = round(span_deg * self.px_per_deg) + width
+        import cv2
+
+        self._room = cv2.resize(background("coffee"), (room_width, height), interpolation=cv2.INTER_AREA)
+
+    def bearing_deg(self, t_s: float) -> float:
+        """Where the face is at t_s, in neck degrees."""
+        return 90 + (face_x_at(t_s) - 0.5) * self.fov_deg
+
+    def frame(self, t_s: float, neck_deg: float) -> np.ndarray:
+        """What the head camera sees at t_s with the neck at neck_deg."""
+        width, _ = FRAME_SIZE
+        room = self._room.copy()
+        left_deg = 90 - self.span_deg / 2 - self.fov_deg / 2
+        centre = (self.bearing_deg(t_s) - left_deg) * self.px_per_deg / room.shape[1]
+        paste(room, FACE_PX, centre, 0.45)
+        start = round((neck_deg - self.fov_deg / 2 - left_deg) * self.px_per_deg)
+        start = max(0, min(room.shape[1] - width, start))
+        return np.ascontiguousarray(room[:, start:start + width])
+
+
 if __name__ == "__main__":
     print(write_video(sys.argv[1] if len(sys.argv) > 1 else "face-moving.avi"))

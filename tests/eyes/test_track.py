@@ -6,9 +6,9 @@ from pathlib import Path
 
 from botson.eyes.detectors import FaceDetector
 from botson.eyes.faces import Face
-from botson.eyes.measure import bearing_of, reversals, settling, track_source
+from botson.eyes.measure import bearing_of, reversals, settling, track_head_view, track_source
 from botson.eyes.sources import VideoSource
-from botson.eyes.synthetic import HOLDS_S, face_x_at
+from botson.eyes.synthetic import HOLDS_S, HeadView, face_x_at
 from botson.eyes.track import NeckTracker, TrackSettings
 
 SETTINGS = TrackSettings(mount="body")
@@ -24,6 +24,16 @@ def test_the_neck_settles_on_the_face_within_a_second_of_it_stopping(face_video:
     for stop_s, until_s in HOLDS_S:
         target = bearing_of(face_x_at(stop_s), SETTINGS.fov_deg)
         result = settling(samples, stop_s, until_s, target, SETTINGS.dead_band_deg)
+        assert result.settle_s is not None and result.settle_s <= 1.0, result
+        assert result.reversals <= 1, result
+
+
+def test_a_head_mounted_camera_settles_too_closing_the_loop_through_the_neck(detector: FaceDetector) -> None:
+    settings = TrackSettings(mount="head")
+    view = HeadView(settings.fov_deg)
+    samples = track_head_view(view, detector, settings)
+    for stop_s, until_s in HOLDS_S:
+        result = settling(samples, stop_s, until_s, view.bearing_deg(stop_s), settings.dead_band_deg)
         assert result.settle_s is not None and result.settle_s <= 1.0, result
         assert result.reversals <= 1, result
 
