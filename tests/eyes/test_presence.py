@@ -57,3 +57,35 @@ def test_a_face_glimpsed_in_passing_starts_nothing() -> None:
     for i in range(30):
         trigger.on_faces(i / 10, [FACE] if i % 3 == 0 else [])
     assert trigger.starts == 0
+
+
+async def test_through_the_robot_a_face_starts_a_conversation_with_a_wave(face_video: Path) -> None:
+    import asyncio
+
+    from botson.body.sim import SimBody
+    from botson.config import load_config
+    from botson.conversation import build_robot
+    from botson.conversation.robot import _person_left
+    from botson.events import EventBus
+    from botson.profile import load_profile
+    from botson.trigger.presence import attach_presence
+    from botson.voice.speakers import RecordingSpeaker
+
+    config = load_config(None, {"eyes.camera": f"video:{face_video}", "eyes.fps": 30.0, "voice.tts": "espeak",
+                                "trigger.kind": "presence", "trigger.absent_ms": 500})
+    bus = EventBus()
+    body = SimBody(bus, time_scale=0.05)
+    robot = build_robot(config, load_profile("botson"), speaker=RecordingSpeaker(realtime=False), body=body,
+                        bus=bus, with_ears=False)
+    trigger = PresenceTrigger(config.trigger.presence_ms, config.trigger.absent_ms)
+    attach_presence(trigger, robot)
+    await robot.start()
+    try:
+        assert await asyncio.wait_for(trigger.wait(), timeout=60)
+        await body.wait_idle(30)
+        assert body.played()[:1] == ["greeting"]
+        assert not _person_left(trigger)
+        trigger.on_faces(1000.0, [])  # nobody for far longer than absent_ms
+        assert _person_left(trigger)
+    finally:
+        await robot.close()
