@@ -121,8 +121,8 @@ class Eyes:
         """Frames at eyes.fps until the camera is lost (False) or a file ends (True)."""
         period_s = 1.0 / self.config.fps
         loop = asyncio.get_running_loop()
+        due_s = loop.time()
         while self._source is not None:
-            started = loop.time()
             try:
                 frame = await asyncio.to_thread(self._source.read)
             except CameraLost as exc:
@@ -134,7 +134,8 @@ class Eyes:
                 self.bus.emit(CameraChanged(on=False, message="the video ended"))
                 return True
             await self.see(frame)
-            await asyncio.sleep(max(0.0, period_s - (loop.time() - started)))
+            due_s = max(due_s + period_s, loop.time() - period_s)  # one timeline: late frames don't add up
+            await asyncio.sleep(max(0.0, due_s - loop.time()))
         return False
 
     async def see(self, frame: Frame) -> list[Face]:
