@@ -15,10 +15,11 @@ from botson.eyes.scenes import FRAME_SIZE, background, paste
 
 FPS = 15.0
 FACE_PX = 60
-PATH = ((0.0, 0.25), (1.5, 0.25), (3.5, 0.8), (6.0, 0.8), (7.0, 0.4), (9.5, 0.4))
-"""(time s, face centre x): holds, moves right over 2 s, holds, moves back over 1 s, holds."""
+PATH = ((0.0, 0.25), (1.5, 0.25), (3.5, 0.8), (6.0, 0.8), (7.0, 0.4), (9.5, 0.4), (9.51, 0.75), (11.5, 0.75))
+"""(time s, face centre x): holds, moves right over 2 s, holds, moves back over 1 s, holds, jumps right
+(as if someone else stepped in), holds."""
 
-HOLDS_S = ((3.5, 6.0), (7.0, 9.5))
+HOLDS_S = ((3.5, 6.0), (7.0, 9.5), (9.51, 11.5))
 """(stop, next move or end) of each hold after a move: where settling is measured."""
 
 
