@@ -33,11 +33,13 @@ def score_detector(detector: FaceDetector, scenes: list[Scene], runs: int) -> di
     """Faces found, false detections, and the median ms per frame over the runs."""
     found = false_on_faces = false_on_empty = total = 0
     times_ms: list[float] = []
+    cpu_ms: list[float] = []
     for scene in scenes:
         for run in range(runs):
-            started = time.perf_counter()
+            started, cpu0 = time.perf_counter(), time.process_time()
             faces = detector.detect(scene.rgb)
             times_ms.append((time.perf_counter() - started) * 1000)
+            cpu_ms.append((time.process_time() - cpu0) * 1000)
             if run:
                 continue
             total += len(scene.faces)
@@ -47,7 +49,7 @@ def score_detector(detector: FaceDetector, scenes: list[Scene], runs: int) -> di
             false_on_empty += extra if not scene.faces else 0
     return {"detector": detector.name, "found": found, "faces": total, "false_on_face_scenes": false_on_faces,
             "false_on_empty_scenes": false_on_empty, "ms_median": round(statistics.median(times_ms), 1),
-            "ms_max": round(max(times_ms), 1)}
+            "ms_max": round(max(times_ms), 1), "cpu_ms_median": round(statistics.median(cpu_ms), 1)}
 
 
 def tracking_report(samples: list[Sample], settings: TrackSettings) -> dict[str, Any]:
@@ -145,10 +147,11 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result))
         return 0
-    print(f"{'detector':16} {'found':>7} {'false (faces)':>14} {'false (empty)':>14} {'ms median':>10} {'ms max':>7}")
+    print(f"{'detector':16} {'found':>7} {'false (faces)':>14} {'false (empty)':>14} {'ms median':>10} {'ms max':>7}"
+          f" {'CPU ms median':>14}")
     for row in result["detectors"]:
         print(f"{row['detector']:16} {row['found']:>3}/{row['faces']:<3} {row['false_on_face_scenes']:>14} "
-              f"{row['false_on_empty_scenes']:>14} {row['ms_median']:>10} {row['ms_max']:>7}")
+              f"{row['false_on_empty_scenes']:>14} {row['ms_median']:>10} {row['ms_max']:>7} {row['cpu_ms_median']:>14}")
     track = result["tracking"]
     for mount, report in (("body", track), ("head", result["tracking_head"])):
         for hold in report["holds"]:
