@@ -25,6 +25,10 @@ IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".p
 KINDS = "'' (off), camera:0, camera:/dev/videoN, picamera:, video:FILE, folder:DIR"
 
 
+CAMERA_FAILS_BEFORE_LOST = 5
+"""Failed reads in a row (bad frames are skipped) before a camera counts as unplugged."""
+
+
 class CameraLost(Exception):
     """A live camera stopped giving frames (unplugged)."""
 
@@ -96,13 +100,14 @@ class CameraSource:
                               "(`ls /dev/video*`) or leave eyes.camera empty")
 
     def read(self) -> Frame | None:
-        """A frame now, or CameraLost."""
+        """A frame now; a frame that fails to decode is skipped; CameraLost after several in a row."""
         import cv2
 
-        ok, bgr = self._capture.read()
-        if not ok or bgr is None:
-            raise CameraLost(f"{self.name}: no frame (unplugged?)")
-        return Frame(scaled(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.width), time.monotonic())
+        for _ in range(CAMERA_FAILS_BEFORE_LOST):
+            ok, bgr = self._capture.read()
+            if ok and bgr is not None:
+                return Frame(scaled(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.width), time.monotonic())
+        raise CameraLost(f"{self.name}: no frame (unplugged?)")
 
     def close(self) -> None:
         """Release the device."""
