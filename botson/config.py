@@ -176,7 +176,7 @@ class EyesConfig:
     """The camera and the face detector (off by default: no frame is taken unless camera is set)."""
 
     camera: str = ""
-    """'' (off), 'camera:0' (OpenCV/V4L2 index or /dev/videoN), 'picamera:', 'video:FILE', 'folder:DIR'."""
+    """'' (off), 'camera:0' (OpenCV/V4L2 index or /dev/videoN), 'picamera:', 'video:FILE' ('?loop': again and again), 'folder:DIR'."""
     detector: Literal["mediapipe", "mediapipe-short", "haar"] = "mediapipe"
     """mediapipe's full-range model (found every face of the test set), its short-range model, or OpenCV's Haar cascade."""
     min_score: float = 0.6

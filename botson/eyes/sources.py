@@ -1,6 +1,7 @@
 """Where frames come from: a camera (OpenCV/V4L2, picamera2), a video file or a folder of images.
 
-Chosen by eyes.camera: 'camera:0', 'camera:/dev/video2', 'picamera:', 'video:FILE', 'folder:DIR'.
+Chosen by eyes.camera: 'camera:0', 'camera:/dev/video2', 'picamera:', 'video:FILE' ('video:FILE?loop'
+plays it again and again), 'folder:DIR'.
 Every source gives RGB frames scaled to a width, with a time in seconds (the file's
 own clock for a video or a folder, the monotonic clock for a camera). A live camera
 that stops giving frames raises CameraLost; a file simply ends (None).
@@ -22,7 +23,7 @@ from botson.eyes.detectors import quiet_stderr
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".ppm", ".pgm")
 """Image files a folder source reads (others are ignored)."""
 
-KINDS = "'' (off), camera:0, camera:/dev/videoN, picamera:, video:FILE, folder:DIR"
+KINDS = "'' (off), camera:0, camera:/dev/videoN, picamera:, video:FILE[?loop], folder:DIR"
 
 
 CAMERA_FAILS_BEFORE_LOST = 5
@@ -151,11 +152,14 @@ class PicameraSource:
 class VideoSource:
     """A video file as the test camera: frames on the file's own clock (frame index / fps)."""
 
-    def __init__(self, path: str, width: int = 320) -> None:
+    def __init__(self, path: str, width: int = 320, loop: bool = False) -> None:
         import cv2
 
         self.name = f"video:{path}"
         self.width = width
+        self.loop = loop
+        """Start again at the end (a test camera that never ends): `video:FILE?loop`."""
+        self.path = path
         if not Path(path).is_file():
             raise DeviceError(f"{path}: no such video file")
         self._first: np.ndarray | None = None
@@ -174,6 +178,10 @@ class VideoSource:
         if self._first is not None:
             ok, bgr, self._first = True, self._first, None
         else:
+            ok, bgr = self._capture.read()
+        if (not ok or bgr is None) and self.loop:
+            self._capture.release()
+            self._capture = cv2.VideoCapture(self.path)
             ok, bgr = self._capture.read()
         if not ok or bgr is None:
             return None
@@ -223,7 +231,8 @@ def make_source(uri: str, width: int = 320, fps: float = 10.0) -> FrameSource:
     if kind == "picamera":
         return PicameraSource(width)
     if kind == "video" and rest:
-        return VideoSource(rest, width)
+        path, _, option = rest.partition("?")
+        return VideoSource(path, width, loop=option == "loop")
     if kind == "folder" and rest:
         return FolderSource(rest, width, fps)
     raise ConfigError(f"eyes.camera = {uri!r}: allowed values are {KINDS}")

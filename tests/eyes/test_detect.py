@@ -79,3 +79,13 @@ def test_a_folder_source_skips_files_that_do_not_decode(tmp_path: Path) -> None:
     frames = [source.read(), source.read()]
     assert frames[0] is not None and frames[0].rgb.shape[1] == 320 and frames[1] is None
     assert source.skipped == ["broken.png"]
+
+
+def test_a_looping_video_is_a_camera_that_never_ends(face_video: Path) -> None:
+    from botson.eyes.sources import make_source
+
+    once, looping = make_source(f"video:{face_video}"), make_source(f"video:{face_video}?loop")
+    count = 0
+    while once.read() is not None:
+        count += 1
+    assert all(looping.read() is not None for _ in range(count + 20))

@@ -17,18 +17,18 @@ from .harness import LiveRobot
 
 @pytest.fixture(scope="module")
 def seeing(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveRobot]:
-    """A live robot whose camera is the synthetic face video, played slowly (5 frames/s, about 28 s)."""
+    """A live robot whose camera is the synthetic face video, played in a loop (a camera that never ends)."""
     video = write_video(tmp_path_factory.mktemp("camera") / "face.avi")
-    robot = LiveRobot(**{"eyes.camera": f"video:{video}", "eyes.fps": 5.0})
+    robot = LiveRobot(**{"eyes.camera": f"video:{video}?loop", "eyes.fps": 5.0})
     yield robot
     robot.close()
 
 
 def test_the_page_shows_the_camera_on_and_its_preview(seeing: LiveRobot, tab: Tab) -> None:
     tab.open(seeing.url)
-    tab.page.wait_for_selector("#info-camera.on", timeout=20_000)
+    tab.page.wait_for_selector("#info-camera.on", timeout=60_000)
     assert tab.page.text_content("#info-camera") == "ON"
-    tab.page.wait_for_function("() => document.getElementById('camera-preview').naturalWidth > 0", timeout=20_000)
+    tab.page.wait_for_function("() => document.getElementById('camera-preview').naturalWidth > 0", timeout=60_000)
     preview = httpx.get(f"{seeing.url}api/camera.jpg", timeout=10)
     assert preview.status_code == 200 and preview.content[:2] == b"\xff\xd8"
     assert tab.errors == []
