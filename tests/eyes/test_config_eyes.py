@@ -23,7 +23,7 @@ def test_the_camera_is_off_by_default_and_so_are_tracking_and_vision() -> None:
     ("eyes.mount", "hat", "eyes.mount = 'hat': allowed values are head, body"),
     ("eyes.min_score", 2.0, "eyes.min_score = 2.0: allowed values are 0 to 1"),
     ("eyes.fps", 0.0, "eyes.fps = 0.0: allowed values are 0.1 to 60"),
-    ("trigger.kind", "face", "allowed values are keyboard, gpio, web, always, presence"),
+    ("trigger.kind", "face", "allowed values are keyboard, gpio, web, always, hands-free, presence"),
     ("eyes.track", "yes", "eyes.track = 'yes': expected bool"),
 ])
 def test_bad_eyes_values_are_refused_naming_the_key(key: str, value: object, words: str) -> None:
