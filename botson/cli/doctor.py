@@ -40,8 +40,10 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print every finding; exit 1 when something needed for the offline robot is missing."""
+    from botson.eyes.health import eyes_findings
+
     findings = [*_config_findings(args), *_record_findings(args), *_model_findings(), *_program_findings(),
-                *_audio_findings(), *_serial_findings(), *_key_findings()]
+                *_audio_findings(), *_serial_findings(), *eyes_findings(), *_key_findings()]
     needed = [f for f in findings if f[0] == MISSING and not f[1].startswith(("audio", "serial"))]
     if args.json:
         import json

@@ -51,7 +51,19 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
     from botson.face.factory import make_face
 
     robot.face = make_face(config.face, bus)
+    robot.eyes = _build_eyes(config, robot)
     return robot
+
+
+def _build_eyes(config: Config, robot: Robot) -> object | None:
+    """The eyes when eyes.camera is set (off by default); the brain gets what they saw at the end of each turn."""
+    if not config.eyes.camera:
+        return None
+    from botson.eyes.eyes import Eyes
+
+    eyes = Eyes(config.eyes, robot.bus, robot.body)
+    robot.brain.sight, robot.brain.vision = eyes.sight, config.brain.vision
+    return eyes
 
 
 def _echo_reference(config: Config, profile: Profile, source: AudioSource | None, speaker: Speaker | None) -> Any:

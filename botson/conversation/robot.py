@@ -95,6 +95,8 @@ class Robot:
         """The current turn's clock (its timing table)."""
         self.current_output: ReplyOutput | None = None
         """The reply being shown right now (a barge-in cuts it)."""
+        self.eyes: Any = None
+        """botson.eyes.eyes.Eyes when eyes.camera is set (camera, face tracking, the frame for the model)."""
         self._random = random.Random()
         if turn_taking is None:
             from botson.conversation.turns.half_duplex import HalfDuplex
@@ -122,6 +124,8 @@ class Robot:
         await self.body.start()
         if self.face:
             await self.face.start()
+        if self.eyes is not None:
+            await self.eyes.start()
         await asyncio.to_thread(self._warm_up)
         await self._warm_local_models()
 
@@ -293,7 +297,7 @@ class Robot:
         turns = 0
         while True:
             wait_ms = None if quiet_s is None else HANDS_FREE_FIRST_WAIT_MS if not turns else int(quiet_s * 1000)
-            if await self.hear_and_reply(wait_ms) is None:
+            if _person_left(self.trigger) or await self.hear_and_reply(wait_ms) is None:
                 return turns
             turns += 1
 
@@ -302,6 +306,8 @@ class Robot:
         await self.turn_taking.close()
         if self.recorder:
             self.recorder.end_conversation()
+        if self.eyes is not None:
+            await self.eyes.close()
         with contextlib.suppress(Exception):
             await self.body.close()
         if self.face:
@@ -311,6 +317,12 @@ class Robot:
             self.ears.source.close()
         for backend in self.brain.backends:
             backend.close()
+
+
+def _person_left(trigger: Any) -> bool:
+    """A presence trigger saw the person go (nobody in front for trigger.absent_ms): end the conversation."""
+    gone = getattr(trigger, "gone", None)
+    return bool(gone is not None and gone.is_set())
 
 
 async def _first_delta(stream: Any) -> None:

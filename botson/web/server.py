@@ -27,6 +27,7 @@ from botson.errors import DeviceError
 from botson.events import Event, StageError
 from botson.web.auth import TokenGuard, resolve_token
 from botson.web.limits import MAX_SAY_CHARS, MAX_WS_MESSAGE_BYTES, BodyLimit
+from botson.web.camera import add_camera_routes, camera_state
 
 STATIC_DIR = Path(__file__).parent / "static"
 """The page's HTML, JS and CSS, shipped in the package (nothing comes from the internet)."""
@@ -112,6 +113,7 @@ def robot_info(robot: Any) -> dict[str, Any]:
         "gestures": gesture_names(robot),
         "sentiments": robot.profile.sentiment_names,
         "face": getattr(getattr(getattr(robot, "config", None), "face", None), "kind", "none"),
+        "camera": camera_state(robot),
     }
 
 
@@ -129,6 +131,7 @@ def create_app(robot: Any, token: str | None = None, *, trigger: Any = None) -> 
     _add_page_routes(app, robot, runner, trigger)
     _add_event_stream(app, robot, history)
     app.add_middleware(BodyLimit)
+    add_camera_routes(app, robot)
     app.add_middleware(TokenGuard, token=token)
     return app
 
