@@ -109,10 +109,28 @@ class Realtime:
         if robot.clock:
             robot.clock.zero_ms = utterance.speech_end_at_ms
         if connected:
-            result = await self._realtime_turn(utterance, turn)
+            feeder = self._keep_streaming(ears.source)
+            try:
+                result = await self._realtime_turn(utterance, turn)
+            finally:
+                if feeder is not None:
+                    feeder.cancel()
+                    await asyncio.gather(feeder, return_exceptions=True)
             if result is not None:
                 return result
         return await self._cascaded_turn(utterance, turn)
+
+    def _keep_streaming(self, source: Any) -> asyncio.Task[None] | None:
+        """With the server's turn detection, the mic goes on streaming after Botson's own end of turn
+        (which may come sooner), so the server hears the silence it needs to end the turn itself."""
+        if self.session.settings.turn_detection == "botson":
+            return None
+
+        async def stream() -> None:
+            async for _frame in _StreamingSource(source, self.session).frames():
+                pass
+
+        return asyncio.create_task(stream())
 
     async def barge_in(self) -> None:
         """The person talks over the reply: cut it where it was heard."""
