@@ -29,12 +29,18 @@ def data_dir() -> Path:
     return Path(os.environ.get("XDG_DATA_HOME", "~/.local/share")).expanduser() / "botson"
 
 
+AUTO_SERVERS = ("http://127.0.0.1:11434/v1", "http://127.0.0.1:1234/v1", "http://127.0.0.1:8080/v1",
+                "http://127.0.0.1:8000/v1")
+"""Where brain.model = "auto" looks: Ollama, LM Studio, llama.cpp's server, vLLM."""
+
+
 @dataclass(frozen=True)
 class BrainConfig:
     """The LLM: which model answers, and what to fall back on."""
 
     model: str = "embedded"
-    """'embedded' (in-process llama.cpp), 'openai:MODEL', 'azure:DEPLOYMENT', or 'http://host/v1|MODEL'."""
+    """'embedded' (in-process llama.cpp), 'auto' (the best local server's model, else embedded),
+    'openai:MODEL', 'azure:DEPLOYMENT', or 'http://host/v1|MODEL'."""
     fallback: tuple[str, ...] = ("embedded",)
     """Models tried in order when the first one fails."""
     api_key_env: str = "OPENAI_API_KEY"
@@ -56,6 +62,8 @@ class BrainConfig:
     at 0.7 to about 73 % at 0.3 (`botson eval brain`, several runs each)."""
     seed: int = -1
     """Sampling seed for the embedded model (-1: random each turn)."""
+    repeat_penalty: float = 1.0
+    """llama.cpp's penalty on tokens the embedded model said in its last 64 (1.0: none)."""
     azure_api_key_env: str = "AZURE_OPENAI_API_KEY"
     """Name of the environment variable holding the Azure OpenAI key (never the key itself)."""
     connect_timeout_s: float = 5.0
@@ -77,6 +85,12 @@ class BrainConfig:
     vision: bool = False
     """Send the camera frame at the end of the person's turn with the message (needs eyes.camera and
     a vision-capable remote model); the embedded model gets one line from the face detector instead."""
+    auto_servers: tuple[str, ...] = AUTO_SERVERS
+    """OpenAI-compatible base URLs that brain.model = "auto" asks for models, in this order."""
+    memory: Literal["conversation", "participant", "off"] = "conversation"
+    """Facts a person gives about themselves, put back in every prompt: kept for the conversation,
+    across a participant's conversations (stored in the SQLite record), or not at all. Always off
+    with the paper profile."""
 
 
 @dataclass(frozen=True)
@@ -282,6 +296,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "brain.remote_context_tokens": (0, None, "0 or more"),
     "brain.threads": (1, None, "1 or more"),
     "brain.temperature": (0, 2, "0 to 2"),
+    "brain.repeat_penalty": (1, 2, "1 (none) to 2"),
     "brain.seed": (-1, None, "-1 (random) or 0 and more"),
     "ears.end_silence_ms": (0, None, "0 (the profile's) or more"),
     "ears.min_speech_ms": (0, None, "0 or more"),

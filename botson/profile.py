@@ -36,6 +36,8 @@ class Profile:
     description: str = ""
     word_budget: int = 30
     """Replies are held to about this many words."""
+    word_budget_slack: float = 1.2
+    """A sentence ending within this factor of the budget is still spoken; 1.0 holds replies to the budget exactly."""
     end_silence_ms: int = 500
     """Silence that ends the person's turn."""
     short_end_silence_ms: int = 0
@@ -51,6 +53,13 @@ class Profile:
     espeak_pitch: int = 50
     gesture_field: str = ""
     """"library": the reply has a Gesture field naming a library gesture; "compose": keyframes; "": none."""
+    memory: bool = True
+    """False: never remember facts about the person (the paper's profile), whatever brain.memory says."""
+    memory_note: bool = True
+    """Put the remembered facts in a system note before the latest words; false: memory only answers
+    questions about them (the botson profile, by measurement on SmolLM2-135M: see docs/brain.md)."""
+    remember_field: str = ""
+    """Name of a reply-schema field for facts the model notes (e.g. "Remember"); "" for none."""
 
     def sentiment(self, name_or_letter: str) -> Sentiment | None:
         """The sentiment with this name or letter (any case), or None."""

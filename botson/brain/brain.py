@@ -24,14 +24,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
-from botson.brain.budget import OFFER_MORE, WordBudget, asks_for_more, word_count
+from botson.brain.budget import OFFER_MORE, WordBudget, asks_for_more, normalised, word_count
 from botson.brain.gesture_field import gesture_schema, gesture_tokens, read_gesture
-from botson.brain.history import History
+from botson.brain.history import History, approx_tokens
+from botson.brain.memory import REMEMBER_SCHEMA, Memory, noted_field, with_note
 from botson.brain.parse import parse_reply
 from botson.brain.prompt import prompt_messages
 from botson.brain.redact import redact
 from botson.brain.sentences import split_sentences
 from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment
+from botson.brain.summary import Summariser
 from botson.events import Event, FirstToken, ReplyDone, ReplySentence, SentimentKnown, StageError
 from botson.profile import Profile
 
@@ -44,11 +46,16 @@ CHARS_PER_TOKEN_MAX = 8
 FOREIGN_NOTE = "reply not in a script the voice reads"
 
 
-def reply_schema(profile: Profile) -> dict[str, Any]:
-    """JSON schema with the paper's field names, Sentiment first so the gesture can start early."""
+def reply_schema(profile: Profile, remember: bool = False) -> dict[str, Any]:
+    """JSON schema with the paper's field names, Sentiment first so the gesture can start early.
+
+    With `remember` and a profile that names a memory field (remember_field), that field
+    follows Response: facts the model noted, in the same inference."""
     properties: dict[str, Any] = {"Sentiment": {"type": "string", "enum": profile.sentiment_names}}
     properties.update(gesture_schema(profile))  # {} unless the profile lets the model choose the gesture
     properties["Response"] = {"type": "string"}
+    if remember and profile.remember_field:
+        properties[profile.remember_field] = REMEMBER_SCHEMA
     return {"type": "object", "properties": properties, "required": list(properties), "additionalProperties": False}
 
 
@@ -95,6 +102,8 @@ class _Reply:
     """What was cut or dropped on the way (for ReplyDone.repaired)."""
     foreign: int = 0
     """Sentences dropped because the voice can't read their script."""
+    noted: Any = None
+    """The model's memory field (raw), taken into memory with the reply."""
 
     @property
     def started(self) -> bool:
@@ -106,7 +115,7 @@ class Brain:
     """Holds the conversation and asks the backends, in order, for each reply."""
 
     def __init__(self, profile: Profile, backends: list[ChatBackend],
-                 reply_timeout_s: float = REPLY_TIMEOUT_S) -> None:
+                 reply_timeout_s: float = REPLY_TIMEOUT_S, memory: str = "conversation") -> None:
         self.profile = profile
         self.backends = backends
         self.reply_timeout_s = reply_timeout_s
@@ -117,25 +126,50 @@ class Brain:
         """The eyes' (JPEG at the end of the turn, one line about it), when there is a camera."""
         self.vision = False
         """brain.vision: remote models get the image; the embedded model gets the line."""
+        self._said: set[str] = set()
+        """Sentences (normalised) the robot said earlier in this conversation."""
+        self.memory_mode = memory if profile.memory else "off"
+        """'conversation', 'participant' or 'off' (always off for a profile with memory = false)."""
+        self.memory = Memory()
+        self.schema = reply_schema(profile, remember=self.memory_mode != "off")
+        self.summariser = Summariser()
+        """Folds the oldest turns into a summary, between turns, once they no longer fit."""
+        self._keeper: Callable[[list[tuple[str, str]]], None] | None = None
+        """Saves the facts after each used reply (participant memory)."""
 
-    def new_conversation(self) -> None:
-        """Start again from the pre-prompt (a button press)."""
+    def new_conversation(self, facts: list[tuple[str, str]] | None = None,
+                         keep: Callable[[list[tuple[str, str]]], None] | None = None) -> None:
+        """Start again from the pre-prompt (a button press); a participant's conversation knows their
+        `facts` and hands the facts to `keep` after each used reply (brain.memory = "participant")."""
+        self.summariser.cancel()
         self.history.clear()
         self._held = None
+        self._said = set()
+        participant = self.memory_mode == "participant"
+        self.memory = Memory(facts or ()) if participant else Memory()
+        self._keeper = keep if participant else None
 
     def messages_for(self, text: str, context_tokens: int = 2048) -> list[Message]:
-        """Pre-prompt, as much of the dialogue as fits the context window, then the new utterance."""
+        """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance."""
         user: Message = {"role": "user", "content": text}
-        return self.history.fit(self.prompt, user, context_tokens, reply_tokens(self.profile))
+        note = self.memory.note() if self.memory_mode != "off" and self.profile.memory_note else ""
+        if self.history.summary:
+            note = f"{note} Earlier in this conversation: {self.history.summary}".strip()
+        room = context_tokens - (approx_tokens({"content": note}) if note else 0)
+        return with_note(self.history.fit(self.prompt, user, room, reply_tokens(self.profile)), note)
 
     async def respond(self, text: str, turn: int = 0) -> AsyncIterator[Event]:
         """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises.
 
         The history and the held text change when the stream has ended."""
-        reply = _Reply(WordBudget(self.profile.word_budget), turn=turn)
+        reply = _Reply(self.new_budget(), turn=turn)
         async for event in self._respond(text, turn, reply):
             yield event
         self._apply(reply)
+
+    def new_budget(self) -> WordBudget:
+        """The word budget of one reply: the profile's limit, and the conversation's sentences not to repeat."""
+        return WordBudget(self.profile.word_budget, self.profile.word_budget_slack, frozenset(self._said))
 
     def speculate(self, text: str, turn: int = 0) -> PendingReply:
         """A reply that changes nothing in the brain until its commit() (a speculative reply)."""
@@ -144,8 +178,16 @@ class Brain:
     def _apply(self, reply: _Reply) -> None:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
+        self._said.update(normalised(s) for s in reply.budget.spoken)
         if reply.exchange:
             self.history.add(*reply.exchange, turn=reply.turn)
+            if self.memory_mode != "off":
+                self.memory.hear(reply.exchange[0])
+                self.memory.note_from_model(reply.noted)
+                if self._keeper:
+                    self._keeper(self.memory.items())
+            if self.backends:
+                self.summariser.maybe_start(self.backends[0], self.history, self.prompt, reply_tokens(self.profile))
 
     def note_interrupted(self, turn: int, text: str, spoken: str, sentiment: str) -> None:
         """The person cut this turn's reply: the history keeps only what they heard of it.
@@ -159,9 +201,15 @@ class Brain:
 
     async def _respond(self, text: str, turn: int, reply: _Reply) -> AsyncIterator[Event]:
         """The events of one reply; what it would change in the brain is written into reply only."""
+        self.summariser.cancel()  # the model is needed now; the summary is tried again after this reply
         held = self._held
         if held and asks_for_more(text):
             for event in self._continue(text, held, reply, turn):
+                yield event
+            return
+        answer = self.memory.answer(text) if self.memory_mode != "off" else ""
+        if answer:
+            for event in self._from_memory(text, answer, reply, turn):
                 yield event
             return
         for backend in self.backends:
@@ -189,7 +237,7 @@ class Brain:
 
     async def _deltas(self, backend: ChatBackend, messages: list[Message]) -> AsyncGenerator[str, None]:
         """The backend's deltas, cut off with a BackendError when the reply takes too long."""
-        stream = backend.stream(messages, reply_schema(self.profile), reply_tokens(self.profile))
+        stream = backend.stream(messages, self.schema, reply_tokens(self.profile))
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.reply_timeout_s
         try:
@@ -252,12 +300,17 @@ class Brain:
                 continue
             out += self._emit(item, reply, turn)
         parsed = parse_reply(reader.raw, self.profile)
+        if self.profile.remember_field in self.schema["properties"]:
+            reply.noted = noted_field(reader.raw, self.profile.remember_field)
         if reply.sentiment is None:
             chosen = (read_gesture(reader.raw) or "") if self.profile.gesture_field else ""
             out += self._emit(StreamedSentiment(reader.sentiment or parsed.sentiment, chosen), reply, turn)
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self._emit_sentence(sentence, reply, turn)
+        if not reply.started:  # every sentence was said in an earlier reply: say the first again, not nothing
+            spoken = reply.budget.take((split_sentences(parsed.response) or [parsed.response])[0], force=True)
+            out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
         repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []
         if reply.budget.repeated_clauses:
             repeats.append(f"{reply.budget.repeated_clauses} repeated clauses dropped")
@@ -305,6 +358,14 @@ class Brain:
         repaired = ["continued the held reply", *self._hold(reply)]
         return out + self._close(text, reply, repaired, held.text, "held", turn)
 
+    def _from_memory(self, text: str, answer: str, reply: _Reply, turn: int) -> list[Event]:
+        """The person asked back for a fact memory holds: memory answers, with no model call."""
+        out: list[Event] = [FirstToken(turn=turn)]
+        out += self._emit(StreamedSentiment(self.profile.fallback_sentiment), reply, turn)
+        spoken = reply.budget.take(answer, force=True)  # asked twice, it is answered twice
+        out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
+        return out + self._close(text, reply, ["answered from memory"], answer, "memory", turn)
+
     def _apology(self, reply: _Reply, turn: int) -> list[Event]:
         """Last resort when every backend failed: a spoken apology with the serious gesture."""
         sentiment = self.profile.fallback_sentiment
@@ -327,7 +388,7 @@ class PendingReply:
 
     def __init__(self, brain: Brain, text: str, turn: int) -> None:
         self.brain, self.text, self.turn = brain, text, turn
-        self._reply = _Reply(WordBudget(brain.profile.word_budget), turn=turn)
+        self._reply = _Reply(brain.new_budget(), turn=turn)
         self._ended = False
         self._committed = False
         self._applied = False

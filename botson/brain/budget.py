@@ -29,8 +29,12 @@ def word_count(text: str) -> int:
 class WordBudget:
     """Decides, sentence by sentence, what is spoken now and what is held for the next turn."""
 
-    def __init__(self, budget_words: int) -> None:
+    def __init__(self, budget_words: int, slack: float = BUDGET_SLACK, said_before: frozenset[str] = frozenset()) -> None:
         self.budget_words = budget_words
+        self.slack = slack
+        """1.0: never more than budget_words (a first sentence over it is cut); more: 'about' the budget."""
+        self.said_before = said_before
+        """Sentences (normalised) said in earlier replies of the conversation: not said again."""
         self.spoken: list[str] = []
         self.held: list[str] = []
         self.repeats = 0
@@ -38,23 +42,27 @@ class WordBudget:
         self.repeated_clauses = 0
         """Clauses dropped because their sentence had already said them."""
 
-    def take(self, sentence: str) -> str | None:
+    def take(self, sentence: str, force: bool = False) -> str | None:
         """The text to speak now for this sentence, or None when it is held for later.
 
         A first sentence far over the budget (a model stuck in a loop) is cut at
         the last comma within the budget, or at the budget itself; the rest is held.
+        `force` says a sentence of an earlier reply again (when nothing else is left to say).
         """
-        if _normalised(sentence) in {_normalised(s) for s in self.spoken + self.held}:
+        unlooped, looped = without_repeated_clauses(sentence)
+        said = {normalised(s) for s in self.spoken + self.held}
+        keys = {normalised(sentence), normalised(unlooped)}  # "I'm sorry. I'm sorry." is "I'm sorry." again
+        if keys & said or (keys & self.said_before and not force):
             self.repeats += 1  # small models loop: say a sentence once
             return None
-        sentence, looped = without_repeated_clauses(sentence)
+        sentence = unlooped
         self.repeated_clauses += looped
         spoken_words = sum(word_count(s) for s in self.spoken)
-        limit = self.budget_words * BUDGET_SLACK
+        limit = self.budget_words * self.slack
         if self.held or (self.spoken and spoken_words + word_count(sentence) > limit):
             self.held.append(sentence)
             return None
-        if not self.spoken and word_count(sentence) > 2 * limit:
+        if not self.spoken and word_count(sentence) > (limit if self.slack <= 1.0 else 2 * limit):
             head, tail = _cut(sentence, self.budget_words)
             self.spoken.append(head)
             self.held.append(tail)
@@ -90,7 +98,7 @@ def without_repeated_clauses(sentence: str) -> tuple[str, int]:
     seen: set[str] = set()
     dropping = False
     for clause in clauses:
-        key = _normalised(clause)
+        key = normalised(clause)
         cut_short = dropping and any(seen_key.startswith(key) for seen_key in seen)  # the loop cut mid-clause
         dropping = cut_short or (key in seen and (dropping or len(key.split()) >= 2))
         if dropping:
@@ -130,7 +138,7 @@ def _without_stutter(text: str) -> str:
     return STUTTER.sub(r"\1", text)
 
 
-def _normalised(sentence: str) -> str:
+def normalised(sentence: str) -> str:
     """A sentence compared without case, punctuation or spacing."""
     return " ".join(re.sub(r"[^\w ]", " ", sentence.lower()).split())
 

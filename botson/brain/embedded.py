@@ -47,7 +47,7 @@ class EmbeddedBackend:
     """llama.cpp in this process: no network, JSON-schema constrained output."""
 
     def __init__(self, model_path: Path | None = None, context_tokens: int = 2048, threads: int = 1,
-                 temperature: float = 0.3, seed: int = -1) -> None:
+                 temperature: float = 0.3, seed: int = -1, repeat_penalty: float = 1.0) -> None:
         import xllamacpp
 
         path = model_path or bundled_gguf()
@@ -55,6 +55,7 @@ class EmbeddedBackend:
         self.context_tokens = context_tokens
         self.temperature = temperature
         self.seed = seed
+        self.repeat_penalty = repeat_penalty
         params = xllamacpp.CommonParams()
         params.model.path = str(path)
         params.n_ctx = context_tokens
@@ -72,6 +73,8 @@ class EmbeddedBackend:
                                 "temperature": self.temperature}
         if self.seed >= 0:
             body["seed"] = self.seed
+        if self.repeat_penalty != 1.0:
+            body["repeat_penalty"] = self.repeat_penalty
         if schema:
             body["response_format"] = {"type": "json_schema", "json_schema": {"name": "reply", "schema": schema}}
         return body

@@ -16,6 +16,12 @@ from importlib import resources
 from typing import Any
 
 from botson.brain.brain import Brain
+from botson.brain.dialogue_eval import (
+    DialogueReport,
+    evaluate_dialogues,
+    format_dialogue_report,
+    load_dialogues,
+)
 from botson.brain.parse import is_clean_json
 from botson.events import FirstToken, ReplyDone, StageError
 
@@ -140,7 +146,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--profile", help="profile to use (default: the config's)")
     parser.add_argument("--model", help="brain.model to use, e.g. embedded or openai:gpt-4o (no fallback)")
-    parser.add_argument("--limit", type=int, default=0, help="only the first N utterances")
+    parser.add_argument("--limit", type=int, default=0, help="only the first N utterances (and conversations)")
+    parser.add_argument("--set", dest="which", choices=("all", "utterances", "conversations"), default="all",
+                        help="the 32 single utterances, the short conversations (memory), or both")
     parser.add_argument("--verbose", "-v", action="store_true", help="one line per utterance")
 
 
@@ -162,7 +170,27 @@ def run(args: argparse.Namespace) -> int:
     first = brain.backends[0]
     if isinstance(first, RemoteBackend) and first.missing_key():
         raise ConfigError(first.missing_key() or "")
-    cases = load_cases()[: args.limit or None]
-    report = asyncio.run(evaluate(brain, cases, first.name))
-    print(json.dumps(report.to_dict(), indent=1) if args.json else format_report(report, args.verbose))
+    utterances, conversations = asyncio.run(_run_sets(brain, args, first.name))
+    if args.json:
+        data: dict[str, Any] = utterances.to_dict() if utterances else {"profile": brain.profile.name,
+                                                                          "model": first.name}
+        if conversations:
+            data["conversations"] = conversations.to_dict()
+        print(json.dumps(data, indent=1))
+        return 0
+    parts = [format_report(utterances, args.verbose)] if utterances else [
+        f"brain eval: profile {brain.profile.name}, model {first.name}"]
+    if conversations:
+        parts.append(format_dialogue_report(conversations, args.verbose))
+    print("\n".join(parts))
     return 0
+
+
+async def _run_sets(brain: Brain, args: argparse.Namespace, model: str) -> tuple[Report | None, DialogueReport | None]:
+    """The reports of the sets chosen with --set (None for a set not run)."""
+    utterances = conversations = None
+    if args.which in ("all", "utterances"):
+        utterances = await evaluate(brain, load_cases()[: args.limit or None], model)
+    if args.which in ("all", "conversations"):
+        conversations = await evaluate_dialogues(brain, load_dialogues()[: args.limit or None])
+    return utterances, conversations

@@ -12,6 +12,7 @@ speech-to-speech models `realtime:MODEL` and `azure-realtime:DEPLOYMENT`
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -24,7 +25,7 @@ from botson.errors import ConfigError
 from botson.profile import Profile
 
 OLLAMA_URL = "http://localhost:11434/v1"
-MODEL_FORMS = ("embedded, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL, "
+MODEL_FORMS = ("embedded, auto, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL, "
                "realtime:MODEL, azure-realtime:DEPLOYMENT")
 REALTIME_KINDS = ("realtime", "azure-realtime")
 
@@ -95,13 +96,25 @@ def make_backend(brain: BrainConfig, spec: str, where: str = "brain.model") -> C
         from botson.brain.embedded import EmbeddedBackend
 
         return EmbeddedBackend(context_tokens=brain.context_tokens, threads=brain.threads,
-                               temperature=brain.temperature, seed=brain.seed)
+                               temperature=brain.temperature, seed=brain.seed,
+                               repeat_penalty=brain.repeat_penalty)
     return RemoteBackend(remote_settings(brain, spec, where))
 
 
+def auto_spec(brain: BrainConfig) -> str:
+    """brain.model = "auto": the best local server's model (or 'embedded'); says what it found on stderr."""
+    from botson.brain.discover import chosen_spec, describe, discover
+
+    found = discover(brain.auto_servers, chat_timeout_s=brain.timeout_s)
+    for line in describe(found):
+        print(f"botson: brain.model = auto: {line}", file=sys.stderr)
+    return chosen_spec(found)
+
+
 def make_backends(brain: BrainConfig) -> list[ChatBackend]:
-    """The model then its fallbacks, each built once, in order."""
-    specs: list[tuple[str, str]] = [] if is_realtime(brain.model) else [(brain.model, "brain.model")]
+    """The model then its fallbacks, each built once, in order; with "auto" the chain always ends with the embedded model."""
+    model = auto_spec(brain) if brain.model.strip() == "auto" else brain.model
+    specs: list[tuple[str, str]] = [] if is_realtime(model) else [(model, "brain.model")]
     specs += [(spec, f"brain.fallback[{i}]") for i, spec in enumerate(brain.fallback)]
     seen: set[str] = set()
     backends: list[ChatBackend] = []
@@ -112,9 +125,12 @@ def make_backends(brain: BrainConfig) -> list[ChatBackend]:
         if spec not in seen:
             seen.add(spec)
             backends.append(make_backend(brain, spec.strip(), where))
+    if brain.model.strip() == "auto" and "embedded" not in seen:
+        backends.append(make_backend(brain, "embedded"))
     return backends
 
 
 def make_brain(config: Config, profile: Profile) -> Brain:
     """The Brain for this config and profile, with its chain of backends."""
-    return Brain(profile, make_backends(config.brain), reply_timeout_s=config.brain.timeout_s)
+    return Brain(profile, make_backends(config.brain), reply_timeout_s=config.brain.timeout_s,
+                 memory=config.brain.memory)

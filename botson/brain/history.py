@@ -1,4 +1,4 @@
-"""The dialogue so far, fitted to a model's context window: oldest turns go first, the pre-prompt never."""
+"""The dialogue so far, fitted to a model's context window: oldest turns go first (or into a summary), the pre-prompt never."""
 
 from __future__ import annotations
 
@@ -24,6 +24,8 @@ class History:
         self.exchanges: list[tuple[Message, Message]] = []
         self._last_turn = -1
         """The turn of the newest exchange (-1: unknown)."""
+        self.summary = ""
+        """The model's summary of exchanges folded out of the list (see summary.py)."""
 
     def add(self, user_text: str, assistant_text: str, turn: int = -1) -> None:
         """Append one exchange."""
@@ -48,6 +50,12 @@ class History:
         """Forget everything: a new conversation starts from the pre-prompt."""
         self.exchanges = []
         self._last_turn = -1
+        self.summary = ""
+
+    def compact(self, count: int, summary: str) -> None:
+        """Replace the oldest `count` exchanges by a summary of them (and of any earlier summary)."""
+        self.exchanges = self.exchanges[count:]
+        self.summary = summary
 
     def fit(self, prompt: list[Message], user: Message, context_tokens: int, reply_tokens: int) -> list[Message]:
         """Prompt, as many of the latest exchanges as fit, then the new utterance."""

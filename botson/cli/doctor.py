@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     """Print every finding; exit 1 when something needed for the offline robot is missing."""
     from botson.eyes.health import eyes_findings
 
-    findings = [*_config_findings(args), *_record_findings(args), *_model_findings(), *_program_findings(),
+    findings = [*_config_findings(args), *_record_findings(args), *_model_findings(), *_local_server_findings(args), *_program_findings(),
                 *_audio_findings(), *_serial_findings(), *eyes_findings(), *_key_findings()]
     needed = [f for f in findings if f[0] == MISSING and not f[1].startswith(("audio", "serial"))]
     if args.json:
@@ -119,7 +119,7 @@ def _check_config_values(config: Any) -> None:
     specs = [("brain.model", config.brain.model)]
     specs += [(f"brain.fallback[{i}]", spec) for i, spec in enumerate(config.brain.fallback)]
     for where, spec in specs:
-        if spec != "embedded" and not (is_realtime(spec) and where == "brain.model"):
+        if spec not in ("embedded", "auto") and not (is_realtime(spec) and where == "brain.model"):
             remote_settings(config.brain, spec, where)
 
 
@@ -127,6 +127,18 @@ def _model_findings() -> list[tuple[str, str, str]]:
     """Are the bundled model packages installed?"""
     return [(OK, f"model {label}", f"{module} installed") if importlib.util.find_spec(module)
             else (MISSING, f"model {label}", f"fix: {fix}") for label, module, fix in MODEL_PACKAGES]
+
+
+def _local_server_findings(args: argparse.Namespace) -> list[tuple[str, str, str]]:
+    """Chat models on local OpenAI-compatible servers (what brain.model = "auto" would choose from)."""
+    from botson.brain.discover import describe, discover
+    from botson.config import load_config
+
+    try:
+        brain = load_config(getattr(args, "config", None)).brain
+    except BotsonError:
+        return []
+    return [(INFO, "local model server", line) for line in describe(discover(brain.auto_servers, 10.0))]
 
 
 def _program_findings() -> list[tuple[str, str, str]]:

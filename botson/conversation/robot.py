@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from botson.audio import Audio, write_wav
 from botson.body.base import Body
 from botson.brain.brain import Brain
+from botson.brain.memory_store import start_conversation
 from botson.config import Config
 from botson.conversation.reply import ReplyOutput
 from botson.conversation.result import TurnClock, TurnResult
@@ -156,7 +157,7 @@ class Robot:
         """A new conversation from the pre-prompt (the paper's button press)."""
         if self.recorder and self.conversation_id:
             self.recorder.end_conversation()
-        self.brain.new_conversation()
+        start_conversation(self.brain, self.recorder.path if self.recorder else None, tags)
         self.conversation_id = uuid.uuid4().hex[:12]
         self.turn = 0
         if self.recorder:

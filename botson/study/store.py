@@ -9,6 +9,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from botson.brain.memory_store import MEMORY_SCHEMA, delete_participant_memory
 from botson.study.model import Study
 
 DB_NAME = "study.sqlite"
@@ -70,13 +71,13 @@ class Withdrawal:
 
 
 def withdraw(path: Path, study: str, participant: str) -> Withdrawal:
-    """Delete a participant's conversations, turns, events, answers and audio files, in one transaction."""
+    """Delete a participant's conversations, turns, events, answers, memory and audio files, in one transaction."""
     result = Withdrawal()
     if not path.is_file():
         return result
     db = sqlite3.connect(str(path), isolation_level=None)
     try:
-        db.executescript(ANSWERS_SCHEMA)
+        db.executescript(ANSWERS_SCHEMA + MEMORY_SCHEMA)
         ids = _conversation_ids(db, study, participant)
         audio = _audio_paths(db, ids)
         db.execute("BEGIN IMMEDIATE")
@@ -85,6 +86,7 @@ def withdraw(path: Path, study: str, participant: str) -> Withdrawal:
             result.rows[table] = db.execute(f"DELETE FROM {table} WHERE {column} IN ({marks})", ids).rowcount if ids else 0
         result.rows["survey_answers"] = db.execute(
             "DELETE FROM survey_answers WHERE study = ? AND participant = ?", (study, participant)).rowcount
+        result.rows["participant_memory"] = delete_participant_memory(db, study, participant)
         db.execute("COMMIT")
     finally:
         db.close()

@@ -26,8 +26,8 @@ from pydantic import BaseModel
 from botson.errors import DeviceError
 from botson.events import Event, StageError
 from botson.web.auth import TokenGuard, resolve_token
-from botson.web.limits import MAX_SAY_CHARS, MAX_WS_MESSAGE_BYTES, BodyLimit
 from botson.web.camera import add_camera_routes, camera_state
+from botson.web.limits import MAX_SAY_CHARS, MAX_WS_MESSAGE_BYTES, BodyLimit
 
 STATIC_DIR = Path(__file__).parent / "static"
 """The page's HTML, JS and CSS, shipped in the package (nothing comes from the internet)."""

@@ -34,6 +34,7 @@ async def test_figures_from_scripted_replies():
 def test_cli_json_on_the_embedded_model():
     """The command runs the real model and prints the report as JSON."""
     done = subprocess.run([sys.executable, "-m", "botson.cli.main", "eval", "brain", "--json", "--limit", "3",
+                           "--set", "utterances",
                            "--model", "embedded"], capture_output=True, text=True, timeout=240, check=True)
     report = json.loads(done.stdout)
     assert report["cases"] == 3 and report["profile"] == "botson"

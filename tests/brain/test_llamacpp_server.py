@@ -4,37 +4,12 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 from botson.brain.brain import Brain, reply_schema
-from botson.brain.embedded import _quiet_stderr, bundled_gguf
 from botson.brain.remote import RemoteBackend, RemoteSettings
 from botson.events import FirstToken, ReplyDone, ReplySentence, SentimentKnown
 from botson.profile import load_profile
 
 PROFILE = load_profile("botson")
-
-
-@pytest.fixture(scope="module")
-def llama_url():
-    """xllamacpp's server listening on 127.0.0.1 (a free port), serving SmolLM2-135M."""
-    import xllamacpp
-
-    params = xllamacpp.CommonParams()
-    params.model.path = str(bundled_gguf())
-    params.n_ctx = 2048
-    params.n_parallel = 1
-    params.verbosity = -1
-    params.hostnames = ["127.0.0.1"]
-    params.sampling.seed = 11
-    params.cpuparams.n_threads = 1  # see BrainConfig.threads
-    params.cpuparams_batch.n_threads = 1
-    with _quiet_stderr():
-        server = xllamacpp.Server(params)
-    address = server.listening_address
-    assert address.startswith("http://127.0.0.1:")
-    yield f"{address}/v1"
-    del server
 
 
 def _backend(url: str) -> RemoteBackend:

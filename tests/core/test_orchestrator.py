@@ -54,14 +54,14 @@ async def test_history_carries_into_the_next_turn_and_resets_on_a_new_conversati
     model = ScriptedBackend(['{"Sentiment": "happy", "Response": "Nice to meet you, Sam."}'] * 3)
     robot, _ = _robot([model], espeak, tmp_path)
     await robot.reply_to_text("My name is Sam.")
-    await robot.reply_to_text("What is my name?")
+    await robot.reply_to_text("What do you think of that?")
     first, second = model.requests[0], model.requests[1]
     assert second[0]["role"] == "system"  # the pre-prompt (and any examples) come first
     assert len(second) == len(first) + 2
     assert [(m["role"], m["content"]) for m in second[-3:-1]] == [
         ("user", "My name is Sam."), ("assistant", second[-2]["content"])]
     assert "Nice to meet you, Sam." in second[-2]["content"]
-    assert second[-1] == {"role": "user", "content": "What is my name?"}
+    assert second[-1] == {"role": "user", "content": "What do you think of that?"}
     await robot.new_conversation()
     await robot.reply_to_text("Hello")
     assert len(model.requests[2]) == len(first)

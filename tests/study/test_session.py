@@ -115,7 +115,7 @@ def test_withdraw_deletes_rows_and_audio(ran: Ran, capsys) -> None:
     assert main(["study", "withdraw", str(ran.study_path), "--participant", "P08", "--data", str(ran.db.parent)]) == 0
     out = capsys.readouterr().out
     expected_total = 2 + 3 + events_before + 7
-    assert f"deleted {expected_total} rows (events {events_before}, turns 3, conversations 2, survey_answers 7)" in out
+    assert f"deleted {expected_total} rows (events {events_before}, turns 3, conversations 2, survey_answers 7, participant_memory 0)" in out
     assert "and 3 audio files" in out
     assert not any(p.exists() for p in audio)
     for table in ("conversations", "turns", "events", "survey_answers"):

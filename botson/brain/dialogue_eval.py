@@ -1,0 +1,177 @@
+"""Measure the brain on short conversations: recall of facts given earlier, sentiment, length, repeats.
+
+Each conversation starts fresh; a turn may name words its reply must hold
+(`recall`, any one of them) and words it must not (`not`, e.g. a name the
+person took back). None of the names or facts appear in a profile's examples.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from typing import Any
+
+from botson.brain.brain import Brain
+from botson.brain.budget import OFFER_MORE, word_count
+from botson.brain.sentences import split_sentences
+from botson.events import ReplyDone
+
+LONG_REPLY_WORDS = 30
+"""The paper's limit: a reply over this many words counts as too long."""
+
+
+@dataclass(frozen=True)
+class Turn:
+    """What the person says, the sentiments that fit it, and what the reply must (not) mention."""
+
+    say: str
+    sentiment: tuple[str, ...]
+    recall: tuple[str, ...] = ()
+    not_: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Dialogue:
+    """One short conversation of the set."""
+
+    id: str
+    turns: tuple[Turn, ...]
+    held_out: bool = False
+    """Written after the memory rules, to check them on phrasings they were not made from."""
+
+
+@dataclass
+class TurnResult:
+    """What the brain did with one turn."""
+
+    dialogue: str
+    held_out: bool
+    say: str
+    reply: str
+    sentiment: str
+    sentiment_ok: bool
+    words: int
+    recalled: bool | None
+    """None when the turn asks nothing back."""
+    repeats: int
+    """Sentences the conversation had already said."""
+    total_ms: float
+
+
+@dataclass
+class DialogueReport:
+    """The figures of the conversation set."""
+
+    conversations: int
+    turns: int
+    recall_pct: float
+    recall_asked: int
+    recall_held_out_pct: float
+    """Recall on the held-out conversations alone (phrasings the memory rules were not made from)."""
+    sentiment_agreement_pct: float
+    mean_words: float
+    replies_over_30_words: int
+    repeated_sentences: int
+    total_s: float
+    results: list[TurnResult] = field(default_factory=list)
+
+    def to_dict(self, with_results: bool = True) -> dict[str, Any]:
+        """JSON-ready form."""
+        data = asdict(self)
+        if not with_results:
+            data.pop("results")
+        return data
+
+
+def _as_tuple(value: Any) -> tuple[str, ...]:
+    """A string or a list of strings as a tuple."""
+    return (value,) if isinstance(value, str) else tuple(value or ())
+
+
+def load_dialogues() -> list[Dialogue]:
+    """The bundled conversation set."""
+    text = resources.files("botson.brain").joinpath("conversation_set.json").read_text(encoding="utf-8")
+    return [Dialogue(row["id"], tuple(Turn(t["say"], _as_tuple(t["sentiment"]), _as_tuple(t.get("recall")),
+                                           _as_tuple(t.get("not"))) for t in row["turns"]),
+                     bool(row.get("held_out")))
+            for row in json.loads(text)]
+
+
+def mentions(text: str, words: tuple[str, ...]) -> bool:
+    """True when the text holds one of the words (whole word, any case)."""
+    return any(re.search(rf"\b{re.escape(w)}\b", text, re.IGNORECASE) for w in words)
+
+
+def _key(sentence: str) -> str:
+    """A sentence compared without case or punctuation."""
+    return " ".join(re.sub(r"[^\w ]", " ", sentence.lower()).split())
+
+
+def model_text(reply: str) -> str:
+    """The reply without the brain's own 'Shall I go on?' offer."""
+    return reply.removesuffix(OFFER_MORE).strip()
+
+
+async def run_dialogue(brain: Brain, dialogue: Dialogue) -> list[TurnResult]:
+    """One conversation, turn by turn, from a fresh start."""
+    brain.new_conversation()
+    said: set[str] = set()
+    results: list[TurnResult] = []
+    for number, turn in enumerate(dialogue.turns, start=1):
+        started_ms = time.monotonic_ns() / 1e6
+        done = [e async for e in brain.respond(turn.say, number) if isinstance(e, ReplyDone)][-1]
+        text = model_text(done.text)
+        keys = [_key(s) for s in split_sentences(text)]
+        repeats = sum(1 for i, k in enumerate(keys) if k and (k in said or k in keys[:i]))
+        said.update(keys)
+        recalled = None
+        if turn.recall:
+            recalled = mentions(text, turn.recall) and not mentions(text, turn.not_)
+        results.append(TurnResult(dialogue.id, dialogue.held_out, turn.say, done.text, done.sentiment,
+                                  done.sentiment in turn.sentiment, word_count(text), recalled, repeats,
+                                  time.monotonic_ns() / 1e6 - started_ms))
+    return results
+
+
+def summarise(dialogues: int, results: list[TurnResult]) -> DialogueReport:
+    """The report's figures from the per-turn results."""
+    n = max(len(results), 1)
+    asked = [r.recalled for r in results if r.recalled is not None]
+    held_out = [r.recalled for r in results if r.recalled is not None and r.held_out]
+    return DialogueReport(
+        conversations=dialogues, turns=len(results),
+        recall_pct=round(100 * sum(asked) / max(len(asked), 1), 1), recall_asked=len(asked),
+        recall_held_out_pct=round(100 * sum(held_out) / max(len(held_out), 1), 1),
+        sentiment_agreement_pct=round(100 * sum(r.sentiment_ok for r in results) / n, 1),
+        mean_words=round(sum(r.words for r in results) / n, 1),
+        replies_over_30_words=sum(r.words > LONG_REPLY_WORDS for r in results),
+        repeated_sentences=sum(r.repeats for r in results),
+        total_s=round(sum(r.total_ms for r in results) / 1000, 2), results=results)
+
+
+async def evaluate_dialogues(brain: Brain, dialogues: list[Dialogue]) -> DialogueReport:
+    """Run every conversation through the brain and summarise."""
+    results: list[TurnResult] = []
+    for dialogue in dialogues:
+        results += await run_dialogue(brain, dialogue)
+    return summarise(len(dialogues), results)
+
+
+def format_dialogue_report(report: DialogueReport, verbose: bool = False) -> str:
+    """The report as a few readable lines (one per turn when verbose)."""
+    lines = [f"conversations: {report.conversations} ({report.turns} turns, {report.recall_asked} ask back)",
+             f"  recall of earlier facts   {report.recall_pct:5.1f} %",
+             f"    on held-out phrasings   {report.recall_held_out_pct:5.1f} %",
+             f"  sentiment agreement       {report.sentiment_agreement_pct:5.1f} %",
+             f"  mean words per reply      {report.mean_words:5.1f}",
+             f"  replies over 30 words     {report.replies_over_30_words:5d}",
+             f"  repeated sentences        {report.repeated_sentences:5d}",
+             f"  total time                {report.total_s:.1f} s"]
+    if verbose:
+        for r in report.results:
+            mark = {None: "   ", True: "ok ", False: "MIS"}[r.recalled]
+            lines.append(f"  {mark} [{r.dialogue}] {r.sentiment:<8} {r.say!r} => {r.reply!r}")
+    return "\n".join(lines)
