@@ -44,7 +44,7 @@ def test_presence_trigger_from_config_and_it_needs_a_camera() -> None:
 
 def test_doctor_shows_the_pinned_eyes_engines(capsys: pytest.CaptureFixture[str]) -> None:
     main(["doctor", "--json"])
-    rows = {row["what"]: row for row in json.loads(capsys.readouterr().out)}
+    rows = {row["what"]: row for row in json.loads(capsys.readouterr().out)["findings"]}
     assert rows["eyes mediapipe"]["status"] == "ok" and "face_detection_full_range" in rows["eyes mediapipe"]["detail"]
     assert rows["eyes opencv"]["detail"].startswith("opencv-python-headless 4.")
     assert "eyes camera" in rows
