@@ -145,10 +145,11 @@ class EarsConfig:
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""
-    duplex: Literal["auto", "half", "full"] = "auto"
-    """'half': the mic is muted while the robot speaks (the paper's). 'full': it keeps listening and the
-    person can interrupt (barge-in); needs an echo-free mic (an echo canceller), else falls back to half.
-    'auto': full when the mic is echo-free and the profile is not the paper's."""
+    duplex: Literal["auto", "half", "full"] = "half"
+    """'half': the mic is muted while the robot speaks (the paper's; the default until full duplex has been
+    tried on a Pi). 'full': it keeps listening and the person can interrupt (barge-in); needs an echo-free
+    mic (an echo canceller), else falls back to half. 'auto': full when the mic is echo-free and the
+    profile is not the paper's."""
     echo_cancel: Literal["webrtc", "speex", "none"] = "webrtc"
     """Echo canceller between the mic and the VAD, fed with what the speaker plays: 'webrtc' (livekit),
     'speex' (refused: no usable package, see README) or 'none'. Without one Botson is half-duplex."""

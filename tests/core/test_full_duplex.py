@@ -75,7 +75,7 @@ def _robot(espeak: Any, backend: ScriptedBackend, config: Config | None = None,
     bus.listen(events.append)
     mic = FakeMic(realtime=True, echo_free=echo_free)
     stt = LengthSTT()
-    config = config or Config(ears=EarsConfig(speculative_reply=False))
+    config = config or Config(ears=EarsConfig(speculative_reply=False, duplex="auto"))
     endpointer = Endpointer(make_vad(config.ears), END_SILENCE_MS, 150, 15000, 8000, 300)
     profile = load_profile("botson")
     ears = Ears(mic, endpointer, stt)
@@ -167,6 +167,7 @@ def test_full_duplex_only_where_the_mic_cannot_hear_the_robot(capsys: pytest.Cap
     assert turn_taking_for(auto, paper, echo_free) is HalfDuplex, "the paper profile keeps its half-duplex turn"
     assert turn_taking_for(auto, botson, plain) is HalfDuplex
     assert turn_taking_for(half, botson, echo_free) is HalfDuplex
+    assert turn_taking_for(Config(), botson, echo_free) is HalfDuplex, "full duplex is opt-in"
     assert turn_taking_for(full, botson, plain) is HalfDuplex
     assert "half duplex" in capsys.readouterr().err
     assert turn_taking_for(full, paper, echo_free) is FullDuplex

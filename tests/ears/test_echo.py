@@ -129,7 +129,8 @@ def test_an_echo_cancelled_mic_gets_full_duplex_and_a_plain_or_paper_one_does_no
     from botson.conversation.turns.half_duplex import HalfDuplex
     from botson.profile import load_profile
 
-    config, botson, paper = Config(), load_profile("botson"), load_profile("paper")
+    config, botson, paper = Config(ears=EarsConfig(duplex="auto")), load_profile("botson"), load_profile("paper")
+    assert _echo_reference(Config(), botson, None, None) is None, "half duplex (the default) needs no reference"
     reference = _echo_reference(config, botson, None, None)
     assert reference is not None
     assert _echo_reference(config, paper, None, None) is None
