@@ -308,7 +308,7 @@ class Brain:
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self._emit_sentence(sentence, reply, turn)
-        if not reply.started:  # every sentence was said in an earlier reply: say the first again, not nothing
+        if not reply.started and not reply.foreign:  # all said in an earlier reply: say the first again, not nothing
             spoken = reply.budget.take((split_sentences(parsed.response) or [parsed.response])[0], force=True)
             out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
         repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []

@@ -22,8 +22,12 @@ def last_turn(rig: Rig) -> dict:
 
 
 def answered_by_backup(rig: Rig, turn: int) -> bool:
-    """The person heard the backup model's reply, and the log says the backup gave it."""
-    return " ".join(rig.heard(turn)).startswith(BACKUP_REPLY) and last_turn(rig)["model"].startswith("openai:backup")
+    """The person heard the backup model's reply, and the log says the backup gave it.
+
+    A repeated question may hear less of it: a sentence said in an earlier reply is not said again."""
+    heard = " ".join(rig.heard(turn))
+    said = bool(heard) and (heard.startswith(BACKUP_REPLY) or BACKUP_REPLY.startswith(heard))
+    return said and last_turn(rig)["model"].startswith("openai:backup")
 
 
 async def test_endpoint_down_from_the_start_every_turn_is_answered_by_the_fallback(rig: Rig) -> None:
