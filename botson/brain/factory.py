@@ -116,12 +116,13 @@ def make_backends(brain: BrainConfig) -> list[ChatBackend]:
     model = auto_spec(brain) if brain.model.strip() == "auto" else brain.model
     specs: list[tuple[str, str]] = [] if is_realtime(model) else [(model, "brain.model")]
     specs += [(spec, f"brain.fallback[{i}]") for i, spec in enumerate(brain.fallback)]
-    seen: set[str] = set()
-    backends: list[ChatBackend] = []
-    for spec, where in specs:
+    for spec, where in specs:  # every spec checked before any model loads (and is thrown away again)
         if is_realtime(spec) and where != "brain.model":
             raise ConfigError(f"{where} = {spec!r}: a realtime model cannot be a fallback; "
                               "use it as brain.model with chat models as fallbacks")
+    seen: set[str] = set()
+    backends: list[ChatBackend] = []
+    for spec, where in specs:
         if spec not in seen:
             seen.add(spec)
             backends.append(make_backend(brain, spec.strip(), where))
