@@ -19,6 +19,11 @@ def require_sim() -> None:
         pytest.skip(f"firmware simulator needs: apt-get install {' '.join(missing)}")
 
 
+def is_moving(frame: PulseFrame) -> bool:
+    """True when some joint's pulse is away from the 1500 us rest."""
+    return any(u is not None and abs(u - 1500) > 3 for u in frame.us)
+
+
 class Board:
     """The simulated board with its link: verbs the tests use."""
 
@@ -33,6 +38,19 @@ class Board:
         assert self.link.command("REST") == "OK rest"
         self.link.wait_for("DONE rest", REST_WAIT_S)
         self.link.events.clear()
+        self.wait_pulses_at_rest()
+
+    def wait_pulses_at_rest(self, rest_frames: int = 2, timeout_s: float = REST_WAIT_S) -> None:
+        """Until the pulse file's last frames show every joint at rest, so later motion is a new command's."""
+        import time
+
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            tail = self.sim.pulses()[-rest_frames:]
+            if len(tail) == rest_frames and not any(is_moving(frame) for frame in tail):
+                return
+            time.sleep(0.02)
+        raise AssertionError(f"the pulse file never showed {rest_frames} rest frames in {timeout_s} s")
 
     def frames_after_now(self, count: int = 3, timeout_s: float = 10.0) -> list[PulseFrame]:
         """The next `count` frames measured from now on (sim time only moves forward)."""

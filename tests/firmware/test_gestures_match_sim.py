@@ -20,7 +20,7 @@ from botson.body.motion import Segment, plan, pose_at
 from botson.firmware.gestures_h import built_in_gestures, header_path, render_header
 from botson.firmware.sim import PulseFrame
 
-from .helpers import Board
+from .helpers import Board, is_moving
 
 GESTURE_WAIT_S = 30.0
 """Plays last 2 to 6 s; the simulation may run slower than real time on a loaded machine."""
@@ -88,16 +88,9 @@ def play_on_board(board: Board, name: str, seed: int) -> tuple[str, list[PulseFr
     ok = link.command(f"PLAY {name} {seed}")
     assert link.wait_for("DONE ", GESTURE_WAIT_S) == f"DONE {name}"
     board.frames_after_now(count=3)
-    frames = board.sim.pulses()[seen:]
-    # The pulse file can lag the board: frames still moving at the start are the last play's tail,
-    # written after `seen` was read. The board rests between plays, so this one starts after a rest frame.
-    first_rest = next((i for i, frame in enumerate(frames) if not is_moving(frame)), 0)
-    return ok, frames[first_rest:]
-
-
-def is_moving(frame: PulseFrame) -> bool:
-    """True when some joint's pulse is away from the 1500 us rest."""
-    return any(u is not None and abs(u - 1500) > 3 for u in frame.us)
+    # The board was settled with the file showing rest (Board.settle), so every frame after `seen`
+    # is this play's; the first may already move (a frame is written when the next one starts).
+    return ok, board.sim.pulses()[seen:]
 
 
 def test_the_checked_in_header_is_generated_from_the_gesture_files() -> None:

@@ -18,8 +18,8 @@ from botson.body.joints import LIMITS_DEG, MAX_SPEED_DEG_S
 from botson.body.library import bundled
 from botson.firmware.sim import PulseFrame
 
-from .helpers import Board
-from .test_gestures_match_sim import GESTURE_WAIT_S, MOTION_TICK_MS, is_moving, joint_samples
+from .helpers import Board, is_moving
+from .test_gestures_match_sim import GESTURE_WAIT_S, MOTION_TICK_MS, joint_samples
 
 LIBRARY = sorted(name for name in bundled() if name not in BUILT_IN)
 FIRST_HALF = LIBRARY[::2]
