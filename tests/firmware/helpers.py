@@ -24,6 +24,25 @@ def is_moving(frame: PulseFrame) -> bool:
     return any(u is not None and abs(u - 1500) > 3 for u in frame.us)
 
 
+FRAME_GAP_MS = 30.0
+"""Longer than a 20 ms servo frame: between two frames that far apart the servos were detached."""
+
+
+def since_attached(frames: list[PulseFrame]) -> list[PulseFrame]:
+    """The frames from the first whole one after the servos last attached before the motion.
+
+    Idle at rest the board detaches its servos (docs/protocol.md); when a command attaches them
+    again, the harness closes the frame left open at the detach, so that frame is stamped before
+    the gap, or misses the joints that had not pulsed yet. Neither is a measurement of the play."""
+    first_moving = next((i for i, frame in enumerate(frames) if is_moving(frame)), len(frames))
+    start = 0
+    for i in range(1, min(first_moving + 2, len(frames))):
+        gap = frames[i].t_ms - frames[i - 1].t_ms > FRAME_GAP_MS
+        if gap or any(u is None for u in frames[i - 1].us):
+            start = i
+    return frames[start:]
+
+
 class Board:
     """The simulated board with its link: verbs the tests use."""
 

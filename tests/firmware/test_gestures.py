@@ -8,7 +8,7 @@ import pytest
 
 from botson.firmware.measure import moving_span_ms
 
-from .helpers import Board
+from .helpers import Board, since_attached
 
 GESTURE_WAIT_S = 20.0
 """Tables last 1.4..2.5 s (+15 % timing); the simulation may run slower than real time."""
@@ -25,7 +25,7 @@ def test_each_letter_plays_its_gesture_on_time_and_returns_to_rest(idle_board: B
     assert link.wait_for("DONE ", GESTURE_WAIT_S) == f"DONE {name}"
     assert link.command("STATUS") == "STATUS state=idle angles=90,90,90,90,90,90,90 attached=1"
     idle_board.frames_after_now(count=2)
-    span_ms = moving_span_ms(idle_board.sim.pulses()[seen:])
+    span_ms = moving_span_ms(since_attached(idle_board.sim.pulses()[seen:]))
     planned_ms = int(match.group(2))
     # simulated time, so the machine's load doesn't matter; 20 ms frames and the speed limit do
     assert 0.9 * planned_ms <= span_ms <= 1.1 * planned_ms + 60, (span_ms, planned_ms)

@@ -20,7 +20,7 @@ from botson.body.motion import Segment, plan, pose_at
 from botson.firmware.gestures_h import built_in_gestures, header_path, render_header
 from botson.firmware.sim import PulseFrame
 
-from .helpers import Board, is_moving
+from .helpers import Board, is_moving, since_attached
 
 GESTURE_WAIT_S = 30.0
 """Plays last 2 to 6 s; the simulation may run slower than real time on a loaded machine."""
@@ -90,7 +90,7 @@ def play_on_board(board: Board, name: str, seed: int) -> tuple[str, list[PulseFr
     board.frames_after_now(count=3)
     # The board was settled with the file showing rest (Board.settle), so every frame after `seen`
     # is this play's; the first may already move (a frame is written when the next one starts).
-    return ok, board.sim.pulses()[seen:]
+    return ok, since_attached(board.sim.pulses()[seen:])
 
 
 def test_the_checked_in_header_is_generated_from_the_gesture_files() -> None:

@@ -18,7 +18,7 @@ from botson.body.joints import LIMITS_DEG, MAX_SPEED_DEG_S
 from botson.body.library import bundled
 from botson.firmware.sim import PulseFrame
 
-from .helpers import Board, is_moving
+from .helpers import Board, is_moving, since_attached
 from .test_gestures_match_sim import GESTURE_WAIT_S, MOTION_TICK_MS, joint_samples
 
 LIBRARY = sorted(name for name in bundled() if name not in BUILT_IN)
@@ -47,7 +47,7 @@ def capture_after(board: Board, seen: int, name: str) -> list[PulseFrame]:
     """The pulse frames of the motion after frame `seen`, once the file holds it and a few rest frames."""
     deadline = time.monotonic() + GESTURE_WAIT_S
     while time.monotonic() < deadline:
-        frames = board.sim.pulses()[seen:]
+        frames = since_attached(board.sim.pulses()[seen:])
         moving = [i for i, frame in enumerate(frames) if is_moving(frame)]
         if moving and len(frames) - moving[-1] > 3:
             first = max((i for i in range(moving[0]) if not is_moving(frames[i])), default=0)
