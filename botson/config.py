@@ -194,8 +194,8 @@ class BodyConfig:
     seed: int = -1
     """Seed for gesture randomization (-1: random each play)."""
     timed_to_speech: bool = False
-    """Loop the gesture on sentence starts while the robot speaks and cut it back to rest when the voice ends
-    (false: the paper's way, the gesture plays once, whole)."""
+    """Start the gesture with each sentence's words, stretched, looped or cut to that sentence's audio, and cut
+    it back to rest when the voice ends (false: the paper's way, it plays once, whole, from the sentiment)."""
 
 
 @dataclass(frozen=True)

@@ -162,12 +162,20 @@ class PoseSent(Event):
     angles_deg: dict[str, float] = field(default_factory=dict)
 
 
+LOUDNESS_FRAME_MS = 50
+"""Audio per loudness value in AudioStarted, milliseconds."""
+
+
 @dataclass(kw_only=True)
 class AudioStarted(Event):
     """The first sample of a reply sentence went out to the speaker."""
 
     kind: ClassVar[str] = "audio_started"
     text: str = ""
+    audio_ms: float = 0.0
+    """How long this sentence's audio lasts, milliseconds (0 when not known)."""
+    loudness: list[float] = field(default_factory=list)
+    """The sentence's loudness, 0..1 per LOUDNESS_FRAME_MS of audio (the face's mouth follows it)."""
 
 
 @dataclass(kw_only=True)

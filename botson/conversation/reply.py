@@ -54,7 +54,7 @@ class ReplyOutput:
     def emit(self, event: Event) -> None:
         """To the bus, or into the buffer while held."""
         if isinstance(event, AudioStarted) and self._timed:
-            self._timed.sentence_started()
+            self._timed.sentence_started(event.audio_ms)
         if self._held is None:
             self.robot.bus.emit(event)
         else:
@@ -84,27 +84,29 @@ class ReplyOutput:
         self.robot.current_output = self
 
     def _start_gesture(self) -> None:
-        """The gesture for the reply's sentiment, in a task of its own."""
+        """The gesture for the reply's sentiment, in a task of its own; timed to speech, it waits for the words."""
         gesture = self.robot.gesture_for(self._sentiment or "")
-        if self._chosen and self.robot.gesture_mode == "sentiment":
-            gesture, play = self.robot.chosen_gesture(self._chosen, gesture, self.turn)
-            replay = partial(self.robot.replay_chosen, self._chosen, gesture, self.turn)
+        chosen = self._chosen if self._chosen and self.robot.gesture_mode == "sentiment" else ""
+        if chosen:
+            gesture, play = self.robot.chosen_gesture(chosen, gesture, self.turn)
         else:
             play = self.robot.play_gesture(gesture, self.turn)
-            replay = partial(self.robot.play_gesture, gesture, self.turn)
         self.result.gesture = gesture
-        self._gesture_task = asyncio.create_task(play)
         if gesture and self.robot.config.body.timed_to_speech:
-            self._timed = SpeechTimedGesture(self.robot.body, replay)
-            self._gesture_task.add_done_callback(self._timed.start)
+            play.close()  # the words start it (AudioStarted), fitted to each sentence's audio
+            self._timed = SpeechTimedGesture(self.robot.body, partial(self.robot.play_fitted, chosen, gesture,
+                                                                      self.turn))
+            return
+        self._gesture_task = asyncio.create_task(play)
 
     async def finish(self) -> TurnResult:
         """Wait for the voice and the gesture, save the audio, time the turn and announce TurnDone."""
         audio = await self.voice.finish()
         if self._gesture_task:
             await self._gesture_task
-            if self._timed:
-                await self._timed.voice_ended()
+        if self._timed:
+            await self._timed.voice_ended()
+        if self._gesture_task or self._timed:
             await self.robot.body.wait_idle(GESTURE_WAIT_S)
         return self._done(audio)
 

@@ -83,6 +83,8 @@ class Robot:
         self.config, self.profile, self.brain, self.tts = config, profile, brain, tts
         self.speaker, self.body, self.bus, self.recorder, self.ears = speaker, body, bus, recorder, ears
         self.gesture_mode = gesture_mode
+        self._fitted_plays = 0
+        """Gestures played timed to speech so far (each play's seed is the body seed plus this)."""
         self.face: Any = None
         """The face organ (botson.face), started and closed with the robot; None for face.kind none/web."""
         self.out_dir = out_dir
@@ -263,6 +265,23 @@ class Robot:
         from botson.body.check import check_chosen
 
         return await self._perform(check_chosen(chosen), fallback, turn)
+
+    async def play_fitted(self, chosen: str, fallback: str, turn: int, target_ms: float) -> bool:
+        """Play the model's gesture (checked; else `fallback`) retimed to last target_ms (body.timed_to_speech)."""
+        from botson.body.fit import fit_frames, gesture_frames
+
+        base = self.config.body.seed
+        self._fitted_plays += 1
+        seed = (base + self._fitted_plays - 1) % 65536 if base >= 0 else None
+        play_keyframes = getattr(self.body, "play_keyframes", None)
+        try:
+            name, frames = gesture_frames(chosen, fallback, getattr(self.body, "library", {}), seed)
+            if play_keyframes is None or not frames:  # a body without a keyframe stream plays it as it is
+                return await (self.replay_chosen(chosen, fallback, turn) if chosen else self.play_gesture(fallback, turn))
+            return bool(await play_keyframes(name, fit_frames(frames, target_ms), turn))
+        except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
+            self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+            return False
 
     async def _perform(self, verdict: Verdict, fallback: str, turn: int) -> bool:
         """Play a checked gesture; an unplugged or failing body never ends the turn."""

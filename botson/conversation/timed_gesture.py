@@ -1,65 +1,69 @@
-"""A gesture timed to the reply's speech: looped on sentence starts while the voice goes on, cut at its end.
+"""A gesture timed to the reply's speech: started with each sentence's words, fitted to its audio, cut at the end.
 
-With `body.timed_to_speech`, the gesture that starts with the sentiment is
-played again from the next sentence's start each time it finishes while the
-robot is still speaking (so the gesture's accent lands on a sentence start),
-or after STILL_S if no sentence starts by then (so a long answer isn't a
-frozen robot), and when the last sentence has
-been spoken a gesture still playing goes back to rest at once, at the speed
-limit (so the robot doesn't keep dancing after a short answer). A barge-in
-that stops the voice stops the gesture the same way.
+With `body.timed_to_speech`, the gesture waits for the voice: when a
+sentence's first sample goes out (AudioStarted, which carries the sentence's
+audio length from the voice engine) the gesture starts, retimed to last as
+long as that sentence (stretched, looped or cut: botson/body/fit.py), so its
+accent lands on the sentence's start and it ends with its words. The next
+sentence starts it again. A sentence that begins while the body is still
+moving gets what is left of it, if enough is left to play. When the last
+sentence has been spoken (or a barge-in cut the voice), a gesture still
+playing goes back to rest at once, at the speed limit, so the robot neither
+freezes in the middle of a long answer nor keeps dancing after a short one.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import time
 from collections.abc import Callable, Coroutine
 from typing import Any
 
 from botson.body.base import Body
 
-REPLAY_WAIT_S = 30.0
-"""Longest wait for a gesture to finish before the loop gives up, seconds."""
-STILL_S = 0.3
-"""Longest the body stands still between plays waiting for a sentence start, seconds: after it, the gesture
-plays again anyway, so the end of a long sentence is not a frozen robot (and the cut at the voice's end
-keeps the gesture's end within this of the audio's)."""
+MIN_PLAY_MS = 800.0
+"""Shortest a fitted play lasts, ms: a one-word reply still gets a gesture (cut back to rest when it ends)."""
+MIN_LEFT_MS = 500.0
+"""A later sentence whose audio has less than this left once the body is free gets no play of its own, ms."""
 
 
 class SpeechTimedGesture:
-    """Replays a gesture on sentence starts while the voice speaks; rests the body when the voice ends."""
+    """Plays a gesture with each sentence, fitted to its audio; rests the body when the voice ends."""
 
-    def __init__(self, body: Body, replay: Callable[[], Coroutine[Any, Any, bool]], still_s: float = STILL_S) -> None:
+    def __init__(self, body: Body, play_fitted: Callable[[float], Coroutine[Any, Any, bool]]) -> None:
         self.body = body
-        self.still_s = still_s
-        self.replay = replay
-        """Starts the gesture again (a fresh seed), returns whether the body took it."""
-        self.plays = 1
-        """How many times the gesture was started (the first by the reply itself)."""
-        self._sentence_started = asyncio.Event()
+        self.play_fitted = play_fitted
+        """Starts the gesture retimed to last the given ms (0: as it is); returns whether the body took it."""
+        self.plays = 0
+        """How many times the gesture was started."""
+        self.targets_ms: list[float] = []
+        """The length each play was fitted to, ms."""
+        self._starts: asyncio.Queue[tuple[float, float]] = asyncio.Queue()
         self._task: asyncio.Task[None] | None = None
 
-    def start(self, *_first_play: object) -> None:
-        """Begin watching once the first play has started (a done-callback of its task)."""
-        self._task = asyncio.create_task(self._loop())
-
-    def sentence_started(self) -> None:
-        """The voice began a sentence (AudioStarted)."""
-        self._sentence_started.set()
+    def sentence_started(self, audio_ms: float) -> None:
+        """The voice began a sentence lasting audio_ms (AudioStarted): play the gesture with it."""
+        self._starts.put_nowait((time.monotonic(), audio_ms))
+        if self._task is None:
+            self._task = asyncio.create_task(self._loop())
 
     async def _loop(self) -> None:
-        """After each play, wait for a sentence start, then play again."""
-        while await self.body.wait_idle(REPLAY_WAIT_S):
-            self._sentence_started.clear()
-            with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._sentence_started.wait(), self.still_s)
-            if not await self.replay():
-                return
-            self.plays += 1
+        """For each sentence start, once the body is free: the gesture fitted to what is left of the sentence."""
+        while True:
+            started_s, audio_ms = await self._starts.get()
+            if not await self.body.wait_idle(max(audio_ms, MIN_PLAY_MS) / 1000):
+                continue
+            left_ms = audio_ms - (time.monotonic() - started_s) * 1000
+            if self.plays and left_ms < MIN_LEFT_MS:
+                continue
+            target_ms = max(left_ms, MIN_PLAY_MS) if audio_ms > 0 else 0.0  # unknown length: played whole
+            if await self.play_fitted(target_ms):
+                self.plays += 1
+                self.targets_ms.append(round(target_ms))
 
     async def voice_ended(self) -> None:
-        """The reply has been spoken: stop looping, and cut a gesture still playing back to rest."""
+        """The reply has been spoken (or cut): stop following it, and send a gesture still playing to rest."""
         if self._task:
             self._task.cancel()
             with contextlib.suppress(asyncio.CancelledError):

@@ -7,8 +7,9 @@ from collections.abc import Callable
 from typing import Protocol
 
 from botson.audio import Audio
-from botson.events import AudioEnded, AudioStarted, Event, StageError
+from botson.events import LOUDNESS_FRAME_MS, AudioEnded, AudioStarted, Event, StageError
 from botson.voice.base import Speaker, TextToSpeech
+from botson.voice.loudness import loudness
 
 
 class Mutable(Protocol):
@@ -159,9 +160,13 @@ class VoicePipeline:
                 return True
 
     async def _play_piece(self, audio: Audio, announce: str) -> bool:
-        """One playback; AudioStarted at its first sample when announce is the sentence. True if it ended."""
+        """One playback; AudioStarted at its first sample when announce is the sentence (with its length and
+        loudness, for the gesture's timing and the face's mouth). True if it ended."""
+        levels = loudness(audio, LOUDNESS_FRAME_MS) if announce else []
+
         def started() -> None:
-            self.emit(AudioStarted(turn=self.turn, text=announce))
+            self.emit(AudioStarted(turn=self.turn, text=announce, audio_ms=round(audio.duration_ms, 1),
+                                   loudness=levels))
 
         try:
             return await self.speaker.play(audio, on_start=started if announce else None)

@@ -1,8 +1,9 @@
 """What the face shows at an instant, and how it follows the conversation's events.
 
 The animator listens to the bus: the sentiment sets the expression, the
-voice's AudioStarted/AudioEnded open and close the mouth (with the voice's
-loudness when a loudness envelope is given, else a syllable-rate movement),
+voice's AudioStarted/AudioEnded open and close the mouth (following the
+loudness of the audio being played, which AudioStarted carries; a
+syllable-rate movement when an event has none, e.g. a realtime model's voice),
 and the eyes blink on a seeded random schedule, so a seed gives the same face.
 """
 
@@ -12,7 +13,13 @@ import math
 import random
 from dataclasses import dataclass
 
-from botson.events import AudioEnded, AudioStarted, Event, SentimentKnown
+from botson.events import (
+    LOUDNESS_FRAME_MS,
+    AudioEnded,
+    AudioStarted,
+    Event,
+    SentimentKnown,
+)
 
 EXPRESSIONS = ("neutral", "greeting", "happy", "sad", "serious", "dance")
 BLINK_MS = 150
@@ -53,12 +60,12 @@ class FaceAnimator:
         if isinstance(event, SentimentKnown) and event.sentiment in EXPRESSIONS:
             self.expression = event.sentiment
         elif isinstance(event, AudioStarted):
-            self._speaking_since_s = now_s
+            self.speak(event.loudness, LOUDNESS_FRAME_MS / 1000, now_s)
         elif isinstance(event, AudioEnded):
             self._speaking_since_s, self._loudness = None, []
 
     def speak(self, loudness: list[float], frame_s: float, now_s: float) -> None:
-        """The audio now starting, as a loudness envelope (0..1 per frame_s): the mouth follows it."""
+        """The audio now starting, as a loudness envelope (0..1 per frame_s; empty: syllables): the mouth follows it."""
         self._speaking_since_s, self._loudness, self._loudness_frame_s = now_s, list(loudness), frame_s
 
     def look(self, gaze_x: float) -> None:
@@ -85,16 +92,3 @@ class FaceAnimator:
             return self._loudness[index] if 0 <= index < len(self._loudness) else 0.0
         return 0.5 + 0.5 * math.sin(2 * math.pi * SYLLABLE_HZ * elapsed_s) ** 2 * 0.8
 
-
-def loudness_envelope(samples: list[float] | object, rate_hz: int, frame_s: float = 0.02) -> list[float]:
-    """0..1 loudness per frame of audio (RMS, scaled to the loudest frame)."""
-    import numpy as np
-
-    audio = np.asarray(samples, dtype=np.float32).ravel()
-    frame = max(int(rate_hz * frame_s), 1)
-    count = len(audio) // frame
-    if count == 0:
-        return []
-    rms = np.sqrt(np.mean(audio[: count * frame].reshape(count, frame) ** 2, axis=1))
-    peak = float(rms.max()) or 1.0
-    return [float(v) / peak for v in rms]

@@ -15,8 +15,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from botson.audio import Audio
-from botson.events import AudioEnded, AudioStarted, Event, StageError, now_ms
+from botson.events import LOUDNESS_FRAME_MS, AudioEnded, AudioStarted, Event, StageError, now_ms
 from botson.voice.base import Speaker, TextToSpeech
+from botson.voice.loudness import loudness
 from botson.voice.text import speakable_chunks
 
 AHEAD_SENTENCES = 2
@@ -91,10 +92,12 @@ class SentenceVoice:
             sentence, audio = item
             self._mute(True)
 
-            def started(text: str = sentence) -> None:
+            levels = loudness(audio, LOUDNESS_FRAME_MS)
+
+            def started(text: str = sentence, length_ms: float = audio.duration_ms, levels: list[float] = levels) -> None:
                 if report.first_audio_ms is None:
                     report.first_audio_ms = now_ms() - begin
-                self._emit(AudioStarted(turn=self.turn, text=text))
+                self._emit(AudioStarted(turn=self.turn, text=text, audio_ms=round(length_ms, 1), loudness=levels))
 
             try:
                 finished = await self.speaker.play(audio, on_start=started)

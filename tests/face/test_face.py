@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 from luma.core.device import dummy
 
+from botson.audio import Audio
 from botson.config import FaceConfig, load_config
 from botson.errors import ConfigError
-from botson.events import AudioEnded, AudioStarted, EventBus, SentimentKnown
+from botson.events import LOUDNESS_FRAME_MS, AudioEnded, AudioStarted, EventBus, SentimentKnown
 from botson.face.draw import draw_face
 from botson.face.factory import make_face
 from botson.face.oled import OledFace
-from botson.face.state import FaceAnimator, FaceState, loudness_envelope
+from botson.face.state import FaceAnimator, FaceState
+from botson.voice.loudness import loudness
 
 
 def test_the_sentiment_sets_the_expression_and_the_voice_moves_the_mouth() -> None:
@@ -27,14 +29,15 @@ def test_the_sentiment_sets_the_expression_and_the_voice_moves_the_mouth() -> No
     assert face.state_at(2.1).mouth_open == 0.0
 
 
-def test_the_mouth_follows_the_voice_s_loudness() -> None:
+def test_the_mouth_follows_the_loudness_of_the_audio_being_played() -> None:
     rate_hz = 16000
-    samples = np.concatenate([np.zeros(rate_hz // 10), 0.5 * np.ones(rate_hz // 10)])
-    envelope = loudness_envelope(samples, rate_hz)
-    assert envelope[0] == 0.0 and envelope[-1] == 1.0
+    quiet_then_loud = np.concatenate([np.zeros(rate_hz // 10), 16000 * np.ones(rate_hz // 10)]).astype(np.int16)
+    levels = loudness(Audio(quiet_then_loud, rate_hz), LOUDNESS_FRAME_MS)
+    assert levels == [0.0, 0.0, 1.0, 1.0]
     face = FaceAnimator()
-    face.speak(envelope, 0.02, now_s=0.0)
+    face.on_event(AudioStarted(text="Hm, yes.", audio_ms=200.0, loudness=levels), 0.0)
     assert face.state_at(0.01).mouth_open == 0.0 and face.state_at(0.15).mouth_open == 1.0
+    assert face.state_at(0.25).mouth_open == 0.0  # past the sentence's audio
 
 
 def test_blinks_come_on_a_seeded_schedule() -> None:

@@ -3,11 +3,12 @@
  * Botson's face on the page (face.kind = "web"): the same face as botson/face/draw.py,
  * drawn on a canvas every animation frame. The sentiment shapes the eyes and the mouth,
  * the eyes blink every 2 to 6 s, and the mouth moves while the robot speaks
- * (audio_started .. audio_ended). FaceView.handle(event) takes the page's bus events.
+ * (audio_started .. audio_ended), following the loudness audio_started carries. FaceView.handle(event) takes the page's bus events.
  */
 
 const FACE_BLINK_MS = 150;
 const FACE_SYLLABLE_HZ = 4;
+const FACE_LOUDNESS_FRAME_MS = 50; // botson.events.LOUDNESS_FRAME_MS
 const FACE_MOUTH_CURVE = { happy: 1, greeting: 0.7, dance: 1, sad: -0.8, serious: 0, neutral: 0.2 };
 
 class FaceView {
@@ -16,6 +17,7 @@ class FaceView {
     this.pen = canvas.getContext("2d");
     this.expression = "neutral";
     this.speakingSinceMs = null;
+    this.loudness = [];
     this.nextBlinkMs = performance.now() + 2000 + Math.random() * 4000;
     this.frames = 0;
     canvas.hidden = false;
@@ -24,7 +26,10 @@ class FaceView {
 
   handle(event) {
     if (event.kind === "sentiment_known") this.expression = event.sentiment;
-    if (event.kind === "audio_started") this.speakingSinceMs = performance.now();
+    if (event.kind === "audio_started") {
+      this.speakingSinceMs = performance.now();
+      this.loudness = event.loudness || [];
+    }
     if (event.kind === "audio_ended") this.speakingSinceMs = null;
   }
 
@@ -41,6 +46,10 @@ class FaceView {
 
   mouthOpen(nowMs) {
     if (this.speakingSinceMs === null) return 0;
+    if (this.loudness.length) {
+      const index = Math.floor((nowMs - this.speakingSinceMs) / FACE_LOUDNESS_FRAME_MS);
+      return index < this.loudness.length ? this.loudness[index] : 0;
+    }
     const s = Math.sin((2 * Math.PI * FACE_SYLLABLE_HZ * (nowMs - this.speakingSinceMs)) / 1000);
     return 0.5 + 0.4 * s * s;
   }
