@@ -250,7 +250,7 @@ class CameraChanged(Event):
 
 @dataclass(kw_only=True)
 class FacesSeen(Event):
-    """The number of faces in front changed (emitted on change only, not every frame)."""
+    """The number of faces in front changed, or the nearest one moved (emitted on change only, not every frame)."""
 
     kind: ClassVar[str] = "faces"
     count: int = 0

@@ -35,6 +35,8 @@ from botson.eyes.vision import jpeg_of
 
 MAX_SIDE_PX = 512
 """The frame the model gets is at most this wide or high (a few tens of kB as JPEG)."""
+GAZE_STEP = 0.08
+"""FacesSeen again when the nearest face moved this far (fraction of the frame's width): the face looks there."""
 
 FacesListener = Callable[[float, list[Face]], None]
 """Called with (frame time s, faces) for every frame (the presence trigger listens)."""
@@ -68,6 +70,8 @@ class Eyes:
         self._source: FrameSource | None = None
         self._task: asyncio.Task[None] | None = None
         self._reported = False
+        self._seen_x = 0.5
+        """The nearest face's x in the last FacesSeen."""
         self.turn_frame: Frame | None = None
         """The frame at the end of the person's last turn (SpeechEnded): what the model gets."""
         self.turn_faces: list[Face] = []
@@ -149,10 +153,13 @@ class Eyes:
         return faces
 
     def _see(self, faces: list[Face], frame: Frame | None) -> None:
-        """Keep the latest faces and frame; FacesSeen when the count changes."""
-        if len(faces) != len(self.faces):
-            face = nearest(faces)
-            self.bus.emit(FacesSeen(count=len(faces), x=face.x if face else 0.5))
+        """Keep the latest faces and frame; FacesSeen when the count changes or the nearest face moved (the
+        face's gaze follows it)."""
+        face = nearest(faces)
+        x = face.x if face else 0.5
+        if len(faces) != len(self.faces) or abs(x - self._seen_x) >= GAZE_STEP:
+            self.bus.emit(FacesSeen(count=len(faces), x=round(x, 3)))
+            self._seen_x = x
         self.faces, self.frame = faces, frame
 
     async def _aim(self, t_s: float, faces: list[Face]) -> None:

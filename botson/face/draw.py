@@ -14,6 +14,8 @@ Ink = float | tuple[int, ...]
 
 MOUTH_CURVE = {"happy": 1.0, "greeting": 0.7, "dance": 1.0, "sad": -0.8, "serious": 0.0, "neutral": 0.2}
 """How much the mouth smiles (1) or frowns (-1) per expression."""
+GAZE_SHIFT = 0.08
+"""How far the eyes move when looking fully to one side, fraction of the width."""
 LID_SLANT = ("sad", "serious")
 """Expressions with a slanted eyelid (sad droops outwards, serious frowns inwards)."""
 
@@ -32,7 +34,7 @@ def draw_face(state: FaceState, size: tuple[int, int] = (128, 64), mode: str = "
 def _eyes(pen: ImageDraw.ImageDraw, state: FaceState, width: int, height: int, ink: Ink) -> None:
     """Two eyes; shut is a line; happy eyes are arcs; sad and serious have slanted lids."""
     radius = max(int(height * 0.16), 2)
-    shift = int(state.gaze_x * width * 0.06)
+    shift = -int(state.gaze_x * width * GAZE_SHIFT)  # the robot's right is the left of the picture facing out
     for side in (-1, 1):
         cx, cy = width // 2 + side * int(width * 0.2) + shift, int(height * 0.35)
         if state.eyes_open < 0.5:

@@ -4,7 +4,9 @@ The animator listens to the bus: the sentiment sets the expression, the
 voice's AudioStarted/AudioEnded open and close the mouth (following the
 loudness of the audio being played, which AudioStarted carries; a
 syllable-rate movement when an event has none, e.g. a realtime model's voice),
-and the eyes blink on a seeded random schedule, so a seed gives the same face.
+the eyes look where the eyes organ sees the nearest person (FacesSeen; ahead
+when nobody is there), and blink on a seeded random schedule, so a seed
+gives the same face.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from botson.events import (
     AudioEnded,
     AudioStarted,
     Event,
+    FacesSeen,
     SentimentKnown,
 )
 
@@ -40,7 +43,7 @@ class FaceState:
     mouth_open: float = 0.0
     """0 closed .. 1 wide open."""
     gaze_x: float = 0.0
-    """-1 the robot's left .. 1 its right."""
+    """Where the eyes look: -1 the robot's left .. 1 its right (drawn mirrored: its right is the viewer's left)."""
 
 
 class FaceAnimator:
@@ -61,6 +64,8 @@ class FaceAnimator:
             self.expression = event.sentiment
         elif isinstance(event, AudioStarted):
             self.speak(event.loudness, LOUDNESS_FRAME_MS / 1000, now_s)
+        elif isinstance(event, FacesSeen):
+            self.look(2 * event.x - 1 if event.count else 0.0)  # the display faces the way the camera does
         elif isinstance(event, AudioEnded):
             self._speaking_since_s, self._loudness = None, []
 

@@ -136,6 +136,8 @@ CONDITION_TRIGGERS = ("button", "hands-free")
 """How a condition's conversation starts (left out: botson.toml's trigger)."""
 CONDITION_DUPLEX = ("half", "full", "auto")
 """Whether the participant can interrupt the agent ('' keeps botson.toml's ears.duplex)."""
+CONDITION_FACES = ("none", "web", "oled", "screen")
+"""The robot's face in a condition (face.kind; '' keeps botson.toml's)."""
 
 
 def _conditions(r: _Reader, rows: Any) -> tuple[Condition, ...]:
@@ -153,6 +155,8 @@ def _conditions(r: _Reader, rows: Any) -> tuple[Condition, ...]:
             r.choice(c.trigger, CONDITION_TRIGGERS, ("conditions", i, "trigger"), "trigger")
         if c.duplex:
             r.choice(c.duplex, CONDITION_DUPLEX, ("conditions", i, "duplex"), "duplex")
+        if c.face:
+            r.choice(c.face, CONDITION_FACES, ("conditions", i, "face"), "face")
         _check_agent(r, c, ("conditions", i))
         _check_body(r, c.body, ("conditions", i, "body"))
     return conditions

@@ -44,6 +44,8 @@ class Condition:
     """'half': no interrupting the agent; 'full': the participant can talk over it (barge-in); '' keeps botson.toml's."""
     head_tracking: bool = False
     """The neck follows the participant's face (eyes.track; the camera is botson.toml's eyes.camera)."""
+    face: str = ""
+    """The robot's face: 'none', 'web', 'oled' or 'screen' (face.kind); '' keeps botson.toml's."""
 
     def config_overrides(self) -> dict[str, Any]:
         """Dotted botson.toml overrides that make this condition's agent."""
@@ -56,6 +58,8 @@ class Condition:
             overrides["trigger.kind"] = "hands-free" if self.trigger == "hands-free" else "keyboard"
         if self.duplex:
             overrides["ears.duplex"] = self.duplex
+        if self.face:
+            overrides["face.kind"] = self.face
         return overrides
 
     @property

@@ -11,7 +11,14 @@ from luma.core.device import dummy
 from botson.audio import Audio
 from botson.config import FaceConfig, load_config
 from botson.errors import ConfigError
-from botson.events import LOUDNESS_FRAME_MS, AudioEnded, AudioStarted, EventBus, SentimentKnown
+from botson.events import (
+    LOUDNESS_FRAME_MS,
+    AudioEnded,
+    AudioStarted,
+    EventBus,
+    FacesSeen,
+    SentimentKnown,
+)
 from botson.face.draw import draw_face
 from botson.face.factory import make_face
 from botson.face.oled import OledFace
@@ -38,6 +45,19 @@ def test_the_mouth_follows_the_loudness_of_the_audio_being_played() -> None:
     face.on_event(AudioStarted(text="Hm, yes.", audio_ms=200.0, loudness=levels), 0.0)
     assert face.state_at(0.01).mouth_open == 0.0 and face.state_at(0.15).mouth_open == 1.0
     assert face.state_at(0.25).mouth_open == 0.0  # past the sentence's audio
+
+
+def test_looking_to_the_robot_s_right_moves_the_eyes_to_the_left_of_the_picture() -> None:
+    def eyes_centre_x(gaze_x: float) -> float:
+        pixels = np.asarray(draw_face(FaceState(gaze_x=gaze_x)))[:32]  # the upper half: the eyes
+        return float(np.nonzero(pixels)[1].mean())
+
+    assert eyes_centre_x(1.0) < eyes_centre_x(0.0) < eyes_centre_x(-1.0)
+    face = FaceAnimator()
+    face.on_event(FacesSeen(count=1, x=0.9), 0.0)
+    assert round(face.state_at(0.0).gaze_x, 2) == 0.8
+    face.on_event(FacesSeen(count=0), 1.0)
+    assert face.state_at(1.0).gaze_x == 0.0
 
 
 def test_blinks_come_on_a_seeded_schedule() -> None:

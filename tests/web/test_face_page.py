@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from botson.events import AudioEnded, AudioStarted, SentimentKnown
+from botson.events import AudioEnded, AudioStarted, FacesSeen, SentimentKnown
 
 from .conftest import Tab
 from .harness import LiveRobot
@@ -52,6 +52,12 @@ def test_the_web_face_shows_the_sentiment_and_moves_its_mouth_while_speaking(fac
     assert wait_until(lambda: tab.page.evaluate("face.mouthOpen(performance.now())") > 0)
     face_robot.emit(AudioEnded())
     assert wait_until(lambda: tab.page.evaluate("face.mouthOpen(performance.now())") == 0)
+    face_robot.emit(AudioStarted(text="Hm.", audio_ms=60_000.0, loudness=[0.0] * 1200))  # real loudness: silent
+    assert wait_until(lambda: tab.page.evaluate("face.speakingSinceMs") is not None)
+    assert tab.page.evaluate("face.mouthOpen(performance.now())") == 0
+    face_robot.emit(AudioEnded())
+    face_robot.emit(FacesSeen(count=1, x=0.9))  # the person to the robot's right: its eyes look there
+    assert wait_until(lambda: round(tab.page.evaluate("face.gazeX"), 2) == 0.8)
     assert tab.errors == []
 
 

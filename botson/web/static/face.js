@@ -3,12 +3,14 @@
  * Botson's face on the page (face.kind = "web"): the same face as botson/face/draw.py,
  * drawn on a canvas every animation frame. The sentiment shapes the eyes and the mouth,
  * the eyes blink every 2 to 6 s, and the mouth moves while the robot speaks
- * (audio_started .. audio_ended), following the loudness audio_started carries. FaceView.handle(event) takes the page's bus events.
+ * (audio_started .. audio_ended), following the loudness audio_started carries; the eyes look
+ * where the camera sees the nearest person ("faces" events). FaceView.handle(event) takes the page's bus events.
  */
 
 const FACE_BLINK_MS = 150;
 const FACE_SYLLABLE_HZ = 4;
-const FACE_LOUDNESS_FRAME_MS = 50; // botson.events.LOUDNESS_FRAME_MS
+const FACE_LOUDNESS_FRAME_MS = 50;
+const FACE_GAZE_SHIFT = 0.08; // botson/face/draw.py GAZE_SHIFT // botson.events.LOUDNESS_FRAME_MS
 const FACE_MOUTH_CURVE = { happy: 1, greeting: 0.7, dance: 1, sad: -0.8, serious: 0, neutral: 0.2 };
 
 class FaceView {
@@ -18,6 +20,7 @@ class FaceView {
     this.expression = "neutral";
     this.speakingSinceMs = null;
     this.loudness = [];
+    this.gazeX = 0;
     this.nextBlinkMs = performance.now() + 2000 + Math.random() * 4000;
     this.frames = 0;
     canvas.hidden = false;
@@ -31,6 +34,7 @@ class FaceView {
       this.loudness = event.loudness || [];
     }
     if (event.kind === "audio_ended") this.speakingSinceMs = null;
+    if (event.kind === "faces") this.gazeX = event.count ? 2 * event.x - 1 : 0;
   }
 
   tick(nowMs) {
@@ -62,7 +66,8 @@ class FaceView {
     pen.fillStyle = pen.strokeStyle = "#eef";
     pen.lineWidth = Math.max(2, height / 30);
     const radius = height * 0.16;
-    for (const side of [-1, 1]) this.eye(width / 2 + side * width * 0.2, height * 0.35, radius, side, nowMs);
+    const shift = -this.gazeX * width * FACE_GAZE_SHIFT; // the robot's right is the viewer's left
+    for (const side of [-1, 1]) this.eye(width / 2 + side * width * 0.2 + shift, height * 0.35, radius, side, nowMs);
     this.mouth(width / 2, height * 0.75, width * 0.14, this.mouthOpen(nowMs) * height * 0.18, height);
   }
 
