@@ -203,10 +203,15 @@ class FaceConfig:
     """The robot's face: eyes and a mouth showing the sentiment, blinking, the mouth moving while it speaks."""
 
     kind: Literal["none", "web", "oled", "screen"] = "none"
-    """'none', 'web' (drawn on the web page beside the body), 'oled' (SSD1306/SH1106 over I2C), 'screen'."""
+    """'none', 'web' (drawn on the web page beside the body), 'oled' (SSD1306/SH1106 over I2C), 'screen' (full
+    screen on an HDMI/DSI display, through its Linux framebuffer)."""
     oled_driver: Literal["ssd1306", "sh1106"] = "ssd1306"
     i2c_port: int = 1
     i2c_address: int = 0x3C
+    framebuffer: str = "/dev/fb0"
+    """screen: the display's framebuffer device (/dev/fbN)."""
+    fps: float = 15.0
+    """Frames a second drawn on the OLED or the screen."""
 
 
 @dataclass(frozen=True)

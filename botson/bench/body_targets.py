@@ -2,6 +2,7 @@
 
     python -m botson.bench.body_targets gap     # gesture end - audio end, ms, body.timed_to_speech off and on
     python -m botson.bench.body_targets oled    # OLED face frames/s and % of one core (luma's dummy device)
+    python -m botson.bench.body_targets screen  # the same for the full-screen face at 800x480
 
 Real engines (espeak, the simulated body at real time, a speaker paced in real
 time); medians over 3 seeds or runs. Share the machine with nothing else for
@@ -63,15 +64,16 @@ async def measure_gap() -> None:
                   f"median {statistics.median(gaps):.0f}")
 
 
-async def oled_run(fps: float, seconds: float = 5.0) -> tuple[float, float]:
-    """(frames/s, % of one core) of the OLED face on luma's dummy 128x64 device while speaking."""
+async def face_run(fps: float, size: tuple[int, int] = (128, 64), mode: str = "1",
+                   seconds: float = 5.0) -> tuple[float, float]:
+    """(frames/s, % of one core) of the face on luma's dummy device of `size` and `mode` while speaking."""
     from luma.core.device import dummy
 
     from botson.events import AudioStarted, EventBus, SentimentKnown
-    from botson.face.oled import OledFace
+    from botson.face.display import DisplayFace
 
     bus = EventBus()
-    face = OledFace(bus, dummy(width=128, height=64, mode="1"), fps=fps)
+    face = DisplayFace(bus, dummy(width=size[0], height=size[1], mode=mode), fps=fps)
     bus.emit(SentimentKnown(sentiment="happy"))
     bus.emit(AudioStarted(text="x"))
     before, started = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
@@ -83,20 +85,21 @@ async def oled_run(fps: float, seconds: float = 5.0) -> tuple[float, float]:
     return face.frames() / wall_s, 100 * cpu_s / wall_s
 
 
-async def measure_oled() -> None:
-    """Print the OLED face's rate and CPU, medians of 3 runs."""
+async def measure_face(what: str) -> None:
+    """Print the OLED's (128x64, one bit) or the screen's (800x480, colour) face rate and CPU, medians of 3 runs."""
+    size, mode = ((128, 64), "1") if what == "oled" else ((800, 480), "RGB")
     for fps in (15.0, 30.0):
-        rows = [await oled_run(fps) for _ in range(3)]
-        print(f"OLED face at {fps:g} fps: {statistics.median(r[0] for r in rows):.1f} frames/s, "
-              f"{statistics.median(r[1] for r in rows):.1f} % of one core (dummy device, no I2C write)")
+        rows = [await face_run(fps, size, mode) for _ in range(3)]
+        print(f"{what} face {size[0]}x{size[1]} at {fps:g} fps: {statistics.median(r[0] for r in rows):.1f} frames/s, "
+              f"{statistics.median(r[1] for r in rows):.1f} % of one core (dummy device: drawing only, no display write)")
 
 
 def main() -> int:
-    """gap | oled."""
+    """gap | oled | screen."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=("gap", "oled"))
+    parser.add_argument("what", choices=("gap", "oled", "screen"))
     args = parser.parse_args()
-    asyncio.run(measure_gap() if args.what == "gap" else measure_oled())
+    asyncio.run(measure_gap() if args.what == "gap" else measure_face(args.what))
     return 0
 
 

@@ -11,7 +11,7 @@ from botson.events import EventBus, FacesSeen
 from botson.eyes.detectors import FaceDetector
 from botson.eyes.eyes import GAZE_STEP, Eyes
 from botson.eyes.sources import VideoSource
-from botson.face.oled import OledFace
+from botson.face.display import DisplayFace
 
 from .test_eyes import KeepOpen
 
@@ -20,7 +20,7 @@ async def test_the_face_s_gaze_follows_the_person_across_the_frame(face_video: P
     bus = EventBus()
     events: list[object] = []
     bus.listen(events.append)
-    face = OledFace(bus, dummy(width=128, height=64, mode="1"))
+    face = DisplayFace(bus, dummy(width=128, height=64, mode="1"))
     eyes = Eyes(EyesConfig(camera="video:x"), bus, detector=KeepOpen(detector))
     source = VideoSource(str(face_video))
     gazes, frames = [], 0

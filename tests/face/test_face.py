@@ -19,9 +19,9 @@ from botson.events import (
     FacesSeen,
     SentimentKnown,
 )
+from botson.face.display import DisplayFace
 from botson.face.draw import draw_face
 from botson.face.factory import make_face
-from botson.face.oled import OledFace
 from botson.face.state import FaceAnimator, FaceState
 from botson.voice.loudness import loudness
 
@@ -81,7 +81,7 @@ async def test_the_oled_face_follows_the_bus_on_luma_s_dummy_device() -> None:
     bus = EventBus()
     device = dummy(width=128, height=64, mode="1")
     face = make_face(FaceConfig(kind="oled"), bus, device=device)
-    assert isinstance(face, OledFace)
+    assert isinstance(face, DisplayFace)
     await face.start()
     bus.emit(SentimentKnown(sentiment="happy"))
     await asyncio.sleep(0.3)
