@@ -1,4 +1,4 @@
-"""Measure the eyes: detectors on the scikit-image scenes, tracking on the synthetic video, CPU per frame.
+"""Measure the eyes: detectors on the scikit-image scenes, tracking on the synthetic videos, CPU per frame.
 
 `botson eval eyes [--runs 3] [--plot track.png] [--json]`. Times are medians over the runs.
 """
@@ -15,10 +15,17 @@ from pathlib import Path
 from typing import Any
 
 from botson.eyes.detectors import DETECTORS, FaceDetector, make_detector
-from botson.eyes.measure import Sample, bearing_of, settling, track_head_view, track_source
+from botson.eyes.measure import (
+    Sample,
+    bearing_of,
+    follow_two_people,
+    settling,
+    track_head_view,
+    track_source,
+)
 from botson.eyes.scenes import Scene, face_scenes, hit, no_face_scenes
 from botson.eyes.sources import VideoSource
-from botson.eyes.synthetic import HOLDS_S, HeadView, face_x_at, write_video
+from botson.eyes.synthetic import HOLDS_S, HeadView, face_x_at, write_two_people_video, write_video
 from botson.eyes.track import TrackSettings
 
 
@@ -128,6 +135,7 @@ def measure(runs: int, plot_path: str | None = None) -> dict[str, Any]:
         reports = [tracking_report(samples := track_source(VideoSource(str(video)), detector, settings), settings)
                    for _ in range(runs)]
         live = [asyncio.run(live_loop(video)) for _ in range(runs)]
+        two = follow_two_people(write_two_people_video(Path(folder) / "two-people.avi"), detector, settings)
     head_settings = TrackSettings(mount="head")
     head_samples = track_head_view(HeadView(head_settings.fov_deg), detector, head_settings)
     head = tracking_report(head_samples, head_settings)
@@ -138,7 +146,8 @@ def measure(runs: int, plot_path: str | None = None) -> dict[str, Any]:
              settings, plot_path)
     best = sorted(reports, key=lambda r: r["cpu_ms_per_frame"])[len(reports) // 2]
     live_median = sorted(live, key=lambda r: r["cpu_percent"])[len(live) // 2]
-    return {"detectors": table, "tracking": best, "tracking_head": head, "live_loop": live_median, "runs": runs}
+    return {"detectors": table, "tracking": best, "tracking_head": head, "live_loop": live_median, "two_people": two,
+            "runs": runs}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -162,6 +171,9 @@ def run(args: argparse.Namespace) -> int:
     live = result["live_loop"]
     print(f"live loop (Eyes + tracking + sim body at {live['fps_target']:g} frames/s): {live['fps']} frames/s, "
           f"{live['cpu_percent']} % of one core (whole process)")
+    two = result["two_people"]
+    print(f"two people: the first followed in {two['first_followed']}/{two['frames_with_both']} frames with someone "
+          f"nearer beside them; the newcomer followed {two['newcomer_taken_after_s']} s after the first left")
     if args.plot:
         print(f"plot: {args.plot}")
     return 0

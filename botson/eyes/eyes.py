@@ -28,7 +28,7 @@ from botson.events import (
     StageError,
 )
 from botson.eyes.detectors import FaceDetector, make_detector
-from botson.eyes.faces import Face, describe, nearest
+from botson.eyes.faces import Face, describe
 from botson.eyes.sources import CameraLost, Frame, FrameSource, make_source
 from botson.eyes.track import NeckTracker, TrackSettings
 from botson.eyes.vision import jpeg_of
@@ -36,7 +36,7 @@ from botson.eyes.vision import jpeg_of
 MAX_SIDE_PX = 512
 """The frame the model gets is at most this wide or high (a few tens of kB as JPEG)."""
 GAZE_STEP = 0.08
-"""FacesSeen again when the nearest face moved this far (fraction of the frame's width): the face looks there."""
+"""FacesSeen again when the followed person moved this far (fraction of the frame's width): the face looks there."""
 
 FacesListener = Callable[[float, list[Face]], None]
 """Called with (frame time s, faces) for every frame (the presence trigger listens)."""
@@ -71,7 +71,7 @@ class Eyes:
         self._task: asyncio.Task[None] | None = None
         self._reported = False
         self._seen_x = 0.5
-        """The nearest face's x in the last FacesSeen."""
+        """The followed face's x in the last FacesSeen."""
         self.turn_frame: Frame | None = None
         """The frame at the end of the person's last turn (SpeechEnded): what the model gets."""
         self.turn_faces: list[Face] = []
@@ -146,28 +146,31 @@ class Eyes:
         """One frame: detect, tell the listeners, turn the neck."""
         assert self._detector is not None
         faces = await asyncio.to_thread(self._detector.detect, frame.rgb)
+        tracking = self.config.track and self.body is not None
+        angle = self.tracker.step(frame.t_s, faces) if tracking else None  # which also follows the person
+        if not tracking:
+            self.tracker.follow(frame.t_s, faces)
         self._see(faces, frame)
         for listener in list(self.listeners):
             listener(frame.t_s, faces)
-        await self._aim(frame.t_s, faces)
+        if angle is not None:
+            await self._aim(angle)
         return faces
 
     def _see(self, faces: list[Face], frame: Frame | None) -> None:
-        """Keep the latest faces and frame; FacesSeen when the count changes or the nearest face moved (the
-        face's gaze follows it)."""
-        face = nearest(faces)
+        """Keep the latest faces and frame; FacesSeen when the count changes or the followed person moved (the
+        face's gaze follows them)."""
+        face = self.tracker.lock.person if faces else None  # the person followed, not just the largest face
         x = face.x if face else 0.5
         if len(faces) != len(self.faces) or abs(x - self._seen_x) >= GAZE_STEP:
             self.bus.emit(FacesSeen(count=len(faces), x=round(x, 3)))
             self._seen_x = x
         self.faces, self.frame = faces, frame
 
-    async def _aim(self, t_s: float, faces: list[Face]) -> None:
+    async def _aim(self, angle: float) -> None:
         """Send the neck where the tracker says (eyes.track only)."""
-        if not self.config.track or self.body is None:
-            return
-        angle = self.tracker.step(t_s, faces)
-        if angle is not None and not await self.body.look(angle, round(1000 / self.config.fps)):
+        assert self.body is not None
+        if not await self.body.look(angle, round(1000 / self.config.fps)):
             self.tracker.neck_deg = angle  # refused (busy): the next accepted step starts from here
 
     def _on_event(self, event: Event) -> None:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 from botson.eyes.detectors import FaceDetector
 from botson.eyes.faces import nearest
-from botson.eyes.sources import FrameSource
+from botson.eyes.sources import FrameSource, VideoSource
 from botson.eyes.synthetic import HeadView, duration_s
 from botson.eyes.track import CENTRE_DEG, NeckTracker, TrackSettings
 
@@ -96,3 +98,25 @@ def reversals(angles: list[float]) -> int:
     """How many times a sequence of angles changes direction (steady stretches ignored)."""
     signs = [1 if b > a else -1 for a, b in zip(angles, angles[1:], strict=False) if b != a]
     return sum(1 for a, b in zip(signs, signs[1:], strict=False) if a != b)
+
+
+def follow_two_people(video: Path, detector: FaceDetector, settings: TrackSettings) -> dict[str, Any]:
+    """On the two-people video: how often the first person stays followed while someone nearer stands beside
+    them (the largest face would be the newcomer), and how soon the newcomer is followed once the first left."""
+    from botson.eyes.synthetic import FIRST, NEWCOMER
+
+    tracker = NeckTracker(settings)
+    source = VideoSource(str(video))
+    both = kept = 0
+    left_s, taken_s = FIRST[1][-1][0], None
+    while (frame := source.read()) is not None:
+        faces = detector.detect(frame.rgb)
+        tracker.step(frame.t_s, faces)
+        person = tracker.lock.person if faces else None
+        if NEWCOMER[2] + 0.2 <= frame.t_s < left_s and len(faces) == 2:
+            both += 1
+            kept += person is not None and person.x < 0.5
+        if frame.t_s >= left_s and taken_s is None and person is not None and person.x > 0.6:
+            taken_s = round(frame.t_s - left_s, 2)
+    return {"frames_with_both": both, "first_followed": kept, "newcomer_taken_after_s": taken_s,
+            "switches": tracker.lock.switches}

@@ -23,6 +23,14 @@ HOLDS_S = ((3.5, 6.0), (7.0, 9.5), (9.51, 11.5))
 """(stop, next move or end) of each hold after a move: where settling is measured."""
 
 
+TWO_PEOPLE_S = 7.0
+"""Length of the two-people video."""
+NEWCOMER = (70, 0.75, 1.5)
+"""The second person: face width px (nearer the robot than the first), centre x, when they step in (s)."""
+FIRST = (50, ((0.0, 0.3), (2.0, 0.3), (4.0, 0.38), (5.0, 0.38)))
+"""The first person: face width px, and their path (time s, centre x) until they leave at 5 s."""
+
+
 def face_x_at(t_s: float) -> float:
     """Ground-truth face centre (fraction of the width) at time t_s, linear between PATH points."""
     times, xs = zip(*PATH, strict=True)
@@ -43,6 +51,35 @@ def frame_at(t_s: float, base: np.ndarray | None = None) -> np.ndarray:
 
 def write_video(path: str | Path, fps: float = FPS) -> Path:
     """Write the video; returns its path."""
+    base = background("coffee")
+    return _write(path, [frame_at(index / fps, base) for index in range(int(duration_s() * fps) + 1)], fps)
+
+
+def first_person_x_at(t_s: float) -> float | None:
+    """Where the first person of the two-people video is at t_s (None once they have left)."""
+    times, xs = zip(*FIRST[1], strict=True)
+    return float(np.interp(t_s, times, xs)) if t_s < times[-1] else None
+
+
+def two_people_frame_at(t_s: float, base: np.ndarray) -> np.ndarray:
+    """One frame of the two-people video: the first person alone, then someone nearer steps in, then the first leaves."""
+    frame = base.copy()
+    if t_s >= NEWCOMER[2]:
+        paste(frame, NEWCOMER[0], NEWCOMER[1], 0.5)
+    first_x = first_person_x_at(t_s)
+    if first_x is not None:
+        paste(frame, FIRST[0], first_x, 0.45)
+    return frame
+
+
+def write_two_people_video(path: str | Path, fps: float = FPS) -> Path:
+    """Write the two-people video (for following the same person); returns its path."""
+    base = background("rocket")
+    return _write(path, [two_people_frame_at(index / fps, base) for index in range(int(TWO_PEOPLE_S * fps) + 1)], fps)
+
+
+def _write(path: str | Path, frames: list[np.ndarray], fps: float) -> Path:
+    """RGB frames as an MJPG video with OpenCV's built-in encoder."""
     import cv2
 
     out = Path(path)
@@ -51,9 +88,8 @@ def write_video(path: str | Path, fps: float = FPS) -> Path:
     writer = cv2.VideoWriter(str(out), fourcc, fps, FRAME_SIZE)
     if not writer.isOpened():
         raise OSError(f"{out}: OpenCV cannot write an MJPG video here")
-    base = background("coffee")
-    for index in range(int(duration_s() * fps) + 1):
-        writer.write(cv2.cvtColor(frame_at(index / fps, base), cv2.COLOR_RGB2BGR))
+    for frame in frames:
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
     writer.release()
     return out
 

@@ -1,4 +1,7 @@
-"""Head tracking: from the nearest face to a neck angle, smoothly, with a dead band and no hunting.
+"""Head tracking: from the followed person's face to a neck angle, smoothly, with a dead band and no hunting.
+
+The person followed is the same from frame to frame (botson/eyes/follow.py): the
+nearest face when nobody is followed yet, then whoever is where they were.
 
 The bearing of the face (degrees, neck frame: 90 ahead, above 90 towards the robot's
 right arm) is smoothed with a time constant; the neck starts moving only when the
@@ -14,7 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from botson.eyes.faces import Face, nearest
+from botson.eyes.faces import Face
+from botson.eyes.follow import PersonLock
 
 CENTRE_DEG = 90.0
 NECK_LIMITS_DEG = (45.0, 135.0)
@@ -52,6 +56,8 @@ class NeckTracker:
         self.neck_deg = CENTRE_DEG
         """Where the neck was last sent."""
         self.paused = False
+        self.lock = PersonLock()
+        """Who is followed: the same person from frame to frame."""
         self._smoothed: float | None = None
         self._moving = False
         self._last_t_s: float | None = None
@@ -63,6 +69,10 @@ class NeckTracker:
         offset = (face.x - 0.5) * self.settings.fov_deg
         base = neck_at_frame_deg if self.settings.mount == "head" else CENTRE_DEG
         return base + offset
+
+    def follow(self, t_s: float, faces: list[Face]) -> Face | None:
+        """The face of the person being followed in this frame (the same person across frames: PersonLock)."""
+        return self.lock.pick(t_s, faces, lambda face: self.bearing_deg(face, self.neck_deg))
 
     def pause(self) -> None:
         """A gesture uses the neck: hold off."""
@@ -77,9 +87,10 @@ class NeckTracker:
         """One frame at time t_s: the new neck angle to send, or None to hold where it is."""
         dt_s = 0.0 if self._last_t_s is None else max(0.0, t_s - self._last_t_s)
         self._last_t_s = t_s
+        person = self.follow(t_s, faces)
         if self.paused:
             return None
-        goal = self._goal(t_s, dt_s, nearest(faces))
+        goal = self._goal(t_s, dt_s, person)
         if goal is None:
             return None
         return self._move_towards(goal, t_s, dt_s)

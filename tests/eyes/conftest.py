@@ -40,3 +40,11 @@ def empty_video(tmp_path_factory: pytest.TempPathFactory) -> Path:
             writer.write(frame)
     writer.release()
     return path
+
+
+@pytest.fixture(scope="session")
+def two_people_video(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The first person alone, someone nearer steps in beside them, the first leaves."""
+    from botson.eyes.synthetic import write_two_people_video
+
+    return write_two_people_video(tmp_path_factory.mktemp("eyes") / "two-people.avi")
