@@ -220,7 +220,8 @@ class TriggerConfig:
 
     kind: Literal["keyboard", "gpio", "web", "always", "hands-free", "presence"] = "keyboard"
     """'hands-free': Botson listens all the time; speaking to it starts a conversation.
-    'presence': a face in front of the camera for presence_ms starts one."""
+    'presence': a face in front of the camera for presence_ms starts one, listened to hands-free (no button)
+    until nobody has been there for absent_ms."""
     gpio_pin: int = 17
     """BCM pin of the push-button (wired to ground, internal pull-up)."""
     quiet_s: float = 20.0

@@ -313,13 +313,27 @@ class Robot:
             await self.converse(quiet_s)
 
     async def converse(self, quiet_s: float | None = None) -> int:
-        """Turns until nobody speaks (hands-free: wait for the first words, then quiet_s of quiet); turns taken."""
+        """Turns until nobody speaks (hands-free: wait for the first words, then quiet_s of quiet); turns taken.
+
+        Started by a presence trigger (one with listen_ms), it listens hands-free for as long as the person
+        is there: no button, nothing said when they are silent, and it ends once the trigger sees them go."""
+        listen_ms = getattr(self.trigger, "listen_ms", None)
+        if listen_ms:
+            return await self._converse_while_present(listen_ms)
         turns = 0
         while True:
             wait_ms = None if quiet_s is None else HANDS_FREE_FIRST_WAIT_MS if not turns else int(quiet_s * 1000)
             if _person_left(self.trigger) or await self.hear_and_reply(wait_ms) is None:
                 return turns
             turns += 1
+
+    async def _converse_while_present(self, listen_ms: int) -> int:
+        """Hands-free turns in windows of listen_ms (silent ones take no turn) until the person has left."""
+        turns = 0
+        while not _person_left(self.trigger):
+            if await self.hear_and_reply(listen_ms) is not None:
+                turns += 1
+        return turns
 
     async def close(self) -> None:
         """Stop everything and release devices."""

@@ -1,4 +1,8 @@
-"""trigger.kind = "presence": a face in front for about a second starts a conversation.
+"""trigger.kind = "presence": a face in front for about a second starts a conversation, listened to hands-free.
+
+The conversation needs no button: the robot waves, then listens (silently
+while the person says nothing) for as long as they are in front of it, and
+ends it once they have been gone for absent_ms.
 
 Fed by the eyes (Eyes.listeners) with every frame's faces, on the frames' own
 clock, so a video file plays as fast as it decodes and gives the same answer.
@@ -19,11 +23,17 @@ from botson.errors import ConfigError
 from botson.eyes.faces import Face
 from botson.trigger.triggers import PressTrigger
 
+LISTEN_MS = 3000
+"""A presence conversation listens hands-free in windows this long, checking between them that the person is
+still there, milliseconds."""
+
 
 class PresenceTrigger(PressTrigger):
-    """Presses itself when a person has been in front for presence_ms."""
+    """Presses itself when a person has been in front for presence_ms; the conversation is hands-free."""
 
     name = "presence"
+    listen_ms = LISTEN_MS
+    """Robot.converse listens hands-free in windows this long while the person is there."""
 
     def __init__(self, presence_ms: int = 1000, absent_ms: int = 8000, min_fraction: float = 0.7) -> None:
         super().__init__()
