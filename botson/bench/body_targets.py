@@ -1,6 +1,6 @@
 """Measure the body's targets from issue 15: the gesture's end against the audio's, and the OLED face's cost.
 
-    python -m botson.bench.body_targets gap     # gesture end - audio end, ms, body.timed_to_speech off and on
+    python -m botson.bench.body_targets gap [--body firmware-sim://]   # gesture end - audio end, ms, timed off/on
     python -m botson.bench.body_targets oled    # OLED face frames/s and % of one core (luma's dummy device)
     python -m botson.bench.body_targets screen  # the same for the full-screen face at 800x480
 
@@ -28,9 +28,9 @@ REPLIES = {
 }
 
 
-async def gap_ms(raw: str, timed: bool, seed: int) -> float:
-    """One reply on the sim body: the last GestureDone minus the last AudioEnded, ms."""
-    from botson.body.sim import SimBody
+async def gap_ms(raw: str, timed: bool, seed: int, body_uri: str = "sim://") -> float:
+    """One reply on a body (sim:// or firmware-sim://): the last GestureDone minus the last AudioEnded, ms."""
+    from botson.body.factory import make_body
     from botson.brain.brain import Brain
     from botson.brain.scripted import ScriptedBackend
     from botson.config import BodyConfig, Config, VoiceConfig
@@ -47,7 +47,7 @@ async def gap_ms(raw: str, timed: bool, seed: int) -> float:
     config = dataclasses.replace(Config(), body=BodyConfig(timed_to_speech=timed, seed=seed))
     robot = Robot(config, profile, Brain(profile, [ScriptedBackend().say(raw)]),
                   make_tts(VoiceConfig(tts="espeak"), load_profile("paper")), RecordingSpeaker(realtime=True),
-                  SimBody(bus, seed=seed), bus, out_dir=Path(tempfile.mkdtemp()))
+                  make_body(body_uri, bus, seed), bus, out_dir=Path(tempfile.mkdtemp()))
     await robot.start()
     await robot.reply_to_text("x")
     await robot.close()
@@ -55,12 +55,12 @@ async def gap_ms(raw: str, timed: bool, seed: int) -> float:
     return max(e.at_ms for e in events if isinstance(e, GestureDone)) - audio_end
 
 
-async def measure_gap() -> None:
+async def measure_gap(body_uri: str) -> None:
     """Print the gap for each reply, timed_to_speech off and on."""
     for timed in (False, True):
         for name, raw in REPLIES.items():
-            gaps = [await gap_ms(raw, timed, seed) for seed in (1, 2, 3)]
-            print(f"timed_to_speech={timed} {name}: gesture end - audio end {[round(g) for g in gaps]} ms, "
+            gaps = [await gap_ms(raw, timed, seed, body_uri) for seed in (1, 2, 3)]
+            print(f"{body_uri} timed_to_speech={timed} {name}: gesture end - audio end {[round(g) for g in gaps]} ms, "
                   f"median {statistics.median(gaps):.0f}")
 
 
@@ -98,8 +98,9 @@ def main() -> int:
     """gap | oled | screen."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("what", choices=("gap", "oled", "screen"))
+    parser.add_argument("--body", default="sim://", help="gap: the body, sim:// or firmware-sim:// (simavr)")
     args = parser.parse_args()
-    asyncio.run(measure_gap() if args.what == "gap" else measure_face(args.what))
+    asyncio.run(measure_gap(args.body) if args.what == "gap" else measure_face(args.what))
     return 0
 
 
