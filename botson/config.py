@@ -194,8 +194,8 @@ class BodyConfig:
     seed: int = -1
     """Seed for gesture randomization (-1: random each play)."""
     timed_to_speech: bool = False
-    """Loop the gesture on sentence starts while the robot speaks and cut it back to rest when the voice ends
-    (false: the paper's way, the gesture plays once, whole)."""
+    """Start the gesture with each sentence's words, stretched, looped or cut to that sentence's audio, and cut
+    it back to rest when the voice ends (false: the paper's way, it plays once, whole, from the sentiment)."""
 
 
 @dataclass(frozen=True)
@@ -203,10 +203,15 @@ class FaceConfig:
     """The robot's face: eyes and a mouth showing the sentiment, blinking, the mouth moving while it speaks."""
 
     kind: Literal["none", "web", "oled", "screen"] = "none"
-    """'none', 'web' (drawn on the web page beside the body), 'oled' (SSD1306/SH1106 over I2C), 'screen'."""
+    """'none', 'web' (drawn on the web page beside the body), 'oled' (SSD1306/SH1106 over I2C), 'screen' (full
+    screen on an HDMI/DSI display, through its Linux framebuffer)."""
     oled_driver: Literal["ssd1306", "sh1106"] = "ssd1306"
     i2c_port: int = 1
     i2c_address: int = 0x3C
+    framebuffer: str = "/dev/fb0"
+    """screen: the display's framebuffer device (/dev/fbN)."""
+    fps: float = 15.0
+    """Frames a second drawn on the OLED or the screen."""
 
 
 @dataclass(frozen=True)
@@ -215,7 +220,8 @@ class TriggerConfig:
 
     kind: Literal["keyboard", "gpio", "web", "always", "hands-free", "presence"] = "keyboard"
     """'hands-free': Botson listens all the time; speaking to it starts a conversation.
-    'presence': a face in front of the camera for presence_ms starts one."""
+    'presence': a face in front of the camera for presence_ms starts one, listened to hands-free (no button)
+    until nobody has been there for absent_ms."""
     gpio_pin: int = 17
     """BCM pin of the push-button (wired to ground, internal pull-up)."""
     quiet_s: float = 20.0

@@ -1,7 +1,8 @@
 """Measure the body's targets from issue 15: the gesture's end against the audio's, and the OLED face's cost.
 
-    python -m botson.bench.body_targets gap     # gesture end - audio end, ms, body.timed_to_speech off and on
+    python -m botson.bench.body_targets gap [--body firmware-sim://]   # gesture end - audio end, ms, timed off/on
     python -m botson.bench.body_targets oled    # OLED face frames/s and % of one core (luma's dummy device)
+    python -m botson.bench.body_targets screen  # the same for the full-screen face at 800x480
 
 Real engines (espeak, the simulated body at real time, a speaker paced in real
 time); medians over 3 seeds or runs. Share the machine with nothing else for
@@ -27,9 +28,9 @@ REPLIES = {
 }
 
 
-async def gap_ms(raw: str, timed: bool, seed: int) -> float:
-    """One reply on the sim body: the last GestureDone minus the last AudioEnded, ms."""
-    from botson.body.sim import SimBody
+async def gap_ms(raw: str, timed: bool, seed: int, body_uri: str = "sim://") -> float:
+    """One reply on a body (sim:// or firmware-sim://): the last GestureDone minus the last AudioEnded, ms."""
+    from botson.body.factory import make_body
     from botson.brain.brain import Brain
     from botson.brain.scripted import ScriptedBackend
     from botson.config import BodyConfig, Config, VoiceConfig
@@ -46,7 +47,7 @@ async def gap_ms(raw: str, timed: bool, seed: int) -> float:
     config = dataclasses.replace(Config(), body=BodyConfig(timed_to_speech=timed, seed=seed))
     robot = Robot(config, profile, Brain(profile, [ScriptedBackend().say(raw)]),
                   make_tts(VoiceConfig(tts="espeak"), load_profile("paper")), RecordingSpeaker(realtime=True),
-                  SimBody(bus, seed=seed), bus, out_dir=Path(tempfile.mkdtemp()))
+                  make_body(body_uri, bus, seed), bus, out_dir=Path(tempfile.mkdtemp()))
     await robot.start()
     await robot.reply_to_text("x")
     await robot.close()
@@ -54,24 +55,25 @@ async def gap_ms(raw: str, timed: bool, seed: int) -> float:
     return max(e.at_ms for e in events if isinstance(e, GestureDone)) - audio_end
 
 
-async def measure_gap() -> None:
+async def measure_gap(body_uri: str) -> None:
     """Print the gap for each reply, timed_to_speech off and on."""
     for timed in (False, True):
         for name, raw in REPLIES.items():
-            gaps = [await gap_ms(raw, timed, seed) for seed in (1, 2, 3)]
-            print(f"timed_to_speech={timed} {name}: gesture end - audio end {[round(g) for g in gaps]} ms, "
+            gaps = [await gap_ms(raw, timed, seed, body_uri) for seed in (1, 2, 3)]
+            print(f"{body_uri} timed_to_speech={timed} {name}: gesture end - audio end {[round(g) for g in gaps]} ms, "
                   f"median {statistics.median(gaps):.0f}")
 
 
-async def oled_run(fps: float, seconds: float = 5.0) -> tuple[float, float]:
-    """(frames/s, % of one core) of the OLED face on luma's dummy 128x64 device while speaking."""
+async def face_run(fps: float, size: tuple[int, int] = (128, 64), mode: str = "1",
+                   seconds: float = 5.0) -> tuple[float, float]:
+    """(frames/s, % of one core) of the face on luma's dummy device of `size` and `mode` while speaking."""
     from luma.core.device import dummy
 
     from botson.events import AudioStarted, EventBus, SentimentKnown
-    from botson.face.oled import OledFace
+    from botson.face.display import DisplayFace
 
     bus = EventBus()
-    face = OledFace(bus, dummy(width=128, height=64, mode="1"), fps=fps)
+    face = DisplayFace(bus, dummy(width=size[0], height=size[1], mode=mode), fps=fps)
     bus.emit(SentimentKnown(sentiment="happy"))
     bus.emit(AudioStarted(text="x"))
     before, started = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
@@ -83,20 +85,22 @@ async def oled_run(fps: float, seconds: float = 5.0) -> tuple[float, float]:
     return face.frames() / wall_s, 100 * cpu_s / wall_s
 
 
-async def measure_oled() -> None:
-    """Print the OLED face's rate and CPU, medians of 3 runs."""
+async def measure_face(what: str) -> None:
+    """Print the OLED's (128x64, one bit) or the screen's (800x480, colour) face rate and CPU, medians of 3 runs."""
+    size, mode = ((128, 64), "1") if what == "oled" else ((800, 480), "RGB")
     for fps in (15.0, 30.0):
-        rows = [await oled_run(fps) for _ in range(3)]
-        print(f"OLED face at {fps:g} fps: {statistics.median(r[0] for r in rows):.1f} frames/s, "
-              f"{statistics.median(r[1] for r in rows):.1f} % of one core (dummy device, no I2C write)")
+        rows = [await face_run(fps, size, mode) for _ in range(3)]
+        print(f"{what} face {size[0]}x{size[1]} at {fps:g} fps: {statistics.median(r[0] for r in rows):.1f} frames/s, "
+              f"{statistics.median(r[1] for r in rows):.1f} % of one core (dummy device: drawing only, no display write)")
 
 
 def main() -> int:
-    """gap | oled."""
+    """gap | oled | screen."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=("gap", "oled"))
+    parser.add_argument("what", choices=("gap", "oled", "screen"))
+    parser.add_argument("--body", default="sim://", help="gap: the body, sim:// or firmware-sim:// (simavr)")
     args = parser.parse_args()
-    asyncio.run(measure_gap() if args.what == "gap" else measure_oled())
+    asyncio.run(measure_gap(args.body) if args.what == "gap" else measure_face(args.what))
     return 0
 
 

@@ -83,6 +83,8 @@ class Robot:
         self.config, self.profile, self.brain, self.tts = config, profile, brain, tts
         self.speaker, self.body, self.bus, self.recorder, self.ears = speaker, body, bus, recorder, ears
         self.gesture_mode = gesture_mode
+        self._fitted_plays = 0
+        """Gestures played timed to speech so far (each play's seed is the body seed plus this)."""
         self.face: Any = None
         """The face organ (botson.face), started and closed with the robot; None for face.kind none/web."""
         self.out_dir = out_dir
@@ -264,6 +266,23 @@ class Robot:
 
         return await self._perform(check_chosen(chosen), fallback, turn)
 
+    async def play_fitted(self, chosen: str, fallback: str, turn: int, target_ms: float) -> bool:
+        """Play the model's gesture (checked; else `fallback`) retimed to last target_ms (body.timed_to_speech)."""
+        from botson.body.fit import fit_frames, gesture_frames
+
+        base = self.config.body.seed
+        self._fitted_plays += 1
+        seed = (base + self._fitted_plays - 1) % 65536 if base >= 0 else None
+        play_keyframes = getattr(self.body, "play_keyframes", None)
+        try:
+            name, frames = gesture_frames(chosen, fallback, getattr(self.body, "library", {}), seed)
+            if play_keyframes is None or not frames:  # a body without a keyframe stream plays it as it is
+                return await (self.replay_chosen(chosen, fallback, turn) if chosen else self.play_gesture(fallback, turn))
+            return bool(await play_keyframes(name, fit_frames(frames, target_ms), turn))
+        except Exception as exc:  # noqa: BLE001 - voice-only is better than no answer
+            self.bus.emit(StageError(turn=turn, stage="body", message=str(exc)))
+            return False
+
     async def _perform(self, verdict: Verdict, fallback: str, turn: int) -> bool:
         """Play a checked gesture; an unplugged or failing body never ends the turn."""
         from botson.body.perform import perform
@@ -294,13 +313,27 @@ class Robot:
             await self.converse(quiet_s)
 
     async def converse(self, quiet_s: float | None = None) -> int:
-        """Turns until nobody speaks (hands-free: wait for the first words, then quiet_s of quiet); turns taken."""
+        """Turns until nobody speaks (hands-free: wait for the first words, then quiet_s of quiet); turns taken.
+
+        Started by a presence trigger (one with listen_ms), it listens hands-free for as long as the person
+        is there: no button, nothing said when they are silent, and it ends once the trigger sees them go."""
+        listen_ms = getattr(self.trigger, "listen_ms", None)
+        if listen_ms:
+            return await self._converse_while_present(listen_ms)
         turns = 0
         while True:
             wait_ms = None if quiet_s is None else HANDS_FREE_FIRST_WAIT_MS if not turns else int(quiet_s * 1000)
             if _person_left(self.trigger) or await self.hear_and_reply(wait_ms) is None:
                 return turns
             turns += 1
+
+    async def _converse_while_present(self, listen_ms: int) -> int:
+        """Hands-free turns in windows of listen_ms (silent ones take no turn) until the person has left."""
+        turns = 0
+        while not _person_left(self.trigger):
+            if await self.hear_and_reply(listen_ms) is not None:
+                turns += 1
+        return turns
 
     async def close(self) -> None:
         """Stop everything and release devices."""
