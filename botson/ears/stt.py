@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 import shutil
 import threading
 from pathlib import Path
@@ -13,6 +12,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig
 from botson.ears.base import SpeechToText
+from botson.ears.transcript import repeats_a_sentence, without_looped_tail
 from botson.errors import ConfigError, ModelMissingError
 
 STT_ENGINES = ("whisper", "google", "openai")
@@ -100,6 +100,8 @@ class WhisperSTT:
         self._prompt: list[int] = []
         self.fallbacks = 0
         """Short-window transcripts that looped and were decoded again on the 30 s window (for measurement)."""
+        self.loops_cut = 0
+        """Transcripts whose broken-off looped tail was cut (for measurement)."""
 
     def transcribe(self, audio: Audio) -> str:
         """The words in the audio ('' for silence or audio too short to hold a word)."""
@@ -118,14 +120,20 @@ class WhisperSTT:
                 without_timestamps=True, condition_on_previous_text=False, vad_filter=False,
             )
             text = " ".join(segment.text.strip() for segment in segments)
-        return " ".join(text.split())
+        return self._cut_loop(" ".join(text.split()))
 
+    def _cut_loop(self, text: str) -> str:
+        """The transcript without a looped tail, counted in loops_cut."""
+        cut = without_looped_tail(text)
+        self.loops_cut += cut != text
+        return cut
 
     def _transcribe_short(self, samples: Any) -> str | None:
         """Greedy decoding on an encoder input just longer than the audio (CTranslate2 takes any frame count).
 
         Whisper decoding a short window sometimes loops on a sentence: a transcript that repeats one,
-        or runs past the words the audio can hold, is None (the caller decodes the 30 s window)."""
+        or runs past the words the audio can hold, is None (the caller decodes the 30 s window); a loop
+        that breaks off ('Do you remember me? Do you remember') is cut where it starts."""
         import ctranslate2
 
         frames = min(FULL_FRAMES, (len(samples) // HOP_SAMPLES + MARGIN_FRAMES + 1) // 2 * 2)
@@ -142,7 +150,9 @@ class WhisperSTT:
         eot = self._model.hf_tokenizer.token_to_id("<|endoftext|>")
         ids = [t for t in result.sequences_ids[0] if t < eot]
         text = " ".join(self._model.hf_tokenizer.decode(ids).split())
-        return None if len(ids) >= most or _repeats(text) else text
+        if len(ids) >= most or repeats_a_sentence(text):
+            return None
+        return self._cut_loop(text)
 
     def _sot_prompt(self) -> list[int]:
         """Start of transcript, language and task (multilingual models), no timestamps."""
@@ -153,12 +163,6 @@ class WhisperSTT:
                                   language=self.language if self._model.model.is_multilingual else "en")
             self._prompt = [*tokenizer.sot_sequence, tokenizer.no_timestamps]
         return self._prompt
-
-
-def _repeats(text: str) -> bool:
-    """True when a sentence of 2+ words comes twice in a row (Whisper's loop on a short window)."""
-    sentences = [" ".join(part.lower().split()) for part in re.split(r"[.?!]", text) if part.strip()]
-    return any(a == b and " " in a for a, b in zip(sentences, sentences[1:], strict=False))
 
 
 def make_stt(config: EarsConfig) -> SpeechToText:

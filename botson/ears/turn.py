@@ -20,6 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from botson.ears.transcript import without_looped_tail
 from botson.errors import ConfigError, ModelMissingError
 
 TURN_ENGINES = ("silence", "words", "model")
@@ -78,8 +79,9 @@ def words_verdict(text: str) -> Verdict | None:
     """INCOMPLETE for '...', ',' or an open last word, COMPLETE for . ? ! after 2+ words, else None.
 
     An open word before '?' counts too: Whisper writes 'What do you know about?' at a pause inside
-    the question far more often than a person asks 'Where are you from?' (which then waits longer)."""
-    text = text.strip()
+    the question far more often than a person asks 'Where are you from?' (which then waits longer).
+    A tail where Whisper starts the transcript again and breaks off is not the person's: it is left out."""
+    text = without_looped_tail(text).strip()
     words = re.findall(r"[a-z0-9']+", text.lower())
     if not words:
         return None

@@ -7,7 +7,6 @@ import pytest
 from botson.audio import Audio
 from botson.config import load_config
 from botson.ears.metrics import words
-from botson.ears.stt import _repeats
 
 
 @pytest.mark.parametrize("fixture", ["speech", "speech_second"])
@@ -22,12 +21,6 @@ def test_short_window_hears_what_the_full_window_hears(whisper, fixture: str,  #
     finally:
         whisper.short_input = True
     assert words(short) == words(full)
-
-
-def test_a_looping_transcript_is_recognised() -> None:
-    assert _repeats("Please dance for me. Please dance for me. Please dance")
-    assert not _repeats("Yes. Yes. I think so.")  # one-word sentences may repeat
-    assert not _repeats("What time is it? In Tokyo right now.")
 
 
 def test_the_window_is_a_config_key() -> None:

@@ -1,0 +1,46 @@
+"""Reading a transcript: which words are the person's, and which are Whisper repeating itself.
+
+Whisper decoding a short window sometimes runs past the end of the speech by
+starting the transcript again and breaking off ('Do you remember me? Do you
+remember'). Those words were never said; judged as the person's, their last
+word ('remember', 'my') reads as an unfinished thought and holds the turn open.
+"""
+
+from __future__ import annotations
+
+import re
+
+MIN_LOOP_WORDS = 2
+"""A repeated tail this long or longer is a loop; one word ('What time is it? What') may be the person going on."""
+_WORD = re.compile(r"[a-z0-9']+", re.IGNORECASE)
+_SENTENCE_END = re.compile(r"[.?!]")
+
+
+def repeats_a_sentence(text: str) -> bool:
+    """True when a sentence of 2+ words comes twice in a row (Whisper's loop on a short window)."""
+    sentences = [" ".join(part.lower().split()) for part in _SENTENCE_END.split(text) if part.strip()]
+    return any(a == b and " " in a for a, b in zip(sentences, sentences[1:], strict=False))
+
+
+def without_looped_tail(text: str) -> str:
+    """The text without a broken-off tail that restarts an earlier sentence (a loop, not the person's words).
+
+    'Do you remember me? Do you remember' -> 'Do you remember me?'. A text that ends with
+    a whole sentence is left alone (a whole repeated sentence is repeats_a_sentence's case)."""
+    stripped = text.rstrip()
+    if stripped.endswith((".", "?", "!")) and not stripped.endswith(("..", "\u2026")):
+        return text
+    matches = list(_WORD.finditer(stripped))
+    words = [m.group().lower() for m in matches]
+    starts = _sentence_starts(stripped, matches)
+    for tail_start in starts[1:]:  # earliest first: the longest looped tail goes
+        tail = words[tail_start:]
+        if len(tail) >= MIN_LOOP_WORDS and any(words[s:s + len(tail)] == tail for s in starts if s < tail_start):
+            return stripped[: matches[tail_start].start()].rstrip()
+    return text
+
+
+def _sentence_starts(text: str, matches: list[re.Match[str]]) -> list[int]:
+    """Indices of the words that open a sentence (the first word, and each after a . ? or !)."""
+    return [i for i, m in enumerate(matches)
+            if i == 0 or _SENTENCE_END.search(text, matches[i - 1].end(), m.start())]
