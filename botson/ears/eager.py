@@ -23,7 +23,6 @@ tells it whether the newest pause transcript reads as a finished turn
 from __future__ import annotations
 
 import concurrent.futures
-import re
 import threading
 from dataclasses import dataclass
 from typing import Protocol
@@ -33,19 +32,12 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
 from botson.ears.endpoint import Endpointer
+from botson.ears.turn import Verdict, words_verdict
 
 WORKERS = 2
 """Snapshots that may run at once (the newest must not wait for a stale one)."""
 MIN_REST_MS = 300
 """A remainder shorter than this after a reused prefix holds no words: skip it."""
-OPEN_ENDINGS = frozenset({
-    "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
-    "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
-    "about", "into", "onto", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
-})
-"""Last words that promise more (conjunctions, prepositions, articles, fillers): the turn is not finished."""
-MIN_FINISHED_WORDS = 2
-"""A shorter transcript is too little to call a finished turn."""
 
 
 class PauseWatcher(Protocol):
@@ -168,11 +160,7 @@ class EagerTranscriber:
 
 def looks_finished(text: str) -> bool:
     """True for a transcript that ends a turn: terminal . ? or !, 2+ words, last word not an open ending."""
-    text = text.strip()
-    if not text.endswith((".", "?", "!")) or text.endswith(("..", "\u2026")):
-        return False
-    words = re.findall(r"[a-z0-9']+", text.lower())
-    return len(words) >= MIN_FINISHED_WORDS and words[-1] not in OPEN_ENDINGS
+    return words_verdict(text) is Verdict.COMPLETE
 
 
 def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:

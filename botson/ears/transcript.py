@@ -1,4 +1,7 @@
-"""Reading a transcript: which words are the person's, and which are Whisper repeating itself.
+"""Reading a transcript: the last words that promise more, and which words are Whisper repeating itself.
+
+One list of open endings serves every reader of a pause transcript (the
+end-of-turn decision's words verdict and the words-only adaptive end).
 
 Whisper decoding a short window sometimes runs past the end of the speech by
 starting the transcript again and breaking off ('Do you remember me? Do you
@@ -10,6 +13,14 @@ from __future__ import annotations
 
 import re
 
+OPEN_ENDINGS = frozenset({
+    "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
+    "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
+    "about", "into", "onto", "is", "are", "was", "were", "that", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
+})
+"""Last words that promise more (conjunctions, prepositions, articles, copulas, fillers)."""
+MIN_FINISHED_WORDS = 2
+"""A shorter transcript is too little to call a finished turn ('Yes.' may go on)."""
 MIN_LOOP_WORDS = 2
 """A repeated tail this long or longer is a loop; one word ('What time is it? What') may be the person going on."""
 _WORD = re.compile(r"[a-z0-9']+", re.IGNORECASE)

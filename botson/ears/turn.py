@@ -20,18 +20,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from botson.ears.transcript import without_looped_tail
+from botson.ears.transcript import MIN_FINISHED_WORDS, OPEN_ENDINGS, without_looped_tail
 from botson.errors import ConfigError, ModelMissingError
 
 TURN_ENGINES = ("silence", "words", "model")
 SMART_TURN_PACKAGE = "pipecat.audio.turn.smart_turn.data"
 SMART_TURN_FILE = "smart-turn-v3.2-cpu.onnx"
-OPEN_ENDINGS = frozenset({
-    "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
-    "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
-    "about", "into", "onto", "is", "are", "was", "were", "that", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
-})
-"""Last words that promise more (conjunctions, prepositions, articles, copulas, fillers)."""
 
 
 class Verdict(enum.Enum):
@@ -87,7 +81,7 @@ def words_verdict(text: str) -> Verdict | None:
         return None
     if text.endswith(("..", "\u2026", ",", "-")) or words[-1] in OPEN_ENDINGS:
         return Verdict.INCOMPLETE
-    if text.endswith((".", "?", "!")) and len(words) >= 2:
+    if text.endswith((".", "?", "!")) and len(words) >= MIN_FINISHED_WORDS:
         return Verdict.COMPLETE
     return None
 

@@ -55,6 +55,9 @@ async def _silence_at_end_ms(endpointer: Endpointer, audio: Audio) -> float:
     ("I think...", False),
     ("Yes.", False),
     ("", False),
+    ("The best thing about school is.", False),  # the same open endings as the end-of-turn decision
+    ("Do you remember me? Do you remember", True),  # Whisper's looped tail is not the person's
+
 ])
 def test_looks_finished(text: str, finished: bool) -> None:
     assert looks_finished(text) is finished
