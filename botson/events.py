@@ -70,6 +70,34 @@ class SpeechEnded(Event):
 
 
 @dataclass(kw_only=True)
+class PauseHeld(Event):
+    """The ears are waiting through a pause in the person's speech: the turn is not over yet."""
+
+    kind: ClassVar[str] = "pause_held"
+    silence_ms: float = 0.0
+    """Silence after the last voiced frame so far, milliseconds."""
+    wait_ms: float = 0.0
+    """Silence the end-of-turn decision wants before it ends this turn, milliseconds."""
+
+
+@dataclass(kw_only=True)
+class SpeechResumed(Event):
+    """The person spoke again after a held pause (PauseHeld)."""
+
+    kind: ClassVar[str] = "speech_resumed"
+
+
+@dataclass(kw_only=True)
+class ThinkingGlance(Event):
+    """The body glanced aside (waiting through a pause, or thinking after the turn) or back to the person."""
+
+    kind: ClassVar[str] = "thinking_glance"
+    neck_deg: float = 90.0
+    reason: str = ""
+    """'pause' (waiting through one), 'thinking' (the turn is over, the reply is coming) or 'back'."""
+
+
+@dataclass(kw_only=True)
 class BargeIn(Event):
     """While the robot spoke, the person started talking (not a noise, not the robot's echo)."""
 

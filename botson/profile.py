@@ -15,6 +15,8 @@ VOICES = ("piper", "espeak", "openai")
 GESTURE_FIELDS = ("", "library", "compose")
 """What a profile's reply schema asks the model about the gesture: nothing (the sentiment's gesture),
 a name from the library, or composed keyframes."""
+MAX_GLANCE_DEG = 45
+"""The neck's own limits are 45 to 135 degrees around its rest at 90."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,9 @@ class Profile:
     first_clause_chars: int = 0
     """The reply's first clause goes to the voice once it is this long and ends (at , ; : or a dash),
     before its sentence is complete; 0 waits for the first whole sentence (the paper's way)."""
+    thinking_glance_deg: float = 0.0
+    """The neck glances this far aside (degrees, + is one way, - the other) while the robot waits through a
+    pause or thinks after the turn, and back when it answers; 0: never (the paper's robot)."""
     voice: str = "piper"
     espeak_voice: str = "en-us"
     espeak_rate_wpm: int = 175
@@ -128,6 +133,9 @@ def _validate(profile: Profile, origin: str) -> None:
         raise ConfigError(f"profile {origin}: gesture_field = {profile.gesture_field!r}: "
                           f"allowed values are {', '.join(repr(v) for v in GESTURE_FIELDS)}")
     _validate_sentiments(profile, origin)
+    if abs(profile.thinking_glance_deg) > MAX_GLANCE_DEG:
+        raise ConfigError(f"profile {origin}: thinking_glance_deg = {profile.thinking_glance_deg}: "
+                          f"allowed values are -{MAX_GLANCE_DEG} to {MAX_GLANCE_DEG} (0: no glance)")
     for key in ("end_silence_ms", "short_end_silence_ms", "word_budget"):
         low = 1 if key == "word_budget" else 0
         if getattr(profile, key) < low:

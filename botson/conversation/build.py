@@ -52,6 +52,9 @@ def build_robot(config: Config, profile: Profile, *, source: AudioSource | None 
 
     robot.face = make_face(config.face, bus)
     robot.eyes = _build_eyes(config, robot)
+    from botson.conversation.glance import make_glance
+
+    robot.glance = make_glance(robot)
     return robot
 
 

@@ -100,6 +100,8 @@ class Robot:
         """The reply being shown right now (a barge-in cuts it)."""
         self.eyes: Any = None
         """botson.eyes.eyes.Eyes when eyes.camera is set (camera, face tracking, the frame for the model)."""
+        self.glance: Any = None
+        """botson.conversation.glance.Glance when the profile glances while waiting and thinking."""
         self._random = random.Random()
         if turn_taking is None:
             from botson.conversation.turns.half_duplex import HalfDuplex

@@ -23,7 +23,15 @@ from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import FRAME_MS, AudioSource, Utterance
 from botson.ears.end_of_turn import JUDGE_AT_MS, EndOfTurn
 from botson.ears.vad import EnergyVad, VoiceDetector, WebrtcVad, make_vad
-from botson.events import Event, NoSpeech, SpeechEnded, SpeechStarted, now_ms
+from botson.events import (
+    Event,
+    NoSpeech,
+    PauseHeld,
+    SpeechEnded,
+    SpeechResumed,
+    SpeechStarted,
+    now_ms,
+)
 
 __all__ = ["Endpointer", "EnergyVad", "State", "VoiceDetector", "WebrtcVad", "make_vad"]
 
@@ -31,6 +39,9 @@ TAIL_MS = 200
 """Silence kept after the last voiced frame, so the recogniser hears the word end."""
 START_GAP_MS = 160
 """Silence that makes a burst in STARTING count as noise, not the start of speech."""
+HELD_CUE_MS = 400
+"""Silence after which a pause the end-of-turn decision still holds is announced (PauseHeld): by then
+a finished turn has usually ended (median 200 to 300 ms), so the robot is waiting through a pause."""
 
 
 class State(enum.Enum):
@@ -57,6 +68,8 @@ class _Turn:
     """on_pause fired in the current silence (a voiced frame now makes that snapshot stale)."""
     judged: bool = False
     """end_of_turn.pause ran in the current silence."""
+    held: bool = False
+    """PauseHeld was emitted for the current silence."""
 
 
 class Endpointer:
@@ -148,6 +161,9 @@ class Endpointer:
         if voiced and t.judged and self.end_of_turn is not None:
             t.judged = False
             self.end_of_turn.resume()
+        if voiced and t.held:
+            t.held = False
+            emit(SpeechResumed(turn=turn))
         if voiced:
             t.voiced_ms += FRAME_MS
             t.silent_run_ms = 0.0
@@ -173,7 +189,7 @@ class Endpointer:
             return True
         t.state = State.SPEAKING if voiced else State.STOPPING
         if self.end_of_turn is not None:
-            return self._decided_end(t, kept)
+            return self._decided_end(t, kept, emit, turn)
         if t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms:
             return True
         self._hook_pause(t, kept)
@@ -188,7 +204,7 @@ class Endpointer:
             t.paused = True
             self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
 
-    def _decided_end(self, t: _Turn, kept: list[np.ndarray]) -> bool:
+    def _decided_end(self, t: _Turn, kept: list[np.ndarray], emit: Callable[[Event], object], turn: int) -> bool:
         """The end_of_turn decision: judged at JUDGE_AT_MS of silence, then its silence ends the turn."""
         assert self.end_of_turn is not None
         self._hook_pause(t, kept)
@@ -199,6 +215,9 @@ class Endpointer:
             self.end_of_turn.pause(np.concatenate(kept))
         needed_ms = self.end_of_turn.silence_needed_ms()
         if t.silent_run_ms < needed_ms:
+            if not t.held and t.silent_run_ms >= HELD_CUE_MS:
+                t.held = True
+                emit(PauseHeld(turn=turn, silence_ms=t.silent_run_ms, wait_ms=needed_ms))
             return False
         self.ended_early = needed_ms < self.end_silence_ms
         return True
