@@ -32,6 +32,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
 from botson.ears.endpoint import Endpointer
+from botson.ears.transcript import without_looped_tail
 from botson.ears.turn import Verdict, words_verdict
 
 WORKERS = 2
@@ -88,7 +89,8 @@ class EagerTranscriber:
         return self
 
     def pause_text(self) -> str | None:
-        """The newest pause transcript, or None while it is not ready (waits for it with wait_for_text)."""
+        """The newest pause transcript as Whisper wrote it (a looped tail kept: the decision reads it as doubt),
+        or None while it is not ready (waits for it with wait_for_text)."""
         with self._lock:
             newest = self._snapshots[-1] if self._snapshots else None
         if newest is None or newest.future.cancelled() or not (newest.future.done() or self.wait_for_text):
@@ -120,10 +122,10 @@ class EagerTranscriber:
             for old in self._snapshots:
                 old.future.cancel()
             self._snapshots = [s for s in self._snapshots if not s.future.cancelled()]
-            future = self._pool.submit(self.stt.transcribe, audio)
+            future = self._pool.submit(getattr(self.stt, "transcribe_raw", self.stt.transcribe), audio)
             self._snapshots.append(_Snapshot(samples, future))
         if self.watcher is not None:
-            self.watcher.pause_transcribing(audio, future)
+            self.watcher.pause_transcribing(audio, _persons_words(future))
 
     def on_resume(self) -> None:
         """The person spoke again after a pause: tell the watcher (the snapshots stay, as prefixes)."""
@@ -137,11 +139,11 @@ class EagerTranscriber:
         self.last_reuse = "none"
         if snapshot is not None and len(snapshot.samples) == len(samples):
             self.last_reuse = "exact"
-            return snapshot.future.result()
+            return without_looped_tail(snapshot.future.result())
         if snapshot is not None and self.reuse_prefix:
             self.last_reuse = "prefix"
             rest = Audio(samples[len(snapshot.samples):], SPEECH_RATE_HZ)
-            head = snapshot.future.result()
+            head = without_looped_tail(snapshot.future.result())
             tail = self.stt.transcribe(rest) if rest.duration_ms >= MIN_REST_MS else ""
             return " ".join(part for part in (head, tail) if part)
         return self.stt.transcribe(audio)
@@ -161,6 +163,22 @@ class EagerTranscriber:
 def looks_finished(text: str) -> bool:
     """True for a transcript that ends a turn: terminal . ? or !, 2+ words, last word not an open ending."""
     return words_verdict(text) is Verdict.COMPLETE
+
+
+def _persons_words(raw: concurrent.futures.Future[str]) -> concurrent.futures.Future[str]:
+    """A future of the transcript with Whisper's looped tail cut (what transcribe() will return)."""
+    words: concurrent.futures.Future[str] = concurrent.futures.Future()
+
+    def done(finished: concurrent.futures.Future[str]) -> None:
+        if finished.cancelled():
+            words.cancel()
+        elif finished.exception() is not None:
+            words.set_exception(finished.exception())  # type: ignore[arg-type]
+        else:
+            words.set_result(without_looped_tail(finished.result()))
+
+    raw.add_done_callback(done)
+    return words
 
 
 def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from botson.ears.turn import TurnEngine, Verdict, words_verdict
+from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
 JUDGE_AT_MS = 200
 """Silence after which the turn model is asked (the endpointer's TAIL_MS: the audio then is the utterance)."""
@@ -27,6 +27,9 @@ FINISHED_P = 1.01
 """With words that say neither finished nor unfinished: the model's probability that ends the turn (never)."""
 UNFINISHED_P = 0.5
 """Below this the model overrules finished-looking words: wait the unsure end silence, not the short one."""
+LOOPED_P = 0.9
+"""Finished words whose transcript ended in Whisper's loop end the turn quickly only at or above this
+probability (else the unsure silence): chosen by `botson eval ears --turns` (docs/latency.md)."""
 MIN_SILENCE_MS = 200
 UNSURE_SILENCE_MS = 1200
 """Silence that ends a turn neither the words nor the model call finished: longer than the pauses of the set."""
@@ -52,11 +55,19 @@ class TurnPolicy:
     sure_p: float = SURE_P
     finished_p: float = FINISHED_P
     unfinished_p: float = UNFINISHED_P
+    looped_p: float = LOOPED_P
     wait_for_words: bool = True
     """Until the transcript is known (and the model is not sure), hold the turn open up to max_silence_ms."""
 
-    def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool) -> int:
-        """The silence that ends the turn (probability None: the model has not answered yet)."""
+    def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
+                          looped: bool = False) -> int:
+        """The silence that ends the turn (probability None: the model has not answered yet).
+
+        looped: the transcript ended in Whisper's looped tail (cut before words were judged)."""
+        if looped and words is Verdict.COMPLETE:
+            if probability is None:
+                return self.max_silence_ms  # the model must agree: wait for it
+            return self.min_silence_ms if probability >= self.looped_p else self.end_silence_ms
         if words is Verdict.INCOMPLETE:
             return self.max_silence_ms
         if probability is not None and probability >= self.sure_p:
@@ -108,8 +119,9 @@ class EndOfTurn:
         if self.words is None:
             return self.policy.silence_needed_ms(self.probability, None, True)
         text = self.words()
-        verdict = words_verdict(text) if text is not None else None
-        return self.policy.silence_needed_ms(self.probability, verdict, text is not None)
+        if text is None:
+            return self.policy.silence_needed_ms(self.probability, None, False)
+        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text))
 
     def close(self) -> None:
         """Stop the worker thread."""

@@ -12,6 +12,7 @@ no words); "ideal" takes both as instant. That replay sweeps the thresholds.
 
 from __future__ import annotations
 
+import itertools
 import statistics
 import time
 from dataclasses import dataclass, field, replace
@@ -24,7 +25,7 @@ from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.end_of_turn import JUDGE_AT_MS, UNSURE_SILENCE_MS, TurnPolicy
 from botson.ears.metrics import percentile
 from botson.ears.testset import Item
-from botson.ears.turn import words_verdict
+from botson.ears.turn import looped, words_verdict
 
 NEVER_MS = 10**9
 
@@ -72,7 +73,8 @@ class _Observer:
         probability = self.model.probability(samples.astype(np.float32) / 32768.0)
         model_ms = (time.perf_counter() - start) * 1000
         start = time.perf_counter()
-        text = self.stt.transcribe(Audio(samples, SPEECH_RATE_HZ)) if self.stt is not None else ""
+        transcribe = getattr(self.stt, "transcribe_raw", None) or getattr(self.stt, "transcribe", None)
+        text = transcribe(Audio(samples, SPEECH_RATE_HZ)) if transcribe is not None else ""
         self.seen.append((self.clock_ms(), probability, text, model_ms, (time.perf_counter() - start) * 1000))
 
     def resume(self) -> None:
@@ -123,12 +125,12 @@ def end_ms(policy: TurnPolicy, pause: Pause, real: bool) -> float:
     """Silence after which the policy ends the turn at this pause (model and words arrive when measured)."""
     model_at = JUDGE_AT_MS + (pause.model_ms if real else 0.0)
     words_at = JUDGE_AT_MS + (pause.stt_ms if real else 0.0)
-    verdict = words_verdict(pause.text)
+    verdict, loop = words_verdict(pause.text), looped(pause.text)
     moments = sorted({float(JUDGE_AT_MS), model_at, words_at}) + [float(NEVER_MS)]
     for begin, finish in zip(moments, moments[1:], strict=False):
         knows_words = begin >= words_at
         needed = policy.silence_needed_ms(pause.probability if begin >= model_at else None,
-                                          verdict if knows_words else None, knows_words)
+                                          verdict if knows_words else None, knows_words, loop and knows_words)
         if max(begin, needed) < finish:
             return max(begin, float(needed))
     return float(NEVER_MS)
@@ -192,9 +194,9 @@ def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, 
     for sure_p in (0.9, 0.95, 1.01):
         for finished_p in (0.5, 0.7, 0.9, 1.01):
             for unfinished_p in (0.0, 0.05, 0.1, 0.2, 0.3, 0.5):
-                for unsure_ms in (800, 1000, 1200):
+                for unsure_ms, looped_p in itertools.product((800, 1000, 1200), (0.8, 0.9, 1.01)):
                     policy = replace(base, sure_p=sure_p, finished_p=finished_p, unfinished_p=unfinished_p,
-                                     end_silence_ms=unsure_ms)
+                                     end_silence_ms=unsure_ms, looped_p=looped_p)
                     rows.append((policy, score(policy, observed)))
     return sorted(rows, key=lambda r: (r[1]["split_paused"] + r[1]["cut_finished"],
                                        r[1]["finished_delay_ms"]["median"] or NEVER_MS))

@@ -104,7 +104,11 @@ class WhisperSTT:
         """Transcripts whose broken-off looped tail was cut (for measurement)."""
 
     def transcribe(self, audio: Audio) -> str:
-        """The words in the audio ('' for silence or audio too short to hold a word)."""
+        """The words in the audio ('' for silence or audio too short to hold a word), Whisper's looped tail cut."""
+        return self._cut_loop(self.transcribe_raw(audio))
+
+    def transcribe_raw(self, audio: Audio) -> str:
+        """What Whisper wrote, a broken-off looped tail included (the end-of-turn decision reads it as doubt)."""
         if audio.duration_ms < MIN_AUDIO_MS:
             return ""
         samples = audio.resampled(SPEECH_RATE_HZ).as_float32()
@@ -120,7 +124,7 @@ class WhisperSTT:
                 without_timestamps=True, condition_on_previous_text=False, vad_filter=False,
             )
             text = " ".join(segment.text.strip() for segment in segments)
-        return self._cut_loop(" ".join(text.split()))
+        return " ".join(text.split())
 
     def _cut_loop(self, text: str) -> str:
         """The transcript without a looped tail, counted in loops_cut."""
@@ -133,7 +137,7 @@ class WhisperSTT:
 
         Whisper decoding a short window sometimes loops on a sentence: a transcript that repeats one,
         or runs past the words the audio can hold, is None (the caller decodes the 30 s window); a loop
-        that breaks off ('Do you remember me? Do you remember') is cut where it starts."""
+        that breaks off ('Do you remember me? Do you remember') is kept here and cut by transcribe()."""
         import ctranslate2
 
         frames = min(FULL_FRAMES, (len(samples) // HOP_SAMPLES + MARGIN_FRAMES + 1) // 2 * 2)
@@ -150,9 +154,7 @@ class WhisperSTT:
         eot = self._model.hf_tokenizer.token_to_id("<|endoftext|>")
         ids = [t for t in result.sequences_ids[0] if t < eot]
         text = " ".join(self._model.hf_tokenizer.decode(ids).split())
-        if len(ids) >= most or repeats_a_sentence(text):
-            return None
-        return self._cut_loop(text)
+        return None if len(ids) >= most or repeats_a_sentence(text) else text
 
     def _sot_prompt(self) -> list[int]:
         """Start of transcript, language and task (multilingual models), no timestamps."""

@@ -86,6 +86,15 @@ def words_verdict(text: str) -> Verdict | None:
     return None
 
 
+def looped(text: str) -> bool:
+    """True when the transcript ends in Whisper's looped tail: its words say less than they seem.
+
+    Measured on the turn set, the loop comes at a finished turn's end (13 times) and at a pause inside
+    a sentence (7, where Whisper first wrote the fragment as a sentence): the end-of-turn decision then
+    ends the turn quickly only when the turn model is sure too (TurnPolicy.looped_p)."""
+    return without_looped_tail(text) != text
+
+
 class WordsTurn:
     """Reads the eager transcript: Whisper writes '...' and ends on 'and', 'the', 'um' when a thought is open."""
 

@@ -11,10 +11,11 @@ import pytest
 from botson.audio import SPEECH_RATE_HZ, Audio, float_to_int16, write_wav
 from botson.config import EarsConfig
 from botson.ears import make_hearing
+from botson.ears.end_of_turn import TurnPolicy
 from botson.ears.metrics import words
 from botson.ears.sources import WavSource
 from botson.ears.transcript import repeats_a_sentence, without_looped_tail
-from botson.ears.turn import Verdict, words_verdict
+from botson.ears.turn import Verdict, looped, words_verdict
 from botson.events import Event
 
 LOOPING = ("Do you remember me?", "Do you remember my name?")
@@ -61,13 +62,25 @@ def test_a_looped_tail_is_not_an_unfinished_thought() -> None:
     assert words_verdict("Do you remember my name? Do you remember my") is Verdict.COMPLETE
     assert words_verdict("Do you remember me? Do you remember") is Verdict.COMPLETE
     assert words_verdict("Can you tell me about") is Verdict.INCOMPLETE
+    assert looped("Do you remember me? Do you remember") and not looped("Do you remember me?")
+
+
+@pytest.mark.parametrize(("probability", "needed_ms"), [(0.95, 200), (0.6, 1200), (None, 2000)])
+def test_finished_words_after_a_loop_end_quickly_only_when_the_model_is_sure(probability: float | None,
+                                                                              needed_ms: int) -> None:
+    # The loop comes at pauses inside sentences too ('Yesterday I went to the market. Yesterday I went').
+    policy = TurnPolicy(end_silence_ms=1200)
+    assert policy.silence_needed_ms(probability, Verdict.COMPLETE, True, looped=True) == needed_ms
+    assert policy.silence_needed_ms(0.6, Verdict.COMPLETE, True, looped=False) == 200
 
 
 def test_whisper_cuts_its_own_loop_on_the_short_window(whisper) -> None:  # type: ignore[no-untyped-def]
     before = whisper.loops_cut
     for length_scale in (1.0, 1.3):
-        text = whisper.transcribe(Audio.concat([_piper(LOOPING[0], length_scale), Audio.silence(200)]))
+        speech = Audio.concat([_piper(LOOPING[0], length_scale), Audio.silence(200)])
+        text = whisper.transcribe(speech)
         assert words(text) == words(LOOPING[0]), text
+        assert looped(whisper.transcribe_raw(speech))  # what Whisper wrote keeps it, for the decision
     assert whisper.loops_cut > before  # the loop really happened (on every scale, measured) and was cut
 
 
@@ -84,4 +97,5 @@ async def test_a_looped_pause_transcript_does_not_hold_the_turn(tmp_path: Path, 
     held_ms = utterance.end_detected_audio_ms - utterance.end_audio_ms
     assert held_ms < hearing.endpointer.end_of_turn.policy.end_silence_ms, held_ms  # 'remember' would wait it out
     assert hearing.endpointer.ended_early
+    assert looped(hearing.stt.pause_text() or "")  # judged with its loop: the model was sure enough (> 0.9)
     assert words(hearing.stt.transcribe(utterance.audio)) == words(LOOPING[1])
