@@ -23,7 +23,6 @@ tells it whether the newest pause transcript reads as a finished turn
 from __future__ import annotations
 
 import concurrent.futures
-import re
 import threading
 from dataclasses import dataclass
 from typing import Protocol
@@ -33,19 +32,13 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
 from botson.ears.endpoint import Endpointer
+from botson.ears.transcript import without_looped_tail
+from botson.ears.turn import Verdict, words_verdict
 
 WORKERS = 2
 """Snapshots that may run at once (the newest must not wait for a stale one)."""
 MIN_REST_MS = 300
 """A remainder shorter than this after a reused prefix holds no words: skip it."""
-OPEN_ENDINGS = frozenset({
-    "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
-    "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
-    "about", "into", "onto", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
-})
-"""Last words that promise more (conjunctions, prepositions, articles, fillers): the turn is not finished."""
-MIN_FINISHED_WORDS = 2
-"""A shorter transcript is too little to call a finished turn."""
 
 
 class PauseWatcher(Protocol):
@@ -96,7 +89,8 @@ class EagerTranscriber:
         return self
 
     def pause_text(self) -> str | None:
-        """The newest pause transcript, or None while it is not ready (waits for it with wait_for_text)."""
+        """The newest pause transcript as Whisper wrote it (a looped tail kept: the decision reads it as doubt),
+        or None while it is not ready (waits for it with wait_for_text)."""
         with self._lock:
             newest = self._snapshots[-1] if self._snapshots else None
         if newest is None or newest.future.cancelled() or not (newest.future.done() or self.wait_for_text):
@@ -128,10 +122,10 @@ class EagerTranscriber:
             for old in self._snapshots:
                 old.future.cancel()
             self._snapshots = [s for s in self._snapshots if not s.future.cancelled()]
-            future = self._pool.submit(self.stt.transcribe, audio)
+            future = self._pool.submit(getattr(self.stt, "transcribe_raw", self.stt.transcribe), audio)
             self._snapshots.append(_Snapshot(samples, future))
         if self.watcher is not None:
-            self.watcher.pause_transcribing(audio, future)
+            self.watcher.pause_transcribing(audio, _persons_words(future))
 
     def on_resume(self) -> None:
         """The person spoke again after a pause: tell the watcher (the snapshots stay, as prefixes)."""
@@ -145,11 +139,11 @@ class EagerTranscriber:
         self.last_reuse = "none"
         if snapshot is not None and len(snapshot.samples) == len(samples):
             self.last_reuse = "exact"
-            return snapshot.future.result()
+            return without_looped_tail(snapshot.future.result())
         if snapshot is not None and self.reuse_prefix:
             self.last_reuse = "prefix"
             rest = Audio(samples[len(snapshot.samples):], SPEECH_RATE_HZ)
-            head = snapshot.future.result()
+            head = without_looped_tail(snapshot.future.result())
             tail = self.stt.transcribe(rest) if rest.duration_ms >= MIN_REST_MS else ""
             return " ".join(part for part in (head, tail) if part)
         return self.stt.transcribe(audio)
@@ -168,11 +162,23 @@ class EagerTranscriber:
 
 def looks_finished(text: str) -> bool:
     """True for a transcript that ends a turn: terminal . ? or !, 2+ words, last word not an open ending."""
-    text = text.strip()
-    if not text.endswith((".", "?", "!")) or text.endswith(("..", "\u2026")):
-        return False
-    words = re.findall(r"[a-z0-9']+", text.lower())
-    return len(words) >= MIN_FINISHED_WORDS and words[-1] not in OPEN_ENDINGS
+    return words_verdict(text) is Verdict.COMPLETE
+
+
+def _persons_words(raw: concurrent.futures.Future[str]) -> concurrent.futures.Future[str]:
+    """A future of the transcript with Whisper's looped tail cut (what transcribe() will return)."""
+    words: concurrent.futures.Future[str] = concurrent.futures.Future()
+
+    def done(finished: concurrent.futures.Future[str]) -> None:
+        if finished.cancelled():
+            words.cancel()
+        elif finished.exception() is not None:
+            words.set_exception(finished.exception())  # type: ignore[arg-type]
+        else:
+            words.set_result(without_looped_tail(finished.result()))
+
+    raw.add_done_callback(done)
+    return words
 
 
 def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:

@@ -20,17 +20,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from botson.ears.transcript import MIN_FINISHED_WORDS, OPEN_ENDINGS, without_looped_tail
 from botson.errors import ConfigError, ModelMissingError
 
 TURN_ENGINES = ("silence", "words", "model")
 SMART_TURN_PACKAGE = "pipecat.audio.turn.smart_turn.data"
 SMART_TURN_FILE = "smart-turn-v3.2-cpu.onnx"
-OPEN_ENDINGS = frozenset({
-    "and", "but", "or", "nor", "so", "because", "cause", "if", "unless", "than", "while", "whereas", "although",
-    "the", "a", "an", "my", "your", "our", "their", "to", "of", "with", "for", "from", "in", "on", "at", "by",
-    "about", "into", "onto", "is", "are", "was", "were", "that", "um", "uh", "uhm", "umm", "erm", "er", "ah", "hmm", "mm",
-})
-"""Last words that promise more (conjunctions, prepositions, articles, copulas, fillers)."""
 
 
 class Verdict(enum.Enum):
@@ -78,16 +73,26 @@ def words_verdict(text: str) -> Verdict | None:
     """INCOMPLETE for '...', ',' or an open last word, COMPLETE for . ? ! after 2+ words, else None.
 
     An open word before '?' counts too: Whisper writes 'What do you know about?' at a pause inside
-    the question far more often than a person asks 'Where are you from?' (which then waits longer)."""
-    text = text.strip()
+    the question far more often than a person asks 'Where are you from?' (which then waits longer).
+    A tail where Whisper starts the transcript again and breaks off is not the person's: it is left out."""
+    text = without_looped_tail(text).strip()
     words = re.findall(r"[a-z0-9']+", text.lower())
     if not words:
         return None
     if text.endswith(("..", "\u2026", ",", "-")) or words[-1] in OPEN_ENDINGS:
         return Verdict.INCOMPLETE
-    if text.endswith((".", "?", "!")) and len(words) >= 2:
+    if text.endswith((".", "?", "!")) and len(words) >= MIN_FINISHED_WORDS:
         return Verdict.COMPLETE
     return None
+
+
+def looped(text: str) -> bool:
+    """True when the transcript ends in Whisper's looped tail: its words say less than they seem.
+
+    Measured on the turn set, the loop comes at a finished turn's end (13 times) and at a pause inside
+    a sentence (7, where Whisper first wrote the fragment as a sentence): the end-of-turn decision then
+    ends the turn quickly only when the turn model is sure too (TurnPolicy.looped_p)."""
+    return without_looped_tail(text) != text
 
 
 class WordsTurn:
