@@ -1,4 +1,4 @@
-"""Make a body from a URI: sim://, none://, serial:///dev/ttyACM0, serial://auto, firmware-sim://.
+"""Make a body from a URI: sim://[?time_scale=X], none://, serial:///dev/ttyACM0, serial://auto, firmware-sim://.
 
 The Pi, the simulator and the tests differ only in this string (Wyoming's
 from_uri idea). Serial and firmware-sim bodies are imported lazily.
@@ -57,6 +57,18 @@ def _streams_host_gestures(uri: str) -> bool:
     return value == "host"
 
 
+def _time_scale(uri: str) -> float:
+    """sim://?time_scale=X: wall seconds per body second (default 1; below 1 plays faster, for tests and scripted runs)."""
+    value = parse_qs(urlsplit(uri).query).get("time_scale", ["1"])[0]
+    try:
+        scale = float(value)
+    except ValueError:
+        scale = 0.0
+    if not 0 < scale <= 10:
+        raise ConfigError(f"body.uri = {uri!r}: time_scale must be a number above 0 and at most 10, got {value!r}")
+    return scale
+
+
 def check_uri(uri: str) -> str:
     """The URI's scheme if make_body would accept the URI (nothing is opened), else ConfigError naming it."""
     scheme = _scheme(uri.strip())
@@ -65,6 +77,8 @@ def check_uri(uri: str) -> str:
         _baud(uri)
     if scheme in ("serial", "firmware-sim"):
         _streams_host_gestures(uri)
+    if scheme == "sim":
+        _time_scale(uri)
     return scheme
 
 
@@ -73,7 +87,7 @@ def make_body(uri: str, bus: EventBus, seed: int | None = None) -> Body:
     scheme = _scheme(uri.strip())
     seed = None if seed is None or seed < 0 else seed
     if scheme == "sim":
-        return SimBody(bus, seed=seed)
+        return SimBody(bus, seed=seed, time_scale=_time_scale(uri))
     if scheme == "none":
         return NoBody()
     if scheme == "serial":

@@ -43,29 +43,45 @@ def _quiet_stderr() -> Any:
         os.close(saved)
 
 
+_SERVERS: dict[tuple[str, int, int], tuple[Any, threading.Lock]] = {}
+_SERVERS_LOCK = threading.Lock()
+
+
+def _shared_server(path: Path, context_tokens: int, threads: int) -> tuple[Any, threading.Lock]:
+    """One llama.cpp server per model file and settings in this process, with the lock that serialises it.
+
+    The next robot built in the same process (a study's next condition, the next test) skips
+    the load, and finds a pre-prompt it shares already in the KV cache (seconds on a busy Pi).
+    """
+    import xllamacpp
+
+    key = (str(path), context_tokens, threads)
+    with _SERVERS_LOCK:
+        if key not in _SERVERS:
+            params = xllamacpp.CommonParams()
+            params.model.path = str(path)
+            params.n_ctx = context_tokens
+            params.n_parallel = 1
+            params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
+            params.cpuparams.n_threads = threads
+            params.cpuparams_batch.n_threads = threads
+            with _quiet_stderr():
+                _SERVERS[key] = (xllamacpp.Server(params), threading.Lock())
+        return _SERVERS[key]
+
+
 class EmbeddedBackend:
     """llama.cpp in this process: no network, JSON-schema constrained output."""
 
     def __init__(self, model_path: Path | None = None, context_tokens: int = 2048, threads: int = 1,
                  temperature: float = 0.3, seed: int = -1, repeat_penalty: float = 1.0) -> None:
-        import xllamacpp
-
         path = model_path or bundled_gguf()
         self.name = f"embedded:{path.stem}"
         self.context_tokens = context_tokens
         self.temperature = temperature
         self.seed = seed
         self.repeat_penalty = repeat_penalty
-        params = xllamacpp.CommonParams()
-        params.model.path = str(path)
-        params.n_ctx = context_tokens
-        params.n_parallel = 1
-        params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
-        params.cpuparams.n_threads = threads
-        params.cpuparams_batch.n_threads = threads
-        with _quiet_stderr():
-            self._server = xllamacpp.Server(params)
-        self._lock = threading.Lock()
+        self._server, self._lock = _shared_server(path, context_tokens, threads)
 
     def _request(self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int) -> dict[str, Any]:
         """The chat-completions request body."""
@@ -121,7 +137,7 @@ class EmbeddedBackend:
             stop.set()
 
     def close(self) -> None:
-        """Free the model."""
+        """Stop using the model (it stays loaded for the next backend in this process)."""
         self._server = None
 
 

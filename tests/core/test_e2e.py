@@ -24,7 +24,7 @@ async def test_recorded_conversation_through_the_real_engines(tmp_path):
     bus = EventBus()
     events = []
     bus.listen(events.append)
-    mic = FakeMic(realtime=True)
+    mic = FakeMic(realtime=False)  # faster than real time: this test is about the engines, not the clock
     recorder = Recorder(config.record.sqlite_path())
     robot = build_robot(config, profile, source=mic, speaker=RecordingSpeaker(realtime=False),
                         body=SimBody(bus, seed=3, time_scale=0.2), bus=bus, recorder=recorder,

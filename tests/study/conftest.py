@@ -31,8 +31,10 @@ def write_study(tmp_path: Path):
 
 
 def fast_study_text(paper_text: str, *, keep_audio: bool = False, time_limit_s: int = 120) -> str:
-    """The paper's study with the small-model profile, the fast voice and a shorter time limit (tests)."""
+    """The paper's study with the small-model profile, the fast voice, a shorter time limit and the sim body
+    at 5x speed (its gestures are timed to the speech, and each turn waits for its gesture's end; tests)."""
     text = paper_text.replace('profile = "paper"', 'profile = "botson"').replace('voice = "piper"', 'voice = "espeak"')
+    text = text.replace('body = "sim://"', 'body = "sim://?time_scale=0.2"')
     text = text.replace("time_limit_s = 300", f"time_limit_s = {time_limit_s}")
     return text.replace("keep_audio = false", f"keep_audio = {'true' if keep_audio else 'false'}")
 

@@ -18,7 +18,7 @@ from .harness import LiveRobot
 @pytest.fixture(scope="module")
 def seeing(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveRobot]:
     """A live robot whose camera is the synthetic face video, played in a loop (a camera that never ends)."""
-    video = write_video(tmp_path_factory.mktemp("camera") / "face.avi")
+    video = write_video(tmp_path_factory.mktemp("camera") / "face.avi", fps=5.0)  # the rate the eyes read at
     robot = LiveRobot(**{"eyes.camera": f"video:{video}?loop", "eyes.fps": 5.0})
     yield robot
     robot.close()
