@@ -54,7 +54,8 @@ def _utterance(index: int = 0) -> Audio:
 class Rig:
     """A robot on the realtime model with the reference server, a fake mic, a recording speaker, a log."""
 
-    def __init__(self, server: RealtimeReferenceServer, tmp_path, **brain: object) -> None:
+    def __init__(self, server: RealtimeReferenceServer, tmp_path, speaker_realtime: bool = False,
+                 **brain: object) -> None:
         overrides = {"brain.model": "realtime:gpt-realtime", "brain.base_url": server.base_url,
                      "brain.api_key_env": KEY_ENV, "brain.realtime_first_audio_timeout_s": 10.0,
                      "ears.speculative_reply": False, **{f"brain.{k}": v for k, v in brain.items()}}
@@ -62,7 +63,8 @@ class Rig:
         self.bus = EventBus()
         self.events: list = []
         self.bus.listen(self.events.append)
-        self.mic, self.speaker = FakeMic(realtime=True), RecordingSpeaker(realtime=True)
+        # The speaker plays in real time only where a test cuts a reply by what was heard (barge-in).
+        self.mic, self.speaker = FakeMic(realtime=True), RecordingSpeaker(realtime=speaker_realtime)
         self.recorder = Recorder(tmp_path / "log.sqlite")
         self.robot = build_robot(config, PROFILE, source=self.mic, speaker=self.speaker,
                                  body=SimBody(self.bus, seed=3, time_scale=0.2), bus=self.bus,
@@ -167,7 +169,7 @@ async def test_unknown_and_malformed_events_are_ignored_and_logged_once(server, 
 
 async def test_barge_in_cancels_stops_and_truncates_at_what_was_played(server, tmp_path):
     """Cut mid-reply: response.cancel, the speaker stops, the item is truncated at the audio played."""
-    rig = Rig(server, tmp_path)
+    rig = Rig(server, tmp_path, speaker_realtime=True)
     await rig.robot.start()
     strategy = rig.robot.turn_taking
 
