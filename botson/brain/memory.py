@@ -16,6 +16,14 @@ from typing import Any
 
 from botson.brain.base import Message
 from botson.brain.lenient import loads_lenient, object_span
+from botson.brain.memory_recall import (
+    find_fact,
+    find_statement,
+    is_ask_back,
+    to_second_person,
+    wanted_keys,
+)
+from botson.brain.memory_rules import facts_in, statements_in
 
 MAX_FACTS = 12
 """Facts kept at most; the oldest noted ones go first (a name stays)."""
@@ -29,74 +37,8 @@ REMEMBER_SCHEMA: dict[str, Any] = {"type": "array", "items": {"type": "string", 
                                    "maxItems": MAX_NOTED_PER_TURN}
 """The reply schema's memory field: up to three short strings, after Response so speech is not delayed."""
 
-_NAME = r"([A-Z][a-zA-Z'-]{1,20})"
-_NOT_NAMES = frozenset({
-    "sorry", "fine", "good", "great", "okay", "ok", "here", "back", "not", "so", "very", "just", "also",
-    "really", "actually", "a", "an", "the", "from", "in", "at", "going", "feeling", "happy", "sad", "tired",
-    "hungry", "glad", "busy", "new", "botson", "robot", "well", "done", "ready", "afraid", "sure", "learning"})
-_RELATIVES = ("daughter", "son", "wife", "husband", "partner", "brother", "sister", "mother", "father", "mom",
-              "mum", "dad", "grandmother", "grandfather", "grandma", "grandpa", "friend", "boyfriend",
-              "girlfriend", "baby", "uncle", "aunt", "cousin")
-_PETS = ("dog", "cat", "puppy", "kitten", "rabbit", "hamster", "parrot", "fish", "horse", "bird", "turtle")
-_REST = r"([^.,!?;]{2,40})"
-_PET = f"(?i:{'|'.join(_PETS)})"
-_RELATIVE = f"(?i:{'|'.join(_RELATIVES)})"
-_CALLED = r"(?i:,?\s+(?:is called\s+|called\s+|named\s+)?)"
-_RULES: list[tuple[str, re.Pattern[str], str]] = [
-    ("name", re.compile(rf"(?i:\b(?:my (?:real |actual |full )?name is|my name's|call me|this is)\s+"
-                        rf"(?:really\s+|actually\s+)?){_NAME}"), "{0}"),
-    ("name", re.compile(rf"(?i:\b(?:I'm|I am)\s+(?:really\s+|actually\s+)?){_NAME}(?=$|[\s,.!?])"),
-     "{0}"),
-    ("pet", re.compile(rf"(?i:\b(?:have|got) an? )({_PET})(?i: (?:called|named)\s+){_NAME}"),
-     "{who}'s {0} is called {1}"),
-    ("pet", re.compile(rf"(?i:\bmy )({_PET}){_CALLED}{_NAME}"), "{who}'s {0} is called {1}"),
-    ("family", re.compile(rf"(?i:\bmy )({_RELATIVE}){_CALLED}{_NAME}"), "{who}'s {0} is called {1}"),
-    ("job", re.compile(rf"\b(?:I work as|my job is|I'm working as)\s+{_REST}", re.I), "{who} works as {0}"),
-    ("from", re.compile(rf"\bI(?:'m| am| come) from\s+{_REST}", re.I), "{who} is from {0}"),
-    ("lives", re.compile(rf"\bI live in\s+{_REST}", re.I), "{who} lives in {0}"),
-    ("studies", re.compile(rf"\bI(?:'m| am)? stud(?:y|ying)\s+{_REST}", re.I), "{who} studies {0}"),
-    ("plays", re.compile(rf"\bI play\s+{_REST}", re.I), "{who} plays {0}"),
-    ("likes", re.compile(rf"\bI (?:really )?(?:love|like|enjoy)\s+{_REST}", re.I), "{who} likes {0}"),
-    ("doing", re.compile(rf"\b(?:I want to|I'd like to|let's|we are going to) do\s+{_REST}\s+with you", re.I),
-     "today {who} wants to do {0} with you"),
-]
-"""(kind, pattern, phrase): the person's words that state a fact, and the note it becomes."""
-_KEYED_KINDS = ("pet", "family")
-"""Kinds where the first group is part of the key (one dog and one cat, each with its name)."""
-
-
-_QUESTIONS: list[tuple[str, re.Pattern[str]]] = [
-    ("name", re.compile(r"\b(?:what(?:'s| is) my name|(?:know|remember) my name|who am i|who are you talking to)\b")),
-    ("pet:", re.compile(rf"\b(?:name of my|my) ({'|'.join(_PETS)})(?:'s name| called| named|\b)")),
-    ("family:", re.compile(rf"\b(?:name of my|my) ({'|'.join(_RELATIVES)})(?:'s name| called| named|\b)")),
-    ("job", re.compile(r"\b(?:my job|what do i do for (?:a )?(?:living|work)|what(?:'s| is) my work)\b")),
-    ("from", re.compile(r"\bwhere (?:am i|do i come) from\b")),
-    ("lives", re.compile(r"\bwhere do i live\b")),
-    ("studies", re.compile(r"\bwhat (?:subject )?do i study\b")),
-    ("plays", re.compile(r"\b(?:what|which) (?:\w+ )?do i play\b")),
-    ("likes", re.compile(r"\bwhat (?:kind of |sort of )?(?:\w+ )?do i (?:like|love|enjoy)\b")),
-    ("doing", re.compile(r"\bwhat are we doing\b")),
-]
-"""(fact key or key prefix, question): a person asking back for what they told."""
-_SECOND_PERSON = (("{who}'s", "your"), ("{who} works", "you work"), ("{who} is", "you are"), ("{who} lives", "you live"),
-                  ("{who} studies", "you study"), ("{who} plays", "you play"), ("{who} likes", "you like"),
-                  ("{who} wants", "you want"), ("with you", "with me"))
-MAX_QUESTION_WORDS = 10
-"""Longer utterances say more than a question about a fact: the model answers them."""
-
-
-def facts_in(text: str) -> list[tuple[str, str]]:
-    """(key, phrase) for each fact the rules find in one utterance, in order."""
-    found: list[tuple[str, str]] = []
-    for kind, pattern, phrase in _RULES:
-        for match in pattern.finditer(text):
-            groups = [g.strip() for g in match.groups()]
-            if kind == "name" and groups[-1].lower() in _NOT_NAMES:
-                continue
-            key = f"{kind}:{groups[0].lower()}" if kind in _KEYED_KINDS else kind
-            values = [g.lower() if i == 0 and kind in _KEYED_KINDS else g for i, g in enumerate(groups)]
-            found.append((key, phrase.format(*values, who="{who}")))
-    return found
+MAX_STATEMENTS = 10
+"""The person's own sentences about themselves kept for answering questions (the newest)."""
 
 
 def clean_noted(value: Any) -> list[str]:
@@ -123,6 +65,8 @@ class Memory:
 
     def __init__(self, facts: Iterable[tuple[str, str]] = ()) -> None:
         self.facts: dict[str, str] = {}
+        self.statements: list[str] = []
+        """What the person said about themselves in this conversation (for answers, not for the prompt)."""
         for key, phrase in facts:
             self.put(key, phrase)
 
@@ -138,6 +82,7 @@ class Memory:
         """Take the facts the rules find in the person's words."""
         for key, phrase in facts_in(text):
             self.put(key, phrase)
+        self.statements = [*self.statements, *statements_in(text)][-MAX_STATEMENTS:]
 
     def note_from_model(self, value: Any) -> None:
         """Take the model's Remember field, cleaned and capped."""
@@ -147,21 +92,20 @@ class Memory:
                 self.put(f"noted:{text.lower()}", text)
 
     def answer(self, text: str) -> str:
-        """The reply from memory when the person only asks back for a fact it holds ('What's my name?'), else ''."""
+        """The reply from memory when the person only asks back for something they told ('What's my name?'), else ''."""
         asked = text.lower().replace("’", "'")
-        if len(asked.split()) > MAX_QUESTION_WORDS or not ("?" in asked or asked.startswith(("what", "who", "where",
-                                                                                         "which", "do you"))):
+        if not is_ask_back(asked):
             return ""
-        for key, question in _QUESTIONS:
-            match = question.search(asked)
-            wanted = key + (match.group(1) if match and match.groups() else "")
-            if match and wanted in self.facts:
-                return _sentence(_you(wanted, self.facts[wanted]))
-        return ""
+        found = find_fact(self.facts, wanted_keys(asked))
+        if found:
+            return _sentence(_you(*found))
+        statement = find_statement(self.statements, asked)
+        return _sentence(to_second_person(statement)) if statement else ""
 
     def clear(self) -> None:
         """Forget everything (a new conversation)."""
         self.facts = {}
+        self.statements = []
 
     def note(self) -> str:
         """A few short sentences for the prompt ('You are talking with Priya. Priya's cat is ...'), or ''."""
@@ -180,9 +124,20 @@ def _you(key: str, phrase: str) -> str:
     """A fact said back to the person ('Priya' → 'your name is Priya'; "{who}'s dog is ..." → 'your dog is ...')."""
     if key == "name":
         return f"your name is {phrase}"
-    for third, second in _SECOND_PERSON:
-        phrase = phrase.replace(third, second)
-    return phrase
+    phrase = phrase.replace("{who}'s", "your").replace("with you", "with me")
+    return re.sub(r"\{who\} (\w+)", lambda m: "you " + _plain_verb(m.group(1)), phrase)
+
+
+def _plain_verb(verb: str) -> str:
+    """The verb after 'you': is → are, has → have, studies → study, works → work."""
+    irregular = {"is": "are", "has": "have", "was": "were"}
+    if verb in irregular:
+        return irregular[verb]
+    if verb.endswith("ies"):
+        return verb[:-3] + "y"
+    if verb.endswith(("ches", "shes", "sses", "xes")):
+        return verb[:-2]
+    return verb[:-1] if verb.endswith("s") and not verb.endswith("ss") else verb
 
 
 def _sentence(phrase: str) -> str:

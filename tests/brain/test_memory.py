@@ -97,7 +97,7 @@ async def test_the_model_field_is_in_the_schema_and_taken_into_memory(tmp_path):
     backend = ScriptedBackend().say(_reply("Nice!", Remember=["plays chess on Sundays"])).say(_reply("Chess!"))
     brain = Brain(profile, [backend])
     await _say(brain, "I play chess on Sundays.")
-    await _say(brain, "What do I do on Sundays?")
+    await _say(brain, "Tell me a fact about chess.")
     assert "plays chess on Sundays." in backend.requests[1][-2]["content"]
 
 
