@@ -2,15 +2,17 @@
 
 Each reply streams: the sentiment event as soon as its value is complete (the
 schema puts it first), then the text sentence by sentence, held to the
-profile's word budget (see budget.py). Backends are tried in order; one that
-fails before saying anything hands over to the next, one that fails mid-reply
-has what it said finished. When every backend fails the robot apologises with
-the fallback (serious) gesture. respond() never raises.
+profile's word budget (see budget.py; the events are made in reply_events.py).
+Backends are tried in order; one that fails before saying anything hands over
+to the next, one that fails mid-reply has what it said finished. When every
+backend fails the robot apologises with the fallback (serious) gesture.
+respond() never raises.
 
 A reply changes the brain (its exchange goes into the history, text over the
-budget is held for the next turn) only when it is used: respond() applies the
-changes when its stream ends; speculate() streams a reply whose changes wait
-for commit(), so a speculative reply that is thrown away leaves no trace.
+budget is held for the next turn, facts into memory) only when it is used:
+respond() applies the changes when its stream ends; speculate() streams a reply
+whose changes wait for commit() (pending.py), so a speculative reply that is
+thrown away leaves no trace.
 """
 
 from __future__ import annotations
@@ -18,97 +20,27 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-import unicodedata
 from collections.abc import AsyncGenerator, AsyncIterator, Callable
-from dataclasses import dataclass, field
-from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
-from botson.brain.budget import OFFER_MORE, WordBudget, asks_for_more, normalised, word_count
-from botson.brain.gesture_field import gesture_schema, gesture_tokens, read_gesture
+from botson.brain.budget import WordBudget, asks_for_more, normalised, word_count
 from botson.brain.history import History, approx_tokens
-from botson.brain.memory import REMEMBER_SCHEMA, Memory, noted_field, with_note
-from botson.brain.parse import parse_reply
+from botson.brain.memory import Memory, with_note
+from botson.brain.pending import PendingReply
 from botson.brain.prompt import prompt_messages
 from botson.brain.redact import redact
-from botson.brain.sentences import split_sentences
-from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment
+from botson.brain.reply_events import APOLOGY_TEXT, FOREIGN_NOTE, ReplyEvents
+from botson.brain.reply_schema import reply_chars_max, reply_schema, reply_tokens
+from botson.brain.reply_state import HeldText, ReplyState
+from botson.brain.stream import ReplyStream
 from botson.brain.summary import Summariser
-from botson.events import Event, FirstToken, ReplyDone, ReplySentence, SentimentKnown, StageError
+from botson.events import Event, FirstToken, StageError
 from botson.profile import Profile
 
-APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in a moment."
-SENTENCE_ENDS = (".", "!", "?", "…", '"', "'", ")")
+__all__ = ["APOLOGY_TEXT", "Brain", "PendingReply", "reply_schema", "reply_tokens"]
+
 REPLY_TIMEOUT_S = 30.0
 """Default longest wait for one backend's whole reply, seconds."""
-CHARS_PER_TOKEN_MAX = 8
-"""A reply longer than this many characters per allowed token ignored max_tokens: it is cut there."""
-FOREIGN_NOTE = "reply not in a script the voice reads"
-
-
-def reply_schema(profile: Profile, remember: bool = False) -> dict[str, Any]:
-    """JSON schema with the paper's field names, Sentiment first so the gesture can start early.
-
-    With `remember` and a profile that names a memory field (remember_field), that field
-    follows Response: facts the model noted, in the same inference."""
-    properties: dict[str, Any] = {"Sentiment": {"type": "string", "enum": profile.sentiment_names}}
-    properties.update(gesture_schema(profile))  # {} unless the profile lets the model choose the gesture
-    properties["Response"] = {"type": "string"}
-    if remember and profile.remember_field:
-        properties[profile.remember_field] = REMEMBER_SCHEMA
-    return {"type": "object", "properties": properties, "required": list(properties), "additionalProperties": False}
-
-
-def reply_tokens(profile: Profile) -> int:
-    """Tokens a reply may use: room for about three budgets of words, so an overrun can be held."""
-    return 40 + 3 * profile.word_budget + gesture_tokens(profile)
-
-
-def reply_chars_max(profile: Profile) -> int:
-    """Longest raw reply read from a model; an endless one (ignoring max_tokens) is cut here."""
-    return CHARS_PER_TOKEN_MAX * reply_tokens(profile)
-
-
-def readable(sentence: str) -> bool:
-    """True unless most of the sentence's letters are outside the Latin script (the voices are English)."""
-    letters = [ch for ch in sentence if ch.isalpha()]
-    latin = sum(unicodedata.name(ch, "").startswith("LATIN") for ch in letters)
-    return not letters or 2 * latin >= len(letters)
-
-
-@dataclass
-class _Held:
-    """Text kept from an over-long reply, and its sentiment."""
-
-    text: str
-    sentiment: str
-
-
-@dataclass
-class _Reply:
-    """What one respond() call has already sent out."""
-
-    budget: WordBudget
-    sentiment: str | None = None
-    first_token: bool = False
-    errors: list[str] = field(default_factory=list)
-    exchange: tuple[str, str] | None = None
-    """(user text, assistant JSON) for the history, once the reply is closed."""
-    held_next: _Held | None = None
-    """Text the budget held back, offered in the next turn."""
-    turn: int = 0
-    """The turn this reply answers (an interrupted reply amends its own exchange)."""
-    notes: list[str] = field(default_factory=list)
-    """What was cut or dropped on the way (for ReplyDone.repaired)."""
-    foreign: int = 0
-    """Sentences dropped because the voice can't read their script."""
-    noted: Any = None
-    """The model's memory field (raw), taken into memory with the reply."""
-
-    @property
-    def started(self) -> bool:
-        """True once a sentence went to the voice: the reply can't start over."""
-        return bool(self.budget.spoken)
 
 
 class Brain:
@@ -121,7 +53,7 @@ class Brain:
         self.reply_timeout_s = reply_timeout_s
         self.history = History()
         self.prompt = prompt_messages(profile.preprompt)
-        self._held: _Held | None = None
+        self._held: HeldText | None = None
         self.sight: Callable[[], tuple[bytes | None, str]] | None = None
         """The eyes' (JPEG at the end of the turn, one line about it), when there is a camera."""
         self.vision = False
@@ -132,6 +64,8 @@ class Brain:
         """'conversation', 'participant' or 'off' (always off for a profile with memory = false)."""
         self.memory = Memory()
         self.schema = reply_schema(profile, remember=self.memory_mode != "off")
+        self.events = ReplyEvents(profile, self.schema)
+        """Makes the reply's events from what the model streams."""
         self.summariser = Summariser()
         """Folds the oldest turns into a summary, between turns, once they no longer fit."""
         self._keeper: Callable[[list[tuple[str, str]]], None] | None = None
@@ -162,7 +96,7 @@ class Brain:
         """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises.
 
         The history and the held text change when the stream has ended."""
-        reply = _Reply(self.new_budget(), turn=turn)
+        reply = ReplyState(self.new_budget(), turn=turn)
         async for event in self._respond(text, turn, reply):
             yield event
         self._apply(reply)
@@ -175,7 +109,7 @@ class Brain:
         """A reply that changes nothing in the brain until its commit() (a speculative reply)."""
         return PendingReply(self, text, turn)
 
-    def _apply(self, reply: _Reply) -> None:
+    def _apply(self, reply: ReplyState) -> None:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
         self._said.update(normalised(s) for s in reply.budget.spoken)
@@ -199,17 +133,17 @@ class Brain:
             return
         self.history.amend_or_add(turn, text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
 
-    async def _respond(self, text: str, turn: int, reply: _Reply) -> AsyncIterator[Event]:
+    async def _respond(self, text: str, turn: int, reply: ReplyState) -> AsyncIterator[Event]:
         """The events of one reply; what it would change in the brain is written into reply only."""
         self.summariser.cancel()  # the model is needed now; the summary is tried again after this reply
         held = self._held
         if held and asks_for_more(text):
-            for event in self._continue(text, held, reply, turn):
+            for event in self.events.continued(text, held, reply, turn):
                 yield event
             return
         answer = self.memory.answer(text) if self.memory_mode != "off" else ""
         if answer:
-            for event in self._from_memory(text, answer, reply, turn):
+            for event in self.events.from_memory(text, answer, reply, turn):
                 yield event
             return
         for backend in self.backends:
@@ -223,7 +157,7 @@ class Brain:
                 yield StageError(turn=turn, stage="brain", message=message)
                 if not reply.started:
                     continue
-            finished = self._finish(text, reader, reply, backend.name, turn)
+            finished = self.events.finish(text, reader, reply, backend.name, turn)
             if not reply.started and reply.foreign:
                 message = f"{backend.name}: {FOREIGN_NOTE}"
                 reply.errors.append(message)
@@ -232,7 +166,7 @@ class Brain:
             for event in finished:
                 yield event
             return
-        for event in self._apology(reply, turn):
+        for event in self.events.apology(reply, turn):
             yield event
 
     async def _deltas(self, backend: ChatBackend, messages: list[Message]) -> AsyncGenerator[str, None]:
@@ -254,7 +188,7 @@ class Brain:
             with contextlib.suppress(Exception):
                 await stream.aclose()  # type: ignore[attr-defined]
 
-    async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: _Reply,
+    async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: ReplyState,
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
         messages = self._with_sight(self.messages_for(text, backend.context_tokens), backend)
@@ -264,7 +198,7 @@ class Brain:
                     reply.first_token = True
                     yield FirstToken(turn=turn)
                 for item in reader.feed(delta):
-                    for event in self._emit(item, reply, turn):
+                    for event in self.events.emit(item, reply, turn):
                         yield event
                 if word_count(reply.budget.held_text) >= self.profile.word_budget:
                     return  # enough held for the next turn: stop the model rather than wait
@@ -280,144 +214,6 @@ class Brain:
 
         jpeg, line = self.sight()
         return with_sight(messages, jpeg, line, self.vision and not backend.name.startswith("embedded"))
-
-    def _emit(self, item: Any, reply: _Reply, turn: int) -> list[Event]:
-        """Events for one streamed item: the sentiment once, sentences within the budget."""
-        if isinstance(item, StreamedSentiment):
-            if reply.sentiment is not None:
-                return []
-            reply.sentiment = item.name
-            return [SentimentKnown(turn=turn, sentiment=item.name, gesture=item.gesture)]
-        return self._emit_sentence(item.text, reply, turn)
-
-    def _finish(self, text: str, reader: ReplyStream, reply: _Reply, model: str, turn: int) -> list[Event]:
-        """Whatever the stream did not already say, then ReplyDone; remember the exchange."""
-        out: list[Event] = []
-        dropped: list[str] = []
-        for item in reader.finish():  # the stream stopped inside the Response text
-            if reply.started and isinstance(item, StreamedSentence) and not item.text.endswith(SENTENCE_ENDS):
-                dropped = ["unfinished sentence dropped"]
-                continue
-            out += self._emit(item, reply, turn)
-        parsed = parse_reply(reader.raw, self.profile)
-        if self.profile.remember_field in self.schema["properties"]:
-            reply.noted = noted_field(reader.raw, self.profile.remember_field)
-        if reply.sentiment is None:
-            chosen = (read_gesture(reader.raw) or "") if self.profile.gesture_field else ""
-            out += self._emit(StreamedSentiment(reader.sentiment or parsed.sentiment, chosen), reply, turn)
-        if not reply.started:
-            for sentence in split_sentences(parsed.response):
-                out += self._emit_sentence(sentence, reply, turn)
-        if not reply.started and not reply.foreign:  # all said in an earlier reply: say the first again, not nothing
-            spoken = reply.budget.take((split_sentences(parsed.response) or [parsed.response])[0], force=True)
-            out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
-        repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []
-        if reply.budget.repeated_clauses:
-            repeats.append(f"{reply.budget.repeated_clauses} repeated clauses dropped")
-        repaired = [*parsed.repaired, *dropped, *repeats, *reply.notes,
-                    *([f"{reply.foreign} sentences dropped: {FOREIGN_NOTE}"] if reply.foreign else []),
-                    *self._hold(reply),
-                    *(["backend failed: " + e for e in reply.errors])]
-        return [*out, *self._close(text, reply, repaired, reader.raw, model, turn)]
-
-    def _emit_sentence(self, sentence: str, reply: _Reply, turn: int) -> list[Event]:
-        """A sentence through the budget (none the voice cannot read)."""
-        if not readable(sentence):
-            reply.foreign += 1
-            return []
-        spoken = reply.budget.take(sentence)
-        return [ReplySentence(turn=turn, text=spoken)] if spoken else []
-
-    def _hold(self, reply: _Reply) -> list[str]:
-        """Note what the budget held for the next turn (applied with the reply); the note for ReplyDone.repaired."""
-        if not reply.budget.held:
-            return []
-        reply.held_next = _Held(reply.budget.held_text, reply.sentiment or self.profile.fallback_sentiment)
-        return [f"held {word_count(reply.held_next.text)} words for the next turn"]
-
-    def _close(self, text: str, reply: _Reply, repaired: list[str], raw: str, model: str,
-               turn: int) -> list[Event]:
-        """The offer to go on (when text is held) and ReplyDone; the exchange is noted for the history."""
-        spoken = " ".join(reply.budget.spoken)
-        sentiment = reply.sentiment or self.profile.fallback_sentiment
-        reply.exchange = (text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
-        out: list[Event] = []
-        said = spoken
-        if reply.held_next:
-            out.append(ReplySentence(turn=turn, text=OFFER_MORE))
-            said = f"{spoken} {OFFER_MORE}"
-        out.append(ReplyDone(turn=turn, text=said, sentiment=sentiment, repaired=repaired, raw=raw, model=model))
-        return out
-
-    def _continue(self, text: str, held: _Held, reply: _Reply, turn: int) -> list[Event]:
-        """The person asked for more: the held text is this reply, with no model call."""
-        out: list[Event] = [FirstToken(turn=turn)]
-        out += self._emit(StreamedSentiment(held.sentiment), reply, turn)
-        for sentence in split_sentences(held.text):
-            out += self._emit_sentence(sentence, reply, turn)
-        repaired = ["continued the held reply", *self._hold(reply)]
-        return out + self._close(text, reply, repaired, held.text, "held", turn)
-
-    def _from_memory(self, text: str, answer: str, reply: _Reply, turn: int) -> list[Event]:
-        """The person asked back for a fact memory holds: memory answers, with no model call."""
-        out: list[Event] = [FirstToken(turn=turn)]
-        out += self._emit(StreamedSentiment(self.profile.fallback_sentiment), reply, turn)
-        spoken = reply.budget.take(answer, force=True)  # asked twice, it is answered twice
-        out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
-        return out + self._close(text, reply, ["answered from memory"], answer, "memory", turn)
-
-    def _apology(self, reply: _Reply, turn: int) -> list[Event]:
-        """Last resort when every backend failed: a spoken apology with the serious gesture."""
-        sentiment = self.profile.fallback_sentiment
-        out: list[Event] = []
-        if reply.sentiment is None:
-            out.append(SentimentKnown(turn=turn, sentiment=sentiment))
-        sentiment = reply.sentiment or sentiment
-        return [*out, ReplySentence(turn=turn, text=APOLOGY_TEXT),
-                ReplyDone(turn=turn, text=APOLOGY_TEXT, sentiment=sentiment, model="apology",
-                          repaired=["all backends failed", *reply.errors])]
-
-
-class PendingReply:
-    """A reply streamed without touching the brain: commit() makes its changes, abort() stops it.
-
-    Used for the speculative reply during the end silence: the stream may be
-    committed before or after it has ended; the changes are made once both
-    have happened. A reply never committed leaves the history and held text as they were.
-    """
-
-    def __init__(self, brain: Brain, text: str, turn: int) -> None:
-        self.brain, self.text, self.turn = brain, text, turn
-        self._reply = _Reply(brain.new_budget(), turn=turn)
-        self._ended = False
-        self._committed = False
-        self._applied = False
-        self.events: AsyncGenerator[Event, None] = self._stream()
-        """The reply's events (as Brain.respond yields them)."""
-
-    async def _stream(self) -> AsyncGenerator[Event, None]:
-        """The brain's events; the changes are made at the end if the reply was committed."""
-        async for event in self.brain._respond(self.text, self.turn, self._reply):
-            yield event
-        self._ended = True
-        self._apply_if_ready()
-
-    def commit(self) -> None:
-        """Use this reply: its exchange and held text go into the brain once its stream has ended."""
-        self._committed = True
-        self._apply_if_ready()
-
-    async def abort(self) -> None:
-        """Throw the reply away: close its stream (which closes the backend's) and change nothing."""
-        self._committed = False
-        with contextlib.suppress(Exception):
-            await self.events.aclose()
-
-    def _apply_if_ready(self) -> None:
-        """Make the changes once, when the reply is both committed and complete."""
-        if self._committed and self._ended and not self._applied:
-            self._applied = True
-            self.brain._apply(self._reply)
 
 
 def _describe(exc: BaseException) -> str:

@@ -1,0 +1,141 @@
+"""Turn what a model streams (or what needs no model) into the reply's events, through the word budget.
+
+The sentiment goes out once, sentences within the budget and in a script the
+voice reads, then ReplyDone with what was repaired on the way. Replies that
+need no model call live here too: the held rest of an over-long reply, an
+answer from memory, the apology when every backend failed.
+"""
+
+from __future__ import annotations
+
+import json
+import unicodedata
+from typing import Any
+
+from botson.brain.budget import OFFER_MORE, word_count
+from botson.brain.gesture_field import read_gesture
+from botson.brain.memory import noted_field
+from botson.brain.parse import parse_reply
+from botson.brain.reply_state import HeldText, ReplyState
+from botson.brain.sentences import split_sentences
+from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment
+from botson.events import Event, FirstToken, ReplyDone, ReplySentence, SentimentKnown
+from botson.profile import Profile
+
+APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in a moment."
+SENTENCE_ENDS = (".", "!", "?", "…", '"', "'", ")")
+FOREIGN_NOTE = "reply not in a script the voice reads"
+
+
+def readable(sentence: str) -> bool:
+    """True unless most of the sentence's letters are outside the Latin script (the voices are English)."""
+    letters = [ch for ch in sentence if ch.isalpha()]
+    latin = sum(unicodedata.name(ch, "").startswith("LATIN") for ch in letters)
+    return not letters or 2 * latin >= len(letters)
+
+
+class ReplyEvents:
+    """Makes one profile's reply events; what a reply would change is written into its ReplyState."""
+
+    def __init__(self, profile: Profile, schema: dict[str, Any]) -> None:
+        self.profile = profile
+        self.schema = schema
+
+    def emit(self, item: Any, reply: ReplyState, turn: int) -> list[Event]:
+        """Events for one streamed item: the sentiment once, sentences within the budget."""
+        if isinstance(item, StreamedSentiment):
+            if reply.sentiment is not None:
+                return []
+            reply.sentiment = item.name
+            return [SentimentKnown(turn=turn, sentiment=item.name, gesture=item.gesture)]
+        return self.emit_sentence(item.text, reply, turn)
+
+    def emit_sentence(self, sentence: str, reply: ReplyState, turn: int) -> list[Event]:
+        """A sentence through the budget (none the voice cannot read)."""
+        if not readable(sentence):
+            reply.foreign += 1
+            return []
+        spoken = reply.budget.take(sentence)
+        return [ReplySentence(turn=turn, text=spoken)] if spoken else []
+
+    def finish(self, text: str, reader: ReplyStream, reply: ReplyState, model: str, turn: int) -> list[Event]:
+        """Whatever the stream did not already say, then ReplyDone; the exchange is noted for the history."""
+        out: list[Event] = []
+        dropped: list[str] = []
+        for item in reader.finish():  # the stream stopped inside the Response text
+            if reply.started and isinstance(item, StreamedSentence) and not item.text.endswith(SENTENCE_ENDS):
+                dropped = ["unfinished sentence dropped"]
+                continue
+            out += self.emit(item, reply, turn)
+        parsed = parse_reply(reader.raw, self.profile)
+        if self.profile.remember_field in self.schema["properties"]:
+            reply.noted = noted_field(reader.raw, self.profile.remember_field)
+        if reply.sentiment is None:
+            chosen = (read_gesture(reader.raw) or "") if self.profile.gesture_field else ""
+            out += self.emit(StreamedSentiment(reader.sentiment or parsed.sentiment, chosen), reply, turn)
+        if not reply.started:
+            for sentence in split_sentences(parsed.response):
+                out += self.emit_sentence(sentence, reply, turn)
+        if not reply.started and not reply.foreign:  # all said in an earlier reply: say the first again, not nothing
+            spoken = reply.budget.take((split_sentences(parsed.response) or [parsed.response])[0], force=True)
+            out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
+        return [*out, *self.close(text, reply, [*parsed.repaired, *dropped, *self._repairs(reply)], reader.raw,
+                                  model, turn)]
+
+    def _repairs(self, reply: ReplyState) -> list[str]:
+        """What the budget and the checks dropped or held, and the backends that failed, for ReplyDone.repaired."""
+        repeats = [f"{reply.budget.repeats} repeated sentences dropped"] if reply.budget.repeats else []
+        if reply.budget.repeated_clauses:
+            repeats.append(f"{reply.budget.repeated_clauses} repeated clauses dropped")
+        return [*repeats, *reply.notes,
+                *([f"{reply.foreign} sentences dropped: {FOREIGN_NOTE}"] if reply.foreign else []),
+                *self.hold(reply), *(["backend failed: " + e for e in reply.errors])]
+
+    def hold(self, reply: ReplyState) -> list[str]:
+        """Note what the budget held for the next turn (applied with the reply); the note for ReplyDone.repaired."""
+        if not reply.budget.held:
+            return []
+        reply.held_next = HeldText(reply.budget.held_text, reply.sentiment or self.profile.fallback_sentiment)
+        return [f"held {word_count(reply.held_next.text)} words for the next turn"]
+
+    def close(self, text: str, reply: ReplyState, repaired: list[str], raw: str, model: str,
+              turn: int) -> list[Event]:
+        """The offer to go on (when text is held) and ReplyDone; the exchange is noted for the history."""
+        spoken = " ".join(reply.budget.spoken)
+        sentiment = reply.sentiment or self.profile.fallback_sentiment
+        reply.exchange = (text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
+        out: list[Event] = []
+        said = spoken
+        if reply.held_next:
+            out.append(ReplySentence(turn=turn, text=OFFER_MORE))
+            said = f"{spoken} {OFFER_MORE}"
+        out.append(ReplyDone(turn=turn, text=said, sentiment=sentiment, repaired=repaired, raw=raw, model=model))
+        return out
+
+    def continued(self, text: str, held: HeldText, reply: ReplyState, turn: int) -> list[Event]:
+        """The person asked for more: the held text is this reply, with no model call."""
+        out: list[Event] = [FirstToken(turn=turn)]
+        out += self.emit(StreamedSentiment(held.sentiment), reply, turn)
+        for sentence in split_sentences(held.text):
+            out += self.emit_sentence(sentence, reply, turn)
+        repaired = ["continued the held reply", *self.hold(reply)]
+        return out + self.close(text, reply, repaired, held.text, "held", turn)
+
+    def from_memory(self, text: str, answer: str, reply: ReplyState, turn: int) -> list[Event]:
+        """The person asked back for a fact memory holds: memory answers, with no model call."""
+        out: list[Event] = [FirstToken(turn=turn)]
+        out += self.emit(StreamedSentiment(self.profile.fallback_sentiment), reply, turn)
+        spoken = reply.budget.take(answer, force=True)  # asked twice, it is answered twice
+        out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
+        return out + self.close(text, reply, ["answered from memory"], answer, "memory", turn)
+
+    def apology(self, reply: ReplyState, turn: int) -> list[Event]:
+        """Last resort when every backend failed: a spoken apology with the serious gesture."""
+        sentiment = self.profile.fallback_sentiment
+        out: list[Event] = []
+        if reply.sentiment is None:
+            out.append(SentimentKnown(turn=turn, sentiment=sentiment))
+        sentiment = reply.sentiment or sentiment
+        return [*out, ReplySentence(turn=turn, text=APOLOGY_TEXT),
+                ReplyDone(turn=turn, text=APOLOGY_TEXT, sentiment=sentiment, model="apology",
+                          repaired=["all backends failed", *reply.errors])]
