@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import asyncio
+import atexit
 import contextlib
 import importlib.util
 import os
+import queue
+import sys
 import threading
+import time
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
@@ -63,11 +67,84 @@ def _shared_server(path: Path, context_tokens: int, threads: int) -> tuple[Any, 
             params.n_ctx = context_tokens
             params.n_parallel = 1
             params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
+            params.endpoint_metrics = True  # the reaper's round trip before a Server is freed (see _reap)
             params.cpuparams.n_threads = threads
             params.cpuparams_batch.n_threads = threads
             with _quiet_stderr():
                 _SERVERS[key] = (xllamacpp.Server(params), threading.Lock())
         return _SERVERS[key]
+
+
+_doomed: queue.SimpleQueue[tuple[list[Any], threading.Event, threading.Event]] = queue.SimpleQueue()
+_reaper_lock = threading.Lock()
+_reaper: threading.Thread | None = None
+
+
+EXIT_WAIT_S = 10.0
+"""At exit, how long the process waits for models still being freed (a stuck one is then left behind)."""
+_pending: set[threading.Event] = set()
+
+
+def _drain_at_exit() -> None:
+    """Before the interpreter finalises, free the shared models on the reaper and wait for it (bounded).
+
+    Left to the interpreter's shutdown, each Server's destructor would run while Python
+    finalises, where a destructor stuck joining its start-up thread hangs the process."""
+    with _SERVERS_LOCK:
+        servers = [server for server, _lock in _SERVERS.values()]
+        _SERVERS.clear()
+    while servers:
+        release_server([servers.pop()])
+    deadline = time.monotonic() + EXIT_WAIT_S
+    for released in list(_pending):
+        released.wait(max(deadline - time.monotonic(), 0.0))
+
+
+atexit.register(_drain_at_exit)
+
+
+def _reap() -> None:
+    """The reaper thread: each dropped Server's destructor runs here, after its dropper let go."""
+    while True:
+        holder, handed_over, released = _doomed.get()
+        handed_over.wait()  # the dropper's own references are gone: this frame's is the last
+        for server in holder:  # a round trip through the server's task loop: it is running, so its
+            with contextlib.suppress(Exception):  # destructor's stop signal cannot come before the loop waits
+                server.handle_metrics()
+            del server
+        holder.clear()  # the destructor runs now, on this thread (it may wait for the start-up thread)
+        del holder
+        released.set()
+        _pending.discard(released)
+
+
+def release_server(holder: list[Any]) -> threading.Event:
+    """Let go of the xllamacpp Server in `holder` (a one-item list, emptied) on a daemon reaper thread.
+
+    xllamacpp's Server destructor joins the server's start-up thread: a Server
+    created and dropped at once can block the thread that drops it (seen once
+    in CI, hanging the process at exit). Here the destructor runs on a daemon
+    thread, so the caller never waits and a stuck join cannot keep the process
+    alive; at exit the process waits up to EXIT_WAIT_S for the reaper, so no
+    destructor runs while the interpreter is shutting down. The returned event
+    is set once the Server is gone."""
+    global _reaper
+    released = threading.Event()
+    if sys.is_finalizing():  # no thread can start now: free it here, as Python would
+        holder.clear()
+        released.set()
+        return released
+    with _reaper_lock:
+        if _reaper is None or not _reaper.is_alive():
+            _reaper = threading.Thread(target=_reap, name="llama-reaper", daemon=True)
+            _reaper.start()
+    handed_over = threading.Event()
+    _pending.add(released)
+    item = ([holder.pop()] if holder else [], handed_over, released)
+    _doomed.put(item)
+    del item
+    handed_over.set()
+    return released
 
 
 class EmbeddedBackend:

@@ -20,7 +20,7 @@ def llama_url():
     """xllamacpp's server listening on 127.0.0.1 (a free port), serving SmolLM2-135M."""
     import xllamacpp
 
-    from botson.brain.embedded import _quiet_stderr, bundled_gguf
+    from botson.brain.embedded import _quiet_stderr, bundled_gguf, release_server
 
     params = xllamacpp.CommonParams()
     params.model.path = str(bundled_gguf())
@@ -34,6 +34,8 @@ def llama_url():
     with _quiet_stderr():
         server = xllamacpp.Server(params)
     address = server.listening_address
+    holder = [server]
+    del server
     assert address.startswith("http://127.0.0.1:")
     yield f"{address}/v1"
-    del server
+    assert release_server(holder).wait(60)  # freed on the reaper thread (see release_server)
