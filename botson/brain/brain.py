@@ -113,13 +113,13 @@ class Brain:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
         self._said.update(normalised(s) for s in reply.budget.spoken)
+        if self.memory_mode != "off" and reply.heard:  # even when every backend failed: the person still said it
+            self.memory.hear(reply.heard)
+            self.memory.note_from_model(reply.noted)
+            if self._keeper:
+                self._keeper(self.memory.items())
         if reply.exchange:
             self.history.add(*reply.exchange, turn=reply.turn)
-            if self.memory_mode != "off":
-                self.memory.hear(reply.exchange[0])
-                self.memory.note_from_model(reply.noted)
-                if self._keeper:
-                    self._keeper(self.memory.items())
             if self.backends:
                 self.summariser.maybe_start(self.backends[0], self.history, self.prompt, reply_tokens(self.profile))
 
@@ -136,6 +136,7 @@ class Brain:
     async def _respond(self, text: str, turn: int, reply: ReplyState) -> AsyncIterator[Event]:
         """The events of one reply; what it would change in the brain is written into reply only."""
         self.summariser.cancel()  # the model is needed now; the summary is tried again after this reply
+        reply.heard = text
         held = self._held
         if held and asks_for_more(text):
             for event in self.events.continued(text, held, reply, turn):

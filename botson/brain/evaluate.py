@@ -189,8 +189,16 @@ def run(args: argparse.Namespace) -> int:
 async def _run_sets(brain: Brain, args: argparse.Namespace, model: str) -> tuple[Report | None, DialogueReport | None]:
     """The reports of the sets chosen with --set (None for a set not run)."""
     utterances = conversations = None
+    await warm_up(brain)
     if args.which in ("all", "utterances"):
         utterances = await evaluate(brain, load_cases()[: args.limit or None], model)
     if args.which in ("all", "conversations"):
         conversations = await evaluate_dialogues(brain, load_dialogues()[: args.limit or None])
     return utterances, conversations
+
+
+async def warm_up(brain: Brain) -> None:
+    """One reply before measuring (as the robot does at start), so a cold model's first request is not scored."""
+    async for _ in brain.respond("Hello."):
+        pass
+    brain.new_conversation()

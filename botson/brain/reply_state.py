@@ -34,6 +34,8 @@ class ReplyState:
     """What was cut or dropped on the way (for ReplyDone.repaired)."""
     foreign: int = 0
     """Sentences dropped because the voice can't read their script."""
+    heard: str = ""
+    """The person's words this reply answers (memory takes their facts when the reply is used)."""
     noted: Any = None
     """The model's memory field (raw), taken into memory with the reply."""
 

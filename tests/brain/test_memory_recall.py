@@ -72,3 +72,16 @@ def test_second_person_keeps_names_and_sentence_case():
     assert to_second_person("I told you my dog Rex was sick.") == "You told me your dog Rex was sick."
     assert to_second_person("I was born in Lima.") == "You were born in Lima."
     assert to_second_person("We live in Oslo and I'm happy.") == "You live in Oslo and you're happy."
+
+
+async def test_facts_are_kept_even_when_every_backend_failed():
+    """The person said their name while the model was down: memory still has it for the next question."""
+    from botson.brain.brain import Brain
+    from botson.brain.scripted import ScriptedBackend
+    from botson.profile import load_profile
+
+    backend = ScriptedBackend().fail("model down")
+    brain = Brain(load_profile("botson"), [backend])
+    first = [e async for e in brain.respond("Hi, I'm Priya.", 1)][-1]
+    assert first.model == "apology"
+    assert [e async for e in brain.respond("What's my name?", 2)][-1].text == "Your name is Priya."
