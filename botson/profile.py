@@ -65,6 +65,9 @@ class Profile:
     questions about them (the botson profile, by measurement on SmolLM2-135M: see docs/brain.md)."""
     remember_field: str = ""
     """Name of a reply-schema field for facts the model notes (e.g. "Remember"); "" for none."""
+    sentiment_cues: bool = False
+    """Each reply's grammar offers only the sentiments the person's words support (brain/sentiment_cues.py):
+    the small-model profile, by measurement (docs/brain.md)."""
 
     def sentiment(self, name_or_letter: str) -> Sentiment | None:
         """The sentiment with this name or letter (any case), or None."""

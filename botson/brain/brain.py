@@ -21,6 +21,7 @@ import asyncio
 import contextlib
 import json
 from collections.abc import AsyncGenerator, AsyncIterator, Callable
+from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
 from botson.brain.budget import WordBudget, asks_for_more, normalised, word_count
@@ -32,6 +33,7 @@ from botson.brain.redact import redact
 from botson.brain.reply_events import APOLOGY_TEXT, FOREIGN_NOTE, ReplyEvents
 from botson.brain.reply_schema import reply_chars_max, reply_schema, reply_tokens
 from botson.brain.reply_state import HeldText, ReplyState
+from botson.brain.sentiment_cues import open_sentiments
 from botson.brain.stream import ReplyStream
 from botson.brain.summary import Summariser
 from botson.events import Event, FirstToken, StageError
@@ -170,9 +172,17 @@ class Brain:
         for event in self.events.apology(reply, turn):
             yield event
 
-    async def _deltas(self, backend: ChatBackend, messages: list[Message]) -> AsyncGenerator[str, None]:
+    def schema_for(self, text: str) -> dict[str, Any]:
+        """This turn's reply schema: with the profile's sentiment_cues, only the sentiments the words leave open."""
+        if not self.profile.sentiment_cues:
+            return self.schema
+        sentiment = {**self.schema["properties"]["Sentiment"], "enum": open_sentiments(text, self.profile)}
+        return {**self.schema, "properties": {**self.schema["properties"], "Sentiment": sentiment}}
+
+    async def _deltas(self, backend: ChatBackend, messages: list[Message],
+                      schema: dict[str, Any]) -> AsyncGenerator[str, None]:
         """The backend's deltas, cut off with a BackendError when the reply takes too long."""
-        stream = backend.stream(messages, self.schema, reply_tokens(self.profile))
+        stream = backend.stream(messages, schema, reply_tokens(self.profile))
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.reply_timeout_s
         try:
@@ -193,7 +203,7 @@ class Brain:
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
         messages = self._with_sight(self.messages_for(text, backend.context_tokens), backend)
-        async with contextlib.aclosing(self._deltas(backend, messages)) as deltas:
+        async with contextlib.aclosing(self._deltas(backend, messages, self.schema_for(text))) as deltas:
             async for delta in deltas:
                 if not reply.first_token:
                     reply.first_token = True

@@ -18,6 +18,8 @@ class ScriptedBackend:
         self.chunk_chars = chunk_chars
         self.requests: list[list[Message]] = []
         """The messages of every request, for tests to inspect."""
+        self.schemas: list[dict[str, Any] | None] = []
+        """The reply schema of every request."""
         self._script: list[tuple[str, BackendError | None, float]] = []
 
     def say(self, raw: str, delay_s: float = 0.0) -> ScriptedBackend:
@@ -34,6 +36,7 @@ class ScriptedBackend:
                      max_tokens: int) -> AsyncIterator[str]:
         """The next scripted reply, chunk by chunk."""
         self.requests.append(list(messages))
+        self.schemas.append(schema)
         if not self._script:
             raise BackendError(f"{self.name}: nothing left to say")
         raw, error, delay_s = self._script.pop(0)
