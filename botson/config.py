@@ -32,6 +32,10 @@ def data_dir() -> Path:
 AUTO_SERVERS = ("http://127.0.0.1:11434/v1", "http://127.0.0.1:1234/v1", "http://127.0.0.1:8080/v1",
                 "http://127.0.0.1:8000/v1")
 """Where brain.model = "auto" looks: Ollama, LM Studio, llama.cpp's server, vLLM."""
+AUTO_MODEL_DIRS = ("~/.botson/models", "~/models", "~/.lmstudio/models", "~/.cache/lm-studio/models",
+                   "~/.cache/llama.cpp", "~/.cache/huggingface/hub")
+"""Where brain.model = "auto" looks for GGUF files when no server answers: Botson's, LM Studio's, llama.cpp's,
+Hugging Face's."""
 
 
 @dataclass(frozen=True)
@@ -87,6 +91,8 @@ class BrainConfig:
     a vision-capable remote model); the embedded model gets one line from the face detector instead."""
     auto_servers: tuple[str, ...] = AUTO_SERVERS
     """OpenAI-compatible base URLs that brain.model = "auto" asks for models, in this order."""
+    auto_model_dirs: tuple[str, ...] = AUTO_MODEL_DIRS
+    """Folders where brain.model = "auto" looks for a GGUF chat model when no server has one (run in-process)."""
     memory: Literal["conversation", "participant", "off"] = "conversation"
     """Facts a person gives about themselves, put back in every prompt: kept for the conversation,
     across a participant's conversations (stored in the SQLite record), or not at all. Always off

@@ -1,4 +1,4 @@
-"""brain.model = "auto": the best chat model on a local OpenAI-compatible server, else the embedded one.
+"""brain.model = "auto": the best chat model on a local OpenAI-compatible server, else a GGUF file, else the embedded one.
 
 At start, each usual loopback server (Ollama 11434, LM Studio 1234, llama.cpp
 8080, vLLM 8000, or brain.auto_servers) is asked `GET /v1/models`; the models
@@ -36,8 +36,8 @@ class Candidate:
 
     @property
     def spec(self) -> str:
-        """The brain.model spec that names it."""
-        return f"{self.base_url}|{self.model}"
+        """The brain.model spec that names it (gguf:PATH for a file on disk)."""
+        return f"{self.base_url}|{self.model}" if self.base_url else f"gguf:{self.model}"
 
 
 def size_billions(model: str) -> float:
@@ -105,8 +105,11 @@ def discover(servers: tuple[str, ...] = AUTO_SERVERS, chat_timeout_s: float = 20
 def describe(found: list[Candidate]) -> list[str]:
     """One line per candidate, for the start banner and `botson doctor`."""
     if not found:
-        return ["no local OpenAI-compatible server lists a chat model; using the embedded model"]
-    return [f"{c.model} at {c.base_url}: " + ("chosen" if c.usable else f"skipped ({c.why})") for c in found]
+        return ["no local OpenAI-compatible server lists a chat model and no GGUF file was found; "
+                "using the embedded model"]
+    lines = [f"{c.model} {f'at {c.base_url}' if c.base_url else 'on disk'}: "
+             + ("chosen" if c.usable else f"skipped ({c.why})") for c in found]
+    return lines if any(c.usable for c in found) else [*lines, "none usable; using the embedded model"]
 
 
 def chosen_spec(found: list[Candidate]) -> str:

@@ -4,7 +4,8 @@ Model forms: `embedded` (in-process llama.cpp, offline), `openai:MODEL`
 (api.openai.com, or the OpenAI-compatible server at brain.base_url),
 `azure:DEPLOYMENT` (brain.azure_endpoint and brain.azure_api_version),
 `ollama:MODEL` (Ollama on this machine), `http://HOST:PORT/v1|MODEL` (any
-OpenAI-compatible server: vLLM, LM Studio, llama.cpp server), and the realtime
+OpenAI-compatible server: vLLM, LM Studio, llama.cpp server), `gguf:PATH` (a
+GGUF file run in-process like the embedded model), and the realtime
 speech-to-speech models `realtime:MODEL` and `azure-realtime:DEPLOYMENT`
 (answered by the realtime turn-taking; the fallbacks answer when it fails).
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -25,7 +27,7 @@ from botson.errors import ConfigError
 from botson.profile import Profile
 
 OLLAMA_URL = "http://localhost:11434/v1"
-MODEL_FORMS = ("embedded, auto, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL, "
+MODEL_FORMS = ("embedded, auto, gguf:PATH, openai:MODEL, azure:DEPLOYMENT, ollama:MODEL, http://HOST:PORT/v1|MODEL, "
                "realtime:MODEL, azure-realtime:DEPLOYMENT")
 REALTIME_KINDS = ("realtime", "azure-realtime")
 
@@ -92,10 +94,13 @@ def remote_settings(brain: BrainConfig, spec: str, where: str = "brain.model") -
 
 def make_backend(brain: BrainConfig, spec: str, where: str = "brain.model") -> ChatBackend:
     """One backend from a model spec."""
-    if spec == "embedded":
+    if spec == "embedded" or spec.startswith("gguf:"):
         from botson.brain.embedded import EmbeddedBackend
 
-        return EmbeddedBackend(context_tokens=brain.context_tokens, threads=brain.threads,
+        path = Path(spec.removeprefix("gguf:")).expanduser() if spec.startswith("gguf:") else None
+        if path is not None and not path.is_file():
+            raise ConfigError(f"{where} = {spec!r}: no such file")
+        return EmbeddedBackend(model_path=path, context_tokens=brain.context_tokens, threads=brain.threads,
                                temperature=brain.temperature, seed=brain.seed,
                                repeat_penalty=brain.repeat_penalty)
     return RemoteBackend(remote_settings(brain, spec, where))
@@ -104,16 +109,30 @@ def make_backend(brain: BrainConfig, spec: str, where: str = "brain.model") -> C
 def auto_spec(brain: BrainConfig) -> str:
     """brain.model = "auto": the best local server's model (or 'embedded'); says what it found on stderr."""
     from botson.brain.discover import chosen_spec, describe, discover
+    from botson.brain.gguf_files import find_gguf
 
     found = discover(brain.auto_servers, chat_timeout_s=brain.timeout_s)
+    if not any(c.usable for c in found):
+        found += find_gguf(brain.auto_model_dirs)
     for line in describe(found):
         print(f"botson: brain.model = auto: {line}", file=sys.stderr)
     return chosen_spec(found)
 
 
+def _auto_backend(brain: BrainConfig, spec: str) -> ChatBackend | None:
+    """The model auto chose, or None (with a line saying why) when it fails to load: the embedded one follows."""
+    try:
+        return make_backend(brain, spec)
+    except Exception as exc:  # noqa: BLE001 - a model found on disk may be anything; the embedded model still answers
+        print(f"botson: brain.model = auto: {spec}: skipped (failed to load: {type(exc).__name__}: {exc})",
+              file=sys.stderr)
+        return None
+
+
 def make_backends(brain: BrainConfig) -> list[ChatBackend]:
     """The model then its fallbacks, each built once, in order; with "auto" the chain always ends with the embedded model."""
-    model = auto_spec(brain) if brain.model.strip() == "auto" else brain.model
+    auto = brain.model.strip() == "auto"
+    model = auto_spec(brain) if auto else brain.model
     specs: list[tuple[str, str]] = [] if is_realtime(model) else [(model, "brain.model")]
     specs += [(spec, f"brain.fallback[{i}]") for i, spec in enumerate(brain.fallback)]
     for spec, where in specs:  # every spec checked before any model loads (and is thrown away again)
@@ -125,8 +144,10 @@ def make_backends(brain: BrainConfig) -> list[ChatBackend]:
     for spec, where in specs:
         if spec not in seen:
             seen.add(spec)
-            backends.append(make_backend(brain, spec.strip(), where))
-    if brain.model.strip() == "auto" and "embedded" not in seen:
+            backend = _auto_backend(brain, spec) if auto and where == "brain.model" else \
+                make_backend(brain, spec.strip(), where)
+            backends += [backend] if backend else []
+    if auto and "embedded" not in seen:
         backends.append(make_backend(brain, "embedded"))
     return backends
 

@@ -130,15 +130,18 @@ def _model_findings() -> list[tuple[str, str, str]]:
 
 
 def _local_server_findings(args: argparse.Namespace) -> list[tuple[str, str, str]]:
-    """Chat models on local OpenAI-compatible servers (what brain.model = "auto" would choose from)."""
+    """Chat models on local OpenAI-compatible servers and GGUF files on disk (what brain.model = "auto" chooses from)."""
     from botson.brain.discover import describe, discover
+    from botson.brain.gguf_files import find_gguf
     from botson.config import load_config
 
     try:
         brain = load_config(getattr(args, "config", None)).brain
     except BotsonError:
         return []
-    return [(INFO, "local model server", line) for line in describe(discover(brain.auto_servers, 10.0))]
+    found = discover(brain.auto_servers, 10.0) + find_gguf(brain.auto_model_dirs)
+    return [(INFO, "local model server" if "on disk" not in line else "local model file", line)
+            for line in describe(found)]
 
 
 def _program_findings() -> list[tuple[str, str, str]]:
