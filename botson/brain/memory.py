@@ -17,6 +17,7 @@ from typing import Any
 from botson.brain.base import Message
 from botson.brain.lenient import loads_lenient, object_span
 from botson.brain.memory_recall import (
+    NAME_CUE,
     find_fact,
     find_statement,
     is_ask_back,
@@ -97,9 +98,11 @@ class Memory:
         if not is_ask_back(asked):
             return ""
         found = find_fact(self.facts, wanted_keys(asked))
+        statement = find_statement(self.statements, asked)
+        if found and found[0].startswith(("family:", "pet:")) and not NAME_CUE.search(asked) and statement:
+            return _sentence(to_second_person(statement))  # 'What does my wife do?': what was said about her
         if found:
             return _sentence(_you(*found))
-        statement = find_statement(self.statements, asked)
         return _sentence(to_second_person(statement)) if statement else ""
 
     def clear(self) -> None:

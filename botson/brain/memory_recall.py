@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 
 from botson.brain.memory_rules import PETS, RELATIVE_GROUPS, RELATIVES, kind_word
+from botson.brain.memory_words import CATEGORIES, SAME_CATEGORY
 
 MAX_QUESTION_WORDS = 12
 """Longer utterances say more than a question about a fact: the model answers them."""
@@ -127,12 +128,31 @@ def find_fact(facts: dict[str, str], keys: list[str]) -> tuple[str, str] | None:
     return None
 
 
+_CATEGORY_OF: dict[str, set[str]] = {}
+for _category, _members in CATEGORIES.items():
+    for _member in _members:
+        _CATEGORY_OF.setdefault(_stem(_member.split()[-1]), set()).add(_category)
+NAME_CUE = re.compile(r"\b(?:name|names|called|named|who)\b")
+"""A question about a relative or pet that asks for the name; other questions about them want what was said."""
+
+
+def statement_words(statement: str) -> set[str]:
+    """A statement's content words and the categories they belong to ('parrot' brings 'bird', 'pet', 'animal')."""
+    words = content_words(statement)
+    return words | {c for w in words for c in _CATEGORY_OF.get(w, ())}
+
+
+def question_words(asked: str) -> set[str]:
+    """A question's content words, with other words for a category made the category's ('color' → 'colour')."""
+    return {_stem(SAME_CATEGORY.get(w, w)) for w in content_words(asked)}
+
+
 def find_statement(statements: list[str], asked: str) -> str:
-    """The person's earlier statement sharing most content words with the question ('' when none does)."""
-    wanted = content_words(asked)
+    """The person's earlier statement sharing most content words (or categories) with the question ('' when none)."""
+    wanted = question_words(asked)
     if not wanted:
         return ""
-    scored = [(len(wanted & content_words(s)), i, s) for i, s in enumerate(statements)]
+    scored = [(len(wanted & statement_words(s)), i, s) for i, s in enumerate(statements)]
     best = max(scored, default=(0, 0, ""))
     about_them = re.search(r"\b(?:i|my|we|our)\b", asked)
     needed = 1 if _RECALL_CUE.search(asked) or about_them or len(wanted) == 1 else 2

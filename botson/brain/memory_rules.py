@@ -67,9 +67,9 @@ RULES: list[Rule] = [
                         rf"my friends call me|they call me)\s+(?:really\s+|actually\s+|just\s+)?){_ANY_NAME}"),
      "{0}"),
     ("name", re.compile(rf"(?i:\b(?:I'm|I am)\s+(?:really\s+|actually\s+)?){_NAME}(?=$|[\s,.!?])"), "{0}"),
-    ("name", re.compile(rf"(?i:\b(?:it's|it is|this is)\s+){_NAME}(?i:\s+here)\b"), "{0}"),
+    ("name", re.compile(rf"(?i:\b(?:it's|it is|this is)\s+){_NAME}(?i:\s+(?:here|speaking))\b"), "{0}"),
     ("name", re.compile(rf"(?:^|[,.!?]\s*|\b(?i:hi|hello|hey|evening|morning|afternoon),?\s+)(?!I\b){_NAME}"
-                        rf"(?i:\s+here)\b"), "{0}"),
+                        rf"(?i:\s+(?:here|speaking))\b"), "{0}"),
     ("pet", re.compile(rf"(?i:\b(?:an?|my|our)\s+(?:little\s+|new\s+|old\s+|pet\s+)?)({_PET}){_CALLED}{_NAME}"),
      "{who}'s {0} is called {1}"),
     ("pet", re.compile(rf"\b{_NAME}(?i:\s+is\s+(?:my|our)\s+(?:little\s+|new\s+|old\s+|pet\s+)?)({_PET})\b"),
@@ -81,10 +81,12 @@ RULES: list[Rule] = [
     ("family", re.compile(rf"(?i:\b(?:I've got|I have|I got|we have|we've got|my)\s+)({_COUNT}{_GROUP})"
                           rf"(?i:,?\s+(?:called\s+|named\s+|are\s+|:\s*)?){_NAME}(?i:,?\s+(?:and|&)\s+){_NAME}"),
      "{who} has {0}, {1} and {2}"),
-    ("job", re.compile(rf"\b(?:I work as|my job is|I'm working as|I am working as|I do|I'm employed as)\s+{_REST}",
+    ("job", re.compile(rf"\b(?:I work as|my job is|I'm working as|I am working as|I'm employed as)\s+{_REST}",
                        re.I), "{who} works as {0}"),
     ("job", re.compile(r"(?i:\bI(?:'m| am)\s+)(?i:(an?|the)\s+)(?!(?i:" + "|".join(_NOT_JOB_START) + r")\b)"
                        rf"{_REST}"), "{who} is {0} {1}"),
+    ("job", re.compile(r"\bI ([a-z]+) ([^.,!?;]{2,30}?) (?:for a living|for work|as a job)\b", re.I),
+     "{who} {0} {1} for a living"),
     ("workplace", re.compile(rf"\bI work (?:at|in|for)\s+{_REST}", re.I), "{who} works at {0}"),
     ("from", re.compile(rf"(?i:\b(?:I'm|I am|I come|I came|originally|visiting|over|here|I'm visiting|"
                         rf"I am visiting)\s+(?:all the way\s+|originally\s+)?from\s+(?:the\s+)?){_PLACE}"),
@@ -140,6 +142,15 @@ def _value(kind: str, index: int, group: str, phrase: str) -> str:
     return group.lower() if kind in KEYED_KINDS and index == _about(phrase) else group
 
 
+def third_person(verb: str) -> str:
+    """'bake' → 'bakes', 'teach' → 'teaches', 'fly' → 'flies' (a fact is said about {who})."""
+    if verb.endswith(("ch", "sh", "s", "x", "z", "o")):
+        return verb + "es"
+    if verb.endswith("y") and verb[-2:-1] not in "aeiou":
+        return verb[:-1] + "ies"
+    return verb + "s"
+
+
 def facts_in(text: str) -> list[tuple[str, str]]:
     """(key, phrase) for each fact the rules find in one utterance, in order (questions state nothing)."""
     found: list[tuple[str, str]] = []
@@ -152,6 +163,8 @@ def facts_in(text: str) -> list[tuple[str, str]]:
                     continue
                 groups[-1] = groups[-1][:1].upper() + groups[-1][1:]
             values = [_value(kind, i, g, phrase) for i, g in enumerate(groups)]
+            if phrase.startswith("{who} {0}"):
+                values[0] = third_person(values[0].lower())
             key = _key(kind, values, phrase)
             if key in dict(found):
                 continue  # the first, more specific rule of a kind wins within one utterance

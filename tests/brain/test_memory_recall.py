@@ -85,3 +85,17 @@ async def test_facts_are_kept_even_when_every_backend_failed():
     first = [e async for e in brain.respond("Hi, I'm Priya.", 1)][-1]
     assert first.model == "apology"
     assert [e async for e in brain.respond("What's my name?", 2)][-1].text == "Your name is Priya."
+
+
+@pytest.mark.parametrize(("said", "asked", "expected"), [
+    ("Our parrot Mango can say hello.", "Which bird did I tell you about?", "Your parrot Mango can say hello."),
+    ("I can't start my day without coffee.", "What drink do I need every morning?",
+     "You can't start your day without coffee."),
+    ("My wife's name is Ingrid and she is a doctor.", "What does my wife do?",
+     "Your wife's name is Ingrid and she is a doctor."),
+    ("I bake bread for a living.", "Do you recall my line of work?", "You bake bread for a living."),
+    ("Hey, Nico speaking.", "What was my name?", "Your name is Nico."),
+])
+def test_a_question_meets_a_statement_through_its_category(said, asked, expected):
+    """A parrot is a bird, coffee a drink; what a relative does comes from what was said about them."""
+    assert _told(said).answer(asked) == expected
