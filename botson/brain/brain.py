@@ -62,6 +62,8 @@ class Brain:
         """brain.vision: remote models get the image; the embedded model gets the line."""
         self._said: set[str] = set()
         """Sentences (normalised) the robot said earlier in this conversation."""
+        self._asked: set[str] = set()
+        """What the person said (normalised) earlier in this conversation."""
         self.memory_mode = memory if profile.memory else "off"
         """'conversation', 'participant' or 'off' (always off for a profile with memory = false)."""
         self.memory = Memory()
@@ -81,6 +83,7 @@ class Brain:
         self.history.clear()
         self._held = None
         self._said = set()
+        self._asked = set()
         participant = self.memory_mode == "participant"
         self.memory = Memory(facts or ()) if participant else Memory()
         self._keeper = keep if participant else None
@@ -115,6 +118,7 @@ class Brain:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
         self._said.update(normalised(s) for s in reply.budget.spoken)
+        self._asked.add(normalised(reply.heard))
         if self.memory_mode != "off" and reply.heard:  # even when every backend failed: the person still said it
             self.memory.hear(reply.heard)
             self.memory.note_from_model(reply.noted)
@@ -139,6 +143,7 @@ class Brain:
         """The events of one reply; what it would change in the brain is written into reply only."""
         self.summariser.cancel()  # the model is needed now; the summary is tried again after this reply
         reply.heard = text
+        reply.asked_again = normalised(text) in self._asked
         held = self._held
         if held and asks_for_more(text):
             for event in self.events.continued(text, held, reply, turn):

@@ -12,7 +12,7 @@ import json
 import unicodedata
 from typing import Any
 
-from botson.brain.budget import OFFER_MORE, word_count
+from botson.brain.budget import OFFER_MORE, normalised, word_count
 from botson.brain.gesture_field import read_gesture
 from botson.brain.memory import noted_field
 from botson.brain.parse import parse_reply
@@ -25,6 +25,15 @@ from botson.profile import Profile
 APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in a moment."
 SENTENCE_ENDS = (".", "!", "?", "…", '"', "'", ")")
 FOREIGN_NOTE = "reply not in a script the voice reads"
+FRESH_LINES = {
+    "greeting": ("Hello again!", "It's nice to talk with you.", "Good to see you."),
+    "happy": ("That sounds lovely!", "How nice!", "Tell me more about it."),
+    "sad": ("That sounds hard.", "I'm here with you.", "Do you want to talk about it?"),
+    "serious": ("I see.", "Tell me more.", "Go on, I'm listening."),
+    "dance": ("Let's dance!", "Here come my moves!", "Dancing time!"),
+}
+"""Said when every sentence a small model gave was said before in the conversation (it loops), by sentiment;
+the model's first sentence is said again only when all of these were used."""
 
 
 def readable(sentence: str) -> bool:
@@ -76,11 +85,22 @@ class ReplyEvents:
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self.emit_sentence(sentence, reply, turn)
-        if not reply.started and not reply.foreign:  # all said in an earlier reply: say the first again, not nothing
-            spoken = reply.budget.take((split_sentences(parsed.response) or [parsed.response])[0], force=True)
+        if not reply.started and not reply.foreign:  # all said in an earlier reply: something fresh, else the first
+            fresh = "" if reply.asked_again else self._fresh(reply)  # asked twice, answered twice
+            spoken = reply.budget.take(fresh or (split_sentences(parsed.response) or [parsed.response])[0],
+                                       force=not fresh)
             out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
+            reply.notes += ["said a fresh acknowledgement instead of a repeat"] if fresh and spoken else []
         return [*out, *self.close(text, reply, [*parsed.repaired, *dropped, *self._repairs(reply)], reader.raw,
                                   model, turn)]
+
+    def _fresh(self, reply: ReplyState) -> str:
+        """A short acknowledgement fitting the sentiment that the conversation has not said yet ('' if none is left)."""
+        sentiment = reply.sentiment or self.profile.fallback_sentiment
+        for line in FRESH_LINES.get(sentiment, FRESH_LINES["serious"]):
+            if normalised(line) not in reply.budget.said_before:
+                return line
+        return ""
 
     def _repairs(self, reply: ReplyState) -> list[str]:
         """What the budget and the checks dropped or held, and the backends that failed, for ReplyDone.repaired."""

@@ -34,6 +34,8 @@ class ReplyState:
     """What was cut or dropped on the way (for ReplyDone.repaired)."""
     foreign: int = 0
     """Sentences dropped because the voice can't read their script."""
+    asked_again: bool = False
+    """The person said these words before in this conversation (the same answer may be said again)."""
     heard: str = ""
     """The person's words this reply answers (memory takes their facts when the reply is used)."""
     noted: Any = None

@@ -160,14 +160,14 @@ async def test_asking_back_for_a_fact_is_answered_from_memory():
 
 
 async def test_a_sentence_from_an_earlier_reply_is_not_said_again():
-    """Small models copy their last reply: its sentences are dropped, unless nothing else would be said."""
+    """Small models copy their last reply: its sentences are dropped; with nothing new, a fresh acknowledgement."""
     backend = (ScriptedBackend().say(_reply("How are you? I like robots."))
                .say(_reply("How are you? Tell me more.")).say(_reply("How are you?")))
     brain = Brain(BOTSON, [backend])
     said = []
     for text in ("Hi.", "I'm fine.", "Ok."):
         said.append([e async for e in brain.respond(text, 1)][-1].text)
-    assert said == ["How are you? I like robots.", "Tell me more.", "How are you?"]
+    assert said == ["How are you? I like robots.", "Tell me more.", "That sounds lovely!"]  # nothing new: a fresh line
 
 
 async def test_the_small_model_profile_never_says_more_than_30_words():

@@ -24,9 +24,11 @@ def last_turn(rig: Rig) -> dict:
 def answered_by_backup(rig: Rig, turn: int) -> bool:
     """The person heard the backup model's reply, and the log says the backup gave it.
 
-    A repeated question may hear less of it: a sentence said in an earlier reply is not said again."""
+    A repeated question may hear less of it: a sentence said in an earlier reply is not said again
+    (when all of it was said before, the brain says a fresh acknowledgement instead)."""
     heard = " ".join(rig.heard(turn))
-    said = bool(heard) and (heard.startswith(BACKUP_REPLY) or BACKUP_REPLY.startswith(heard))
+    fresh = "said a fresh acknowledgement instead of a repeat" in last_turn(rig)["repaired"]
+    said = bool(heard) and (heard.startswith(BACKUP_REPLY) or BACKUP_REPLY.startswith(heard) or fresh)
     return said and last_turn(rig)["model"].startswith("openai:backup")
 
 
