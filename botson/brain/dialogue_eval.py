@@ -40,7 +40,8 @@ class Dialogue:
     id: str
     turns: tuple[Turn, ...]
     held_out: bool = False
-    """Written after the memory rules, to check them on phrasings they were not made from."""
+    """Written after the memory rules and the sentiment cues, never tuned on (conversations that were are
+    marked with the session that tuned on them, `tuned_in`)."""
 
 
 @dataclass
@@ -72,6 +73,8 @@ class DialogueReport:
     recall_held_out_pct: float
     """Recall on the held-out conversations alone (phrasings the memory rules were not made from)."""
     sentiment_agreement_pct: float
+    sentiment_held_out_pct: float
+    """Sentiment agreement on the held-out conversations alone."""
     mean_words: float
     replies_over_30_words: int
     repeated_sentences: int
@@ -141,11 +144,13 @@ def summarise(dialogues: int, results: list[TurnResult]) -> DialogueReport:
     n = max(len(results), 1)
     asked = [r.recalled for r in results if r.recalled is not None]
     held_out = [r.recalled for r in results if r.recalled is not None and r.held_out]
+    held = [r for r in results if r.held_out]
     return DialogueReport(
         conversations=dialogues, turns=len(results),
         recall_pct=round(100 * sum(asked) / max(len(asked), 1), 1), recall_asked=len(asked),
         recall_held_out_pct=round(100 * sum(held_out) / max(len(held_out), 1), 1),
         sentiment_agreement_pct=round(100 * sum(r.sentiment_ok for r in results) / n, 1),
+        sentiment_held_out_pct=round(100 * sum(r.sentiment_ok for r in held) / max(len(held), 1), 1),
         mean_words=round(sum(r.words for r in results) / n, 1),
         replies_over_30_words=sum(r.words > LONG_REPLY_WORDS for r in results),
         repeated_sentences=sum(r.repeats for r in results),
@@ -166,6 +171,7 @@ def format_dialogue_report(report: DialogueReport, verbose: bool = False) -> str
              f"  recall of earlier facts   {report.recall_pct:5.1f} %",
              f"    on held-out phrasings   {report.recall_held_out_pct:5.1f} %",
              f"  sentiment agreement       {report.sentiment_agreement_pct:5.1f} %",
+             f"    on held-out turns       {report.sentiment_held_out_pct:5.1f} %",
              f"  mean words per reply      {report.mean_words:5.1f}",
              f"  replies over 30 words     {report.replies_over_30_words:5d}",
              f"  repeated sentences        {report.repeated_sentences:5d}",
