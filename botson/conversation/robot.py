@@ -28,6 +28,7 @@ from botson.conversation.result import TurnClock, TurnResult
 from botson.conversation.turns.base import TurnTaking
 from botson.conversation.voice_out import Mutable
 from botson.ears.base import AudioSource, SpeechToText
+from botson.errors import DeviceError
 from botson.events import (
     ConversationStarted,
     Event,
@@ -60,6 +61,11 @@ WARM_UP_LLM_S = 30.0
 
 HANDS_FREE_FIRST_WAIT_MS = 24 * 3600 * 1000
 """Hands-free, between conversations: wait this long for someone to speak, milliseconds."""
+
+MIC_LOST_TEXT = "I can't hear you: my microphone stopped working. I'll listen again as soon as it's back."
+"""Said when the mic goes away mid-turn (the turn ends with it)."""
+MIC_POLL_S = 0.5
+"""While the mic is away, look for it this often, seconds."""
 
 TurnTakingFactory = Callable[["Robot"], TurnTaking]
 
@@ -187,7 +193,19 @@ class Robot:
         if self.ears is None:
             raise RuntimeError("this robot has no ears (built for text only)")
         async with self._turn_lock:
-            return await self.turn_taking.hear_and_reply(no_speech_ms)
+            try:
+                return await self.turn_taking.hear_and_reply(no_speech_ms)
+            except DeviceError as exc:  # the mic went away: end the turn clearly, go on when it is back
+                said = await self._mic_lost(str(exc))
+        await wait_for_mic(self.ears.source)
+        return said
+
+    async def _mic_lost(self, problem: str) -> TurnResult:
+        """The turn in progress ends with a line saying the robot cannot hear; the error is on the page and the record."""
+        turn = self.turn
+        self.bus.emit(StageError(turn=turn, stage="ears", message=problem))
+        self.clock = TurnClock(turn, now_ms())
+        return await self.reply(None, turn, MIC_LOST_TEXT)
 
     async def reply_to_text(self, text: str) -> TurnResult:
         """Answer typed text (the mic replaced by a keyboard, the web page or a script)."""
@@ -353,6 +371,15 @@ class Robot:
             self.ears.source.close()
         for backend in self.brain.backends:
             backend.close()
+
+
+async def wait_for_mic(source: AudioSource) -> None:
+    """Until a mic that went away can be opened again (polled every MIC_POLL_S); at once for sources that cannot vanish."""
+    available = getattr(source, "available", None)
+    while available is not None:
+        if await asyncio.to_thread(available):
+            return
+        await asyncio.sleep(MIC_POLL_S)
 
 
 def _person_left(trigger: Any) -> bool:

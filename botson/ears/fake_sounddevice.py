@@ -67,10 +67,12 @@ class FakeSoundDevice:
         return len(self.devices) - 1
 
     def unplug(self, name: str) -> None:
-        """The device vanishes: its running streams stop, new ones fail."""
+        """The device vanishes: its running streams stop, new ones fail; speech on its way into a mic is lost."""
         for dev in self.devices:
             if dev.name == name:
                 dev.present = False
+                if dev.inputs:
+                    self._mic_audio.clear()
 
     def replug(self, name: str) -> None:
         """The device is back (same index): new streams open again."""

@@ -7,6 +7,7 @@ the amount of audio it has yielded, so the endpointer can say where speech was.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
 from collections import deque
 from collections.abc import AsyncIterator
@@ -182,6 +183,19 @@ def list_input_devices(backend: Any = None) -> list[dict[str, Any]]:
     return found
 
 
+def rescan_devices(sd: Any) -> None:
+    """Make PortAudio list the devices again (it lists them once, at start, so a replugged mic stays unseen).
+
+    Only between streams: re-initialising PortAudio ends every open stream. The fake backend's
+    list is always current (it has no _terminate)."""
+    terminate, initialize = getattr(sd, "_terminate", None), getattr(sd, "_initialize", None)
+    if terminate is None or initialize is None:
+        return
+    with contextlib.suppress(Exception):
+        terminate()
+        initialize()
+
+
 def resolve_device(device: str | int | None, kind: str, backend: Any = None) -> int | None:
     """A sounddevice index from 'default', an index or a (part of a) name; DeviceError names what exists."""
     sd = sounddevice_backend(backend)
@@ -294,9 +308,12 @@ class SoundDeviceMic:
     """At most this many frames (2 s) wait unread; older ones are dropped."""
     UNMUTE_TAIL_MS = 150
     """After unmuting, frames stay silent this long (the speaker's buffer and the room's echo)."""
+    LOST_AFTER_S = 2.0
+    """No audio for this long: the mic is gone (DeviceError; the next frames() opens it again)."""
 
     def __init__(self, device: str | int = "default", backend: Any = None) -> None:
         self._sd = sounddevice_backend(backend)
+        self._spec = device
         self._device = resolve_device(device, "input", self._sd)
         self.name = f"mic:{device}"
         self.rate_hz = pick_rate(self._device, "input", SPEECH_RATE_HZ, self._sd)
@@ -310,17 +327,47 @@ class SoundDeviceMic:
         self._clock = CaptureClock()
         self.frame_start_ms = 0.0
         """When the first sample of the last frame yielded was captured (events.now_ms clock)."""
+        self._ever_opened = False
+
+    def available(self) -> bool:
+        """True when the mic can be opened now (after it vanished: it is plugged back in)."""
+        if self._stream is not None:
+            return True
+        rescan_devices(self._sd)
+        try:
+            self._find_device()
+        except DeviceError:
+            return False
+        return True
+
+    def _find_device(self) -> None:
+        """Look the device up again by what was asked for (a replugged USB mic may get a new index)."""
+        device = resolve_device(self._spec, "input", self._sd)
+        rate_hz = pick_rate(device, "input", SPEECH_RATE_HZ, self._sd)
+        if rate_hz != self.rate_hz:
+            self._assembler = FrameAssembler(rate_hz)
+        self._device, self.rate_hz = device, rate_hz
+
+    def _lost(self) -> DeviceError:
+        """Release a stream that stopped delivering, so the next frames() opens the device afresh."""
+        with contextlib.suppress(Exception):
+            self._stream.stop()
+            self._stream.close()
+        self._stream, self._queue = None, None
+        self._assembler, self._clock = FrameAssembler(self.rate_hz), CaptureClock()
+        return DeviceError(f"{self.name}: the microphone stopped delivering audio (unplugged?)")
 
     def _start(self) -> None:
         """Open the input stream; the callback hands blocks to the event loop."""
         sd = self._sd
         loop = asyncio.get_running_loop()
-        self._queue = asyncio.Queue(self.QUEUE_FRAMES)
+        queue: asyncio.Queue[tuple[np.ndarray, float]] = asyncio.Queue(self.QUEUE_FRAMES)
+        self._queue = queue
         block = self.rate_hz * FRAME_MS // 1000
 
         def callback(indata: np.ndarray, frames: int, stamp: Any, _status: Any) -> None:
             captured_ms = device_time_ms(stamp, "inputBufferAdcTime", -1000.0 * frames / self.rate_hz)
-            loop.call_soon_threadsafe(self._push, indata[:, 0].copy(), captured_ms)
+            loop.call_soon_threadsafe(self._push, queue, indata[:, 0].copy(), captured_ms)
 
         try:
             self._stream = sd.InputStream(device=self._device, samplerate=self.rate_hz, channels=1,
@@ -329,27 +376,32 @@ class SoundDeviceMic:
         except sd.PortAudioError as exc:
             raise DeviceError(f"{self.name}: cannot open the microphone ({exc})") from None
 
-    def _push(self, block: np.ndarray, captured_ms: float) -> None:
+    def _push(self, queue: asyncio.Queue[tuple[np.ndarray, float]], block: np.ndarray, captured_ms: float) -> None:
         """Resample a device block to 16 kHz and queue whole frames with their capture times (drop the oldest when full)."""
-        assert self._queue is not None
+        if queue is not self._queue:
+            return  # a late block from a stream that was lost
         deaf = self._muted or time.monotonic() < self._silent_until_s
         first_ms = self._clock.block(captured_ms, len(block) * 1000.0 / self.rate_hz)
         for frame in self._assembler.push(block):
-            if self._queue.full():
-                self._queue.get_nowait()
-            self._queue.put_nowait((_silence_frame() if deaf else frame, first_ms))
+            if queue.full():
+                queue.get_nowait()
+            queue.put_nowait((_silence_frame() if deaf else frame, first_ms))
             first_ms = self._clock.frame_taken()
 
     async def frames(self) -> AsyncIterator[np.ndarray]:
         """Frames as the device delivers them; DeviceError when it stops delivering."""
         if self._stream is None:
+            if self._ever_opened:  # it was lost: it may be back under another index
+                self._find_device()
             self._start()
-        assert self._queue is not None
+        self._ever_opened = True
+        queue = self._queue
+        assert queue is not None
         while not self._closed:
             try:
-                frame, self.frame_start_ms = await asyncio.wait_for(self._queue.get(), timeout=2.0)
+                frame, self.frame_start_ms = await asyncio.wait_for(queue.get(), timeout=self.LOST_AFTER_S)
             except TimeoutError:
-                raise DeviceError(f"{self.name}: the microphone stopped delivering audio") from None
+                raise self._lost() from None
             self.position_ms += FRAME_MS
             yield _silence_frame() if self._muted else frame
 

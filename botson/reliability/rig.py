@@ -19,6 +19,7 @@ from botson.body.base import Body
 from botson.body.sim import SimBody
 from botson.config import load_config
 from botson.conversation import Robot, TurnResult, build_robot
+from botson.ears.base import AudioSource
 from botson.ears.sources import FakeMic
 from botson.events import Event, EventBus
 from botson.profile import load_profile
@@ -92,8 +93,11 @@ def robot_config(folder: Path, model_url: str, fallback: list[str], voice: str,
 
 async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "espeak", audio: bool = False,
                     body: Body | None = None, server: FaultServer | None = None, body_time_scale: float = 0.05,
-                    overrides: dict[str, Any] | None = None, out_dir: Path | None = None) -> Rig:
-    """Build and start a rig; the fault server is made (healthy) unless one is given."""
+                    overrides: dict[str, Any] | None = None, out_dir: Path | None = None,
+                    source: AudioSource | None = None) -> Rig:
+    """Build and start a rig; the fault server is made (healthy) unless one is given.
+
+    With audio=True the ears hear a FakeMic, or the given source (a SoundDeviceMic on the fake backend)."""
     if fallback not in FALLBACKS:
         raise ValueError(f"fallback {fallback!r}: allowed values are {', '.join(FALLBACKS)}")
     server = server or FaultServer()
@@ -106,8 +110,8 @@ async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "esp
     bus.listen(events.append)
     recorder = Recorder(config.record.sqlite_path())
     speaker = RecordingSpeaker(realtime=False, keep=SPEAKER_KEEP)
-    mic = FakeMic(realtime=True) if audio else None
-    robot = build_robot(config, load_profile(config.profile), source=mic, speaker=speaker,
+    mic = FakeMic(realtime=True) if audio and source is None else None
+    robot = build_robot(config, load_profile(config.profile), source=source or mic, speaker=speaker,
                         body=body or _default_body(bus, overrides, body_time_scale), bus=bus,
                         recorder=recorder, with_ears=audio, out_dir=out_dir)
     await robot.start()
