@@ -17,8 +17,9 @@ import json
 import sqlite3
 import sys
 import threading
+import time
 from collections.abc import Callable
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +63,32 @@ def utc_now() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds")
 
 
+def wall_now() -> datetime:
+    """The machine's wall clock, UTC."""
+    return datetime.now(UTC)
+
+
+class RecordClock:
+    """The record's time stamps: the wall clock read when a conversation starts, plus monotonic time since.
+
+    A jump of the wall clock during a conversation (NTP setting a Pi that has no
+    real-time clock, a person changing the time) then changes no duration and no
+    order inside it; the next conversation starts from the corrected clock."""
+
+    def __init__(self, wall: Callable[[], datetime] = wall_now) -> None:
+        self._wall = wall
+        self.anchor()
+
+    def anchor(self) -> None:
+        """Read the wall clock now (a conversation starts)."""
+        self._wall_at, self._monotonic_at = self._wall(), time.monotonic()
+
+    def now(self) -> str:
+        """ISO 8601 UTC: the anchor plus the monotonic time elapsed since it."""
+        return (self._wall_at + timedelta(seconds=time.monotonic() - self._monotonic_at)).isoformat(
+            timespec="milliseconds")
+
+
 def open_database(path: Path) -> sqlite3.Connection:
     """Open (creating) the log file; a bad path is a one-line ConfigError."""
     try:
@@ -84,8 +111,9 @@ Write = tuple[str, list[tuple[Any, ...]]]
 class Recorder:
     """Listens to the bus and writes each finished turn in one transaction (kept for later if it fails)."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, wall_clock: Callable[[], datetime] = wall_now) -> None:
         self.path = Path(path)
+        self.clock = RecordClock(wall_clock)
         self.db = open_database(self.path)
         self._lock = threading.Lock()
         self._conversation_id = ""
@@ -111,14 +139,15 @@ class Recorder:
                            tags: dict[str, str] | None = None) -> None:
         """Write the conversation row now, so even a crash in its first turn leaves a trace."""
         self._conversation_id = conversation_id
+        self.clock.anchor()
         self._write([("INSERT OR REPLACE INTO conversations VALUES (?, ?, NULL, ?, ?, ?, ?)",
-                      [(conversation_id, utc_now(), profile, model, body, json.dumps(tags or {}))])])
+                      [(conversation_id, self.clock.now(), profile, model, body, json.dumps(tags or {}))])])
 
     def end_conversation(self) -> None:
         """Stamp the conversation's end time."""
         if self._conversation_id:
             self._write([("UPDATE conversations SET ended_at = ? WHERE id = ?",
-                          [(utc_now(), self._conversation_id)])])
+                          [(self.clock.now(), self._conversation_id)])])
 
     def on_event(self, event: Event) -> None:
         """Buffer events; commit the turn when its TurnDone arrives."""
@@ -137,7 +166,7 @@ class Recorder:
         transcript = next((getattr(e, "text", "") for e in events if e.kind == "transcript"), "")
         cut = next((e for e in events if isinstance(e, ReplyInterrupted)), None)
         said = cut.spoken if cut else reply.text if reply else ""
-        row = (self._conversation_id, done.turn, utc_now(), transcript,
+        row = (self._conversation_id, done.turn, self.clock.now(), transcript,
                said, reply.sentiment if reply else "", gesture,
                json.dumps(reply.repaired if reply else []), done.audio_path,
                json.dumps(done.timings_ms), reply.model if reply else "")
@@ -217,7 +246,7 @@ class Recorder:
     def conversations(self, **tag_filters: str) -> list[dict[str, Any]]:
         """Conversations whose tags match every filter given."""
         with self._lock:
-            rows = self.db.execute("SELECT * FROM conversations ORDER BY started_at").fetchall()
+            rows = self.db.execute("SELECT * FROM conversations ORDER BY rowid").fetchall()
         found = [_decode(dict(r), ("tags",)) for r in rows]
         return [c for c in found if all(c["tags"].get(k) == v for k, v in tag_filters.items())]
 

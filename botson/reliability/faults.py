@@ -15,6 +15,7 @@ import random
 import threading
 import time
 from collections import deque
+from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from botson.bench.reference_server import ReferenceServer, _ChatHandler
@@ -253,3 +254,18 @@ class FlakyRecogniser:
         if fail:
             raise RecogniserFault("recogniser fault injected")
         return str(self.stt.transcribe(audio))
+
+
+class JumpingClock:
+    """A wall clock (for Recorder(wall_clock=...)) that jumps on request, as NTP steps a Pi with no real-time clock."""
+
+    def __init__(self) -> None:
+        self.offset_s = 0.0
+
+    def jump(self, seconds: float) -> None:
+        """Set the clock forward (positive) or back (negative) by seconds."""
+        self.offset_s += seconds
+
+    def __call__(self) -> datetime:
+        """The machine's UTC time plus every jump so far."""
+        return datetime.now(UTC) + timedelta(seconds=self.offset_s)

@@ -10,7 +10,9 @@ SQLite file. With audio=True the ears are real too (VAD, whisper) on a fake mic.
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +25,7 @@ from botson.ears.base import AudioSource
 from botson.ears.sources import FakeMic
 from botson.events import Event, EventBus
 from botson.profile import load_profile
-from botson.record.sqlite import Recorder
+from botson.record.sqlite import Recorder, wall_now
 from botson.reliability.faults import FaultServer
 from botson.voice.speakers import RecordingSpeaker
 
@@ -94,7 +96,7 @@ def robot_config(folder: Path, model_url: str, fallback: list[str], voice: str,
 async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "espeak", audio: bool = False,
                     body: Body | None = None, server: FaultServer | None = None, body_time_scale: float = 0.05,
                     overrides: dict[str, Any] | None = None, out_dir: Path | None = None,
-                    source: AudioSource | None = None) -> Rig:
+                    source: AudioSource | None = None, wall_clock: Callable[[], datetime] = wall_now) -> Rig:
     """Build and start a rig; the fault server is made (healthy) unless one is given.
 
     With audio=True the ears hear a FakeMic, or the given source (a SoundDeviceMic on the fake backend)."""
@@ -108,7 +110,7 @@ async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "esp
     bus = EventBus()
     events: list[Event] = []
     bus.listen(events.append)
-    recorder = Recorder(config.record.sqlite_path())
+    recorder = Recorder(config.record.sqlite_path(), wall_clock)
     speaker = RecordingSpeaker(realtime=False, keep=SPEAKER_KEEP)
     mic = FakeMic(realtime=True) if audio and source is None else None
     robot = build_robot(config, load_profile(config.profile), source=source or mic, speaker=speaker,
