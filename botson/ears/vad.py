@@ -91,7 +91,12 @@ class NoiseGatedVad:
         self._floor = NoiseFloor()
 
     def is_speech(self, frame: np.ndarray) -> bool:
-        """The inner verdict, vetoed when the frame is within margin_db of the noise floor."""
+        """The inner verdict, vetoed when the frame is within margin_db of the noise floor.
+
+        Digital silence (a muted mic, while the robot speaks) is not the room: it is never speech and
+        never counts towards the floor, or the room's noise would pass the gate after every reply."""
+        if not frame.any():
+            return False
         level = frame_level_db(frame)
         floor = self._floor.update(level)
         if floor is not None and level < floor + self.margin_db:
