@@ -20,6 +20,9 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.room import Room
 
+PLAYED_KEEP = 200
+"""Output streams played() remembers, newest last (a long soak must not grow by every reply)."""
+
 
 class PortAudioError(Exception):
     """What the real module raises for device and format errors."""
@@ -97,7 +100,7 @@ class FakeSoundDevice:
         return round((at_s - self._room_start_s) * SPEECH_RATE_HZ)
 
     def played(self) -> list[Audio]:
-        """Everything output streams played, one Audio per stream."""
+        """What output streams played, one Audio per stream (the newest PLAYED_KEEP)."""
         return list(self._played)
 
     def query_devices(self, device: int | None = None, kind: str | None = None) -> Any:
@@ -244,6 +247,7 @@ class _FakeStream:
         self._running = False
         if not self.is_input and self._out:
             self.fake._played.append(Audio(np.concatenate(self._out), self.rate_hz))
+            del self.fake._played[:-PLAYED_KEEP]
         if self.finished:
             self.finished()
 
