@@ -2,16 +2,18 @@
 
 Disk full and a read-only database are made with SQLite's own limits on the
 robot's connection (max_page_count gives the SQLITE_FULL a full disk gives;
-query_only the SQLITE_READONLY of a read-only file), since tests may not mount
-a small or read-only filesystem. The lock is a real second program's connection.
+query_only the SQLITE_READONLY of a read-only file), and a full disk also with
+the OS's own refusal (RLIMIT_FSIZE), since tests may not mount a small or
+read-only filesystem (root only). The lock is a real second program's connection.
 """
 
 from __future__ import annotations
 
+import resource
 import sqlite3
 from pathlib import Path
 
-from botson.reliability.rig import Rig
+from botson.reliability.rig import Rig, start_rig
 
 LINES = ("Hello, how are you?", "What is your name?", "Tell me a joke.")
 
@@ -20,6 +22,11 @@ def saved_transcripts(path: Path) -> list[str]:
     """The transcripts in the log file, read by a separate connection (as an analysis would)."""
     with sqlite3.connect(path) as connection:
         return [row[0] for row in connection.execute("SELECT transcript FROM turns ORDER BY id")]
+
+
+def wal_bytes(path: Path) -> int:
+    """The size of the log's write-ahead file now."""
+    return Path(f"{path}-wal").stat().st_size
 
 
 async def talk(rig: Rig, lines: tuple[str, ...] = LINES) -> None:
@@ -40,6 +47,37 @@ async def test_disk_full_keeps_the_turns_and_writes_them_once_there_is_room(rig:
     await talk(rig, ("One more?",))
     assert saved_transcripts(rig.recorder.path) == [*LINES, "One more?"]
     assert rig.recorder.unwritten == 0
+
+
+async def test_the_os_refusing_to_grow_the_log_keeps_the_turns_and_writes_them_once_it_may(tmp_path: Path) -> None:
+    # A real write refusal from the OS (RLIMIT_FSIZE: no root needed), not SQLite's own page limit: the WAL may
+    # not grow, so SQLite's write() fails as it would on a full disk (SQLITE_IOERR_WRITE here, SQLITE_FULL there).
+    # The limit is the whole process's and its children's, so the voice is piper (in-process): espeak-ng's
+    # PulseAudio library is killed by the limit on its shared-memory file, which a full disk never touches.
+    rig = await start_rig(tmp_path, voice="piper")
+    try:
+        await _os_refuses_then_allows(rig)
+    finally:
+        await rig.close()
+
+
+async def _os_refuses_then_allows(rig: Rig) -> None:
+    """Turns while the log file may not grow, then one after; every turn heard and, in the end, written in order."""
+    await talk(rig, ("Hello, how are you?",))
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (wal_bytes(rig.recorder.path) + 1, hard))
+    try:
+        await talk(rig)
+        assert saved_transcripts(rig.recorder.path) == ["Hello, how are you?"]
+        assert rig.recorder.unwritten == len(LINES)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+    assert any("disk I/O error" in message for message in rig.errors())  # said on the bus: the page shows it
+    await talk(rig, ("One more?",))
+    assert saved_transcripts(rig.recorder.path) == ["Hello, how are you?", *LINES, "One more?"]
+    assert rig.recorder.unwritten == 0
+    with sqlite3.connect(rig.recorder.path) as connection:
+        assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
 
 
 async def test_a_read_only_database_keeps_the_turns_and_saves_them_aside_at_the_end(rig: Rig) -> None:
