@@ -5,6 +5,11 @@ error (as careless servers do), so the key reaches the robot's error path too.
 Searched: stdout, stderr, every file under the working folder and Botson's
 data folder (logs, SQLite records with their WAL, WAVs, exports), the web
 page's HTML, its /api/info and the events its WebSocket sends.
+
+Not run here: `demo` and `bench` (40 s each on this machine; bench talks only to
+its own reference model, and demo's record and output are chat's), `study run`
+(the robot and record are chat's; its own kill test covers the file), and
+`firmware` (no code path of it reads a key variable).
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ ROOT = Path(__file__).resolve().parents[2]
 CANARY = "sk-canary-7d1f0c93b2a54e8e9f11aa55"
 KEY_VARIABLES = ("OPENAI_API_KEY", "AZURE_OPENAI_API_KEY", "GOOGLE_SPEECH_KEY", "LAB_MODEL_KEY")
 WAIT_S = 90.0
+PILOT_STUDY = ROOT / "examples" / "studies" / "paper-pilot.toml"
+PILOT_DATA = ROOT / "examples" / "studies" / "paper-pilot-fixture"
 
 
 @pytest.fixture
@@ -103,11 +110,16 @@ def test_no_command_writes_the_key_anywhere(lab: dict[str, object], server: Faul
     botson(lab, "brain", "parse", stdin='{"Sentiment": "happy", "Response": "Hi!"}')
     botson(lab, "speak", "Hello there.", "--voice", "espeak", "--out", "hello.wav")
     botson(lab, "soak", "--turns", "3", "--faults", "0.5", "--voice", "espeak", "--out", "soak", "--json")
+    botson(lab, "run", "--no-web")  # refused at start here: no audio devices (its loop is chat's and sim's)
+    server.fail_next("refuse_key")
+    botson(lab, "eval", "brain", "--limit", "1", "--set", "utterances", "--json")
+    botson(lab, "study", "validate", str(PILOT_STUDY))
+    botson(lab, "study", "report", str(PILOT_STUDY), "--data", str(PILOT_DATA), "--out", "report")
     server.fail_next("refuse_key")
     web_page(lab)
     written = "\n".join(lab["written"])  # type: ignore[arg-type]
     assert "401" in written and "LAB_MODEL_KEY" in written  # the key was refused and that was said
-    assert server.refused == [f"Bearer {CANARY}"] * 3  # the key really went out (chat twice, the page once)
+    assert server.refused == [f"Bearer {CANARY}"] * 4  # the key really went out (chat twice, eval, the page)
     assert CANARY not in written
     for folder in (lab["home"], lab["work"]):
         assert files_holding(folder, CANARY.encode()) == []  # type: ignore[arg-type]
