@@ -20,7 +20,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.room import Room
 
-PLAYED_KEEP = 200
+PLAYED_KEEP = 20
 """Output streams played() remembers, newest last (a long soak must not grow by every reply)."""
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import re
 import sqlite3
 import tempfile
 import time
@@ -91,7 +92,8 @@ async def run_noise_soak(minutes: float, snr_db: float = 10.0, gap_s: float = 15
     if minutes <= 0 or gap_s <= 0:
         raise ValueError(f"noise minutes {minutes} / gap {gap_s} s: both must be above 0")
     work = Path(folder or tempfile.mkdtemp(prefix="botson-noise-soak-"))
-    utterances = [load_utterance(path) for _, path in ensure_bench_utterances()]
+    bench = ensure_bench_utterances()
+    texts, utterances = [text for text, _ in bench], [load_utterance(path) for _, path in bench]
     fake = FakeSoundDevice()
     fake.add_device("room mic", inputs=1)
     fake.add_device("room speaker", outputs=1)
@@ -105,31 +107,37 @@ async def run_noise_soak(minutes: float, snr_db: float = 10.0, gap_s: float = 15
                       1000 * (now_s - fake.room_index(now_s) / SPEECH_RATE_HZ))
     stats = {"start": process_stats()}
     started_s = time.monotonic()
+    rss_mb: list[float] = []
     try:
-        await _listen_for(rig, noisy, minutes * 60, quiet_s, stats)
+        rss_mb = await _listen_for(rig, noisy, minutes * 60, quiet_s, stats)
     finally:
         stats["end"] = process_stats()
         await rig.close()
-    report = judge(rig.recorder.path, noisy.said)
+    report = judge(rig.recorder.path, noisy.said, [texts[i % len(texts)] for i in range(len(noisy.said))])
     return {"minutes": minutes, "snr_db": snr_db, "noise_dbfs": round(20 * np.log10(noise_rms / 32768), 1),
-            **report, **_stats_fields(stats), "seconds": round(time.monotonic() - started_s, 1),
-            "record": str(rig.recorder.path)}
+            **report, **_stats_fields(stats), "rss_mb_each_tenth": rss_mb,
+            "seconds": round(time.monotonic() - started_s, 1), "record": str(rig.recorder.path)}
 
 
 async def _listen_for(rig: Rig, noisy: NoisyRoom, seconds: float, quiet_s: float,
-                      stats: dict[str, dict[str, float]]) -> None:
-    """The hands-free loop for `seconds` while the room is kept ahead; the warm-up stats after a tenth."""
+                      stats: dict[str, dict[str, float]]) -> list[float]:
+    """The hands-free loop for `seconds` while the room is kept ahead; resident MB at the start of each tenth.
+
+    The warm-up stats are the second sample's (after the first tenth)."""
     trigger = HandsFreeTrigger(quiet_s)
     loop = asyncio.get_running_loop()
     noisy.keep_ahead(seconds * 1000)
     running = asyncio.create_task(rig.robot.run(trigger))
-    start_s = loop.time()
+    start_s, rss_mb = loop.time(), list[float]()
     try:
         while (elapsed_s := loop.time() - start_s) < seconds and not running.done():
             noisy.keep_ahead(seconds * 1000 - 4000)  # the last words leave time for their answer
             rig.events.clear()  # the soak keeps no history of its own
-            if "after_warmup" not in stats and elapsed_s >= seconds / 10:
-                stats["after_warmup"] = process_stats()
+            if elapsed_s >= seconds * len(rss_mb) / 10:
+                sample = process_stats()
+                rss_mb.append(sample["rss_mb"])
+                if len(rss_mb) == 2:
+                    stats["after_warmup"] = sample
             await asyncio.sleep(WATCH_S)
     finally:
         trigger.close()
@@ -138,9 +146,21 @@ async def _listen_for(rig: Rig, noisy: NoisyRoom, seconds: float, quiet_s: float
             await running
     if running.done() and not running.cancelled() and running.exception() is not None:
         raise running.exception()  # type: ignore[misc]
+    return rss_mb
 
 
-def judge(record: Path, said: list[tuple[float, float]]) -> dict[str, Any]:
+def words_of(text: str) -> list[str]:
+    """Lower-case words without punctuation."""
+    return re.findall(r"[a-z0-9']+", text.lower())
+
+
+def word_recall(said: str, heard: str) -> float:
+    """Share of the words said that the transcript has (each counted once): a clipped start loses some."""
+    wanted, got = words_of(said), set(words_of(heard))
+    return sum(w in got for w in wanted) / len(wanted) if wanted else 1.0
+
+
+def judge(record: Path, said: list[tuple[float, float]], texts: list[str]) -> dict[str, Any]:
     """False turns, missed utterances and first audio, from the record's speech_started events and turns.
 
     Every turn the robot began hearing counts, finished or cut off by the end of the run (kept as interrupted)."""
@@ -152,6 +172,7 @@ def judge(record: Path, said: list[tuple[float, float]]) -> dict[str, Any]:
     answered: set[int] = set()
     false_turns: list[str] = []
     first_audio: list[float] = []
+    recalls: list[float] = []
     for onset_ms, transcript, first_audio_ms in rows:
         match = next((i for i, (start, end) in enumerate(said) if start - 200 <= onset_ms <= end + ONSET_SLACK_MS),
                      None)
@@ -161,8 +182,10 @@ def judge(record: Path, said: list[tuple[float, float]]) -> dict[str, Any]:
         if first_audio_ms is not None:
             answered.add(match)
             first_audio.append(float(first_audio_ms))
+            recalls.append(word_recall(texts[match], transcript or ""))
     return {"utterances": len(said), "answered": len(answered), "missed": len(said) - len(answered),
             "turns": len(rows), "false_turns": len(false_turns), "false_turn_transcripts": false_turns[:10],
+            "words_heard_pct": round(100 * float(np.mean(recalls)), 1) if recalls else None,
             "first_audio_ms": spread_ms(first_audio)}
 
 

@@ -18,11 +18,11 @@ FRAME = 320
 
 
 async def test_hands_free_in_loud_noise_answers_the_person_and_never_the_noise(tmp_path: Path) -> None:
-    # 15 s of pink noise 10 dB under the person, who speaks once at 2 s: the reply ends with noise all around
-    report = await run_noise_soak(0.25, snr_db=10.0, gap_s=30.0, voice="espeak", folder=tmp_path)
+    # 12 s of pink noise 10 dB under the person, who speaks once at 2 s: the reply ends with noise all around
+    report = await run_noise_soak(0.2, snr_db=10.0, gap_s=30.0, voice="espeak", folder=tmp_path)
     assert report["utterances"] == 1 and report["answered"] == 1 and report["missed"] == 0
     assert report["false_turns"] == 0, report["false_turn_transcripts"]
-    assert report["first_audio_ms"]["median"] is not None
+    assert report["first_audio_ms"]["median"] is not None and report["words_heard_pct"] > 0
     assert report["rss_mb_end"] > 0 and report["open_fds_end"] > 0 and report["threads_end"] > 0
 
 
