@@ -132,7 +132,10 @@ async def _listen_for(rig: Rig, noisy: NoisyRoom, seconds: float, quiet_s: float
     try:
         while (elapsed_s := loop.time() - start_s) < seconds and not running.done():
             noisy.keep_ahead(seconds * 1000 - 4000)  # the last words leave time for their answer
-            rig.events.clear()  # the soak keeps no history of its own
+            rig.events.clear()  # the soak keeps no history of its own, nor do its model servers
+            rig.server.requests.clear()
+            if rig.backup:
+                rig.backup.requests.clear()
             if elapsed_s >= seconds * len(rss_mb) / 10:
                 sample = process_stats()
                 rss_mb.append(sample["rss_mb"])
