@@ -68,17 +68,30 @@ class EnergyVad:
 class NoiseFloor:
     """Tracks the room's noise level: a low percentile of the last few seconds of frame levels."""
 
+    QUIETER_DB = 10.0
+    """A frame this far under the floor: the room got quieter (a blast ended), so the louder past is dropped."""
+
     def __init__(self, window_frames: int = 150, percentile: float = 10.0, min_frames: int = 10) -> None:
         self._levels: deque[float] = deque(maxlen=window_frames)
         self.percentile = percentile
         self.min_frames = min_frames
+        self._floor_db: float | None = None
+
+    def forget_oldest(self) -> None:
+        """Drop the oldest level (time passed without a level worth keeping)."""
+        if self._levels:
+            self._levels.popleft()
 
     def update(self, level_db: float) -> float | None:
         """Add a frame level; the current floor in dBFS, or None until enough frames were seen."""
+        if self._floor_db is not None and level_db < self._floor_db - self.QUIETER_DB:
+            self._levels.clear()
         self._levels.append(level_db)
         if len(self._levels) < self.min_frames:
+            self._floor_db = None
             return None
-        return float(np.percentile(np.fromiter(self._levels, float), self.percentile))
+        self._floor_db = float(np.percentile(np.fromiter(self._levels, float), self.percentile))
+        return self._floor_db
 
 
 class NoiseGatedVad:
@@ -94,8 +107,10 @@ class NoiseGatedVad:
         """The inner verdict, vetoed when the frame is within margin_db of the noise floor.
 
         Digital silence (a muted mic, while the robot speaks) is not the room: it is never speech and
-        never counts towards the floor, or the room's noise would pass the gate after every reply."""
+        never counts towards the floor, or the room's noise would pass the gate after every reply; it
+        only ages the floor's oldest frames out (a long one forgets the room, as before)."""
         if not frame.any():
+            self._floor.forget_oldest()
             return False
         level = frame_level_db(frame)
         floor = self._floor.update(level)
