@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -13,6 +14,13 @@ from botson.ears.endpoint import Endpointer
 
 if TYPE_CHECKING:
     from botson.ears.end_of_turn import EndOfTurn
+
+ONEDNN_CACHE_PRIMITIVES = "16"
+"""oneDNN (in CTranslate2 on x86) keeps every compiled primitive, per input shape, up to 1,024 of them.
+Whisper's short windows give each utterance its own shape, so a hands-free robot grew by about 0.5 MB an
+utterance (50-90 MB in a 10-minute noise soak); 16 keeps the recent ones (flat at +16 MB). A value already
+set in the environment wins. The Pi's aarch64 CTranslate2 has no oneDNN."""
+os.environ.setdefault("ONEDNN_PRIMITIVE_CACHE_CAPACITY", ONEDNN_CACHE_PRIMITIVES)
 
 
 def make_source(config: EarsConfig, wav: str | None = None, realtime: bool = True) -> AudioSource:
