@@ -125,6 +125,7 @@ class SoundDeviceSpeaker:
         from botson.ears.sources import resolve_device, sounddevice_backend
 
         self._sd = sounddevice_backend(backend)
+        self._spec = device
         self._device = resolve_device(device, "output", self._sd)
         self.name = f"speaker:{device}"
         self._stop = threading.Event()
@@ -141,8 +142,10 @@ class SoundDeviceSpeaker:
         A device that vanishes mid-playback raises DeviceError (the caller reports it and goes on)."""
         if not len(audio.samples):
             return True
-        from botson.ears.sources import pick_rate
+        from botson.ears.sources import pick_rate, resolve_device
 
+        # found again by name each time: PortAudio renumbers its devices when it lists them again (a mic replugged)
+        self._device = resolve_device(self._spec, "output", self._sd)
         rate = pick_rate(self._device, "output", audio.sample_rate_hz, self._sd)
         samples = audio.resampled(rate).samples
         self._stop.clear()
