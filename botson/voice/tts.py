@@ -37,10 +37,14 @@ def bundled_piper_voice() -> Path:
 def piper_session_options(threads: int, spinning: bool = False) -> Any:
     """onnxruntime SessionOptions for piper: `threads` intra-op threads (0: onnxruntime's default,
     one per core, spinning), spin-wait off unless asked, since a spinning pool steals the CPU
-    that whisper and llama.cpp need (docs/latency.md)."""
+    that whisper and llama.cpp need (docs/latency.md). No memory arena and no memory pattern: every
+    sentence is a new input length, and onnxruntime kept buffers for each, never giving memory back
+    (+150 MB over 240 sentences, the hands-free soak's growth; flat without, at the same speed)."""
     import onnxruntime
 
     options = onnxruntime.SessionOptions()
+    options.enable_cpu_mem_arena = False
+    options.enable_mem_pattern = False
     if threads > 0:
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
