@@ -20,6 +20,9 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.room import Room
 
+PLAYED_KEEP = 20
+"""Output streams played() remembers, newest last (a long soak must not grow by every reply)."""
+
 
 class PortAudioError(Exception):
     """What the real module raises for device and format errors."""
@@ -67,10 +70,12 @@ class FakeSoundDevice:
         return len(self.devices) - 1
 
     def unplug(self, name: str) -> None:
-        """The device vanishes: its running streams stop, new ones fail."""
+        """The device vanishes: its running streams stop, new ones fail; speech on its way into a mic is lost."""
         for dev in self.devices:
             if dev.name == name:
                 dev.present = False
+                if dev.inputs:
+                    self._mic_audio.clear()
 
     def replug(self, name: str) -> None:
         """The device is back (same index): new streams open again."""
@@ -95,7 +100,7 @@ class FakeSoundDevice:
         return round((at_s - self._room_start_s) * SPEECH_RATE_HZ)
 
     def played(self) -> list[Audio]:
-        """Everything output streams played, one Audio per stream."""
+        """What output streams played, one Audio per stream (the newest PLAYED_KEEP)."""
         return list(self._played)
 
     def query_devices(self, device: int | None = None, kind: str | None = None) -> Any:
@@ -242,6 +247,7 @@ class _FakeStream:
         self._running = False
         if not self.is_input and self._out:
             self.fake._played.append(Audio(np.concatenate(self._out), self.rate_hz))
+            del self.fake._played[:-PLAYED_KEEP]
         if self.finished:
             self.finished()
 

@@ -10,7 +10,9 @@ SQLite file. With audio=True the ears are real too (VAD, whisper) on a fake mic.
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -19,10 +21,11 @@ from botson.body.base import Body
 from botson.body.sim import SimBody
 from botson.config import load_config
 from botson.conversation import Robot, TurnResult, build_robot
+from botson.ears.base import AudioSource
 from botson.ears.sources import FakeMic
 from botson.events import Event, EventBus
 from botson.profile import load_profile
-from botson.record.sqlite import Recorder
+from botson.record.sqlite import Recorder, wall_now
 from botson.reliability.faults import FaultServer
 from botson.voice.speakers import RecordingSpeaker
 
@@ -92,8 +95,11 @@ def robot_config(folder: Path, model_url: str, fallback: list[str], voice: str,
 
 async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "espeak", audio: bool = False,
                     body: Body | None = None, server: FaultServer | None = None, body_time_scale: float = 0.05,
-                    overrides: dict[str, Any] | None = None, out_dir: Path | None = None) -> Rig:
-    """Build and start a rig; the fault server is made (healthy) unless one is given."""
+                    overrides: dict[str, Any] | None = None, out_dir: Path | None = None,
+                    source: AudioSource | None = None, wall_clock: Callable[[], datetime] = wall_now) -> Rig:
+    """Build and start a rig; the fault server is made (healthy) unless one is given.
+
+    With audio=True the ears hear a FakeMic, or the given source (a SoundDeviceMic on the fake backend)."""
     if fallback not in FALLBACKS:
         raise ValueError(f"fallback {fallback!r}: allowed values are {', '.join(FALLBACKS)}")
     server = server or FaultServer()
@@ -104,10 +110,10 @@ async def start_rig(folder: Path, *, fallback: str = "backup", voice: str = "esp
     bus = EventBus()
     events: list[Event] = []
     bus.listen(events.append)
-    recorder = Recorder(config.record.sqlite_path())
+    recorder = Recorder(config.record.sqlite_path(), wall_clock)
     speaker = RecordingSpeaker(realtime=False, keep=SPEAKER_KEEP)
-    mic = FakeMic(realtime=True) if audio else None
-    robot = build_robot(config, load_profile(config.profile), source=mic, speaker=speaker,
+    mic = FakeMic(realtime=True) if audio and source is None else None
+    robot = build_robot(config, load_profile(config.profile), source=source or mic, speaker=speaker,
                         body=body or _default_body(bus, overrides, body_time_scale), bus=bus,
                         recorder=recorder, with_ears=audio, out_dir=out_dir)
     await robot.start()
