@@ -1,32 +1,28 @@
 """Barge-in: while the robot speaks, has the person started talking to it?
 
+One detector, used by the full-duplex turn loop, the ears tests and `botson eval duplex`.
 A burst opens at a frame the voice detector calls speech and closes after a gap of
-MAX_GAP_MS. The person has cut in once the burst holds min_speech_ms of voiced frames,
-at least PITCHED_SHARE of that pitched (a clear peak of the normalised autocorrelation
-between 60 and 400 Hz: vowels have one; a cough, a door, a chair, hiss do not): a
-short noise never adds up to that, and an unpitched one never counts. Feed it the echo-cancelled mic (Hearing.source when
-Hearing.full_duplex), so the robot's own voice is gone before it looks; given the raw
-mic frame as well, a frame the canceller cut by more than ECHO_CUT_DB is taken for
-echo (the canceller's residue, while it adapts, can look like faint speech), and a
-frame quieter than MIN_LEVEL_DB is never the person.
+MAX_GAP_MS. Once the burst holds pause_after_ms of voiced frames the robot's voice should
+fade out (PAUSE: the person is not talked over while the detector makes up its mind);
+at min_speech_ms it is a barge-in (BARGE_IN), provided at least PITCHED_SHARE of it was
+pitched (a clear autocorrelation peak between 60 and 400 Hz: vowels have one; a cough,
+a door, a chair, hiss do not). A burst that closes before that was a noise (RESUME if
+the voice had paused: it goes on where it stopped).
 
-How the turn loop uses it::
+Feed it the echo-cancelled mic: the robot's own voice is gone before it looks. Given
+the raw mic frame as well (the source's `last_input`), a frame the canceller cut by more
+than ECHO_CUT_DB is taken for echo, and a frame quieter than MIN_LEVEL_DB is never the
+person. Positions are the source's audio milliseconds.
 
-    detector = BargeInDetector(make_vad(config.ears), config.ears.barge_in_min_speech_ms)
-    watch = asyncio.create_task(detector.watch(hearing.source, bus.emit, turn))
-    ...speak the reply; when it ends: detector.stop(); await watch (it returns None)...
-    barged = await watch            # a BargeIn event, already emitted on the bus
-    if barged:
-        # fade the voice, body to rest, keep what was said; then hear the whole utterance,
-        # its first syllables included (the detector kept them, with a pre-roll):
-        utterance = await hearing.endpointer.listen(detector.replay(hearing.source), bus.emit, turn)
-
-Frame by frame (tests, the duplex evaluation): `push(frame)` returns the BargeIn once;
-`reset()` starts over for the next reply. Positions are the source's audio milliseconds.
+Frame by frame: `push(frame, raw)` returns PAUSE, RESUME, BARGE_IN or None; `reset()`
+starts over for the next reply. Live: `await watch(source, pause, resume)` returns the
+BargeIn (or None when the source ends or stop() was called). Either way `replay(source)`
+gives the next listen the pre-roll and the burst, so the new utterance is heard whole.
 """
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 from collections.abc import AsyncIterator, Callable
 
@@ -35,10 +31,12 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ
 from botson.ears.base import FRAME_MS, AudioSource
 from botson.ears.vad import VoiceDetector, frame_level_db
-from botson.events import BargeIn, Event
+from botson.events import BargeIn, now_ms
 
 MAX_GAP_MS = 200
-"""Unvoiced time inside one burst of speech (between syllables); a longer gap starts over, milliseconds."""
+"""Unvoiced time inside one burst of speech (between syllables); a longer gap ends it, milliseconds."""
+PAUSE_AFTER_MS = 100
+"""Voiced, pitched audio over the robot's voice that fades the voice out, milliseconds."""
 PITCHED_SHARE = 0.4
 """Part of the voiced time that must be pitched before a burst counts as speech."""
 PITCH_MIN_CORRELATION = 0.45
@@ -50,6 +48,9 @@ ECHO_CUT_DB = 12.0
 """A frame the canceller made this much quieter was (mostly) the robot's echo, dB."""
 MIN_LEVEL_DB = -50.0
 """Quieter frames are never the person talking to the robot, dBFS."""
+
+PAUSE, RESUME, BARGE_IN = "pause", "resume", "barge_in"
+"""What push() tells the turn loop: fade the voice out, go on where it stopped, the reply is cut."""
 
 
 def pitch_strength(window: np.ndarray) -> float:
@@ -69,9 +70,12 @@ def pitch_strength(window: np.ndarray) -> float:
 class BargeInDetector:
     """Reports the person starting to talk over the robot: BargeIn once per reply (see the module doc)."""
 
-    def __init__(self, vad: VoiceDetector, min_speech_ms: int = 250) -> None:
+    def __init__(self, vad: VoiceDetector, min_speech_ms: int = 250, pause_after_ms: int = PAUSE_AFTER_MS,
+                 pre_roll_ms: int = PRE_ROLL_MS) -> None:
         self.vad = vad
         self.min_speech_ms = min_speech_ms
+        self.pause_after_ms = min(pause_after_ms, min_speech_ms)
+        self.pre_roll_frames = max(1, pre_roll_ms // FRAME_MS)
         self._stopped = False
         self.reset()
 
@@ -79,13 +83,21 @@ class BargeInDetector:
         """Start over (a new reply): nothing heard yet; audio positions count from position_ms."""
         self.position_ms = position_ms
         self._previous = np.zeros(0, np.int16)
-        self._onset_ms: float | None = None
-        self._speech_ms = 0.0
-        self._pitched_ms = 0.0
-        self._gap_ms = 0.0
-        self._kept: deque[np.ndarray] = deque(maxlen=PRE_ROLL_MS // FRAME_MS)
+        self._kept: deque[np.ndarray] = deque(maxlen=self.pre_roll_frames)
         self._burst: list[np.ndarray] = []
+        self._close_burst()
         self.detected: BargeIn | None = None
+        self.noises = 0
+        """Bursts in this reply that turned out to be noise."""
+
+    def _close_burst(self) -> None:
+        """No burst open: waiting for the next voiced frame."""
+        self._onset_ms: float | None = None
+        self._speech_ms = self._pitched_ms = self._gap_ms = 0.0
+        self.onset_at_ms = 0.0
+        """Monotonic time at which the open burst's first frame was pushed, milliseconds."""
+        self.paused_at_ms = 0.0
+        """Monotonic time at which the open burst said PAUSE (0: it has not), milliseconds."""
 
     def classify(self, frame: np.ndarray, raw: np.ndarray | None = None) -> tuple[bool, bool]:
         """(voiced, pitched): loud enough, not what the canceller cut away, speech to the VAD; and pitched."""
@@ -97,9 +109,9 @@ class BargeInDetector:
             return False, False
         return voiced, voiced and pitch_strength(window) >= PITCH_MIN_CORRELATION
 
-    def push(self, frame: np.ndarray, turn: int = 0, raw: np.ndarray | None = None) -> BargeIn | None:
-        """One FRAME_MS frame of the echo-cancelled mic (raw: the same frame before the canceller);
-        the BargeIn the first time the person cuts in."""
+    def push(self, frame: np.ndarray, turn: int = 0, raw: np.ndarray | None = None) -> str | None:
+        """One FRAME_MS frame of the echo-cancelled mic (raw: the same frame before the canceller):
+        PAUSE, RESUME, BARGE_IN (self.detected holds the event) or None."""
         start_ms = self.position_ms
         self.position_ms += FRAME_MS
         if self.detected is not None:
@@ -111,48 +123,62 @@ class BargeInDetector:
         elif self._onset_ms is not None:
             self._gap_ms += FRAME_MS
             if self._gap_ms > MAX_GAP_MS:
-                self._give_up()
+                return self._noise(frame)
         if self._onset_ms is None:
             self._kept.append(frame)
             return None
         self._burst.append(frame)
-        if self._speech_ms >= self.min_speech_ms and self._pitched_ms >= PITCHED_SHARE * self._speech_ms:
+        return self._verdict(turn)
+
+    def _verdict(self, turn: int) -> str | None:
+        """PAUSE or BARGE_IN once the open burst holds enough pitched speech."""
+        if self._pitched_ms < PITCHED_SHARE * self._speech_ms:
+            return None
+        if self._speech_ms >= self.min_speech_ms:
+            assert self._onset_ms is not None
             self.detected = BargeIn(turn=turn, audio_ms=self._onset_ms, detected_audio_ms=self.position_ms,
                                     speech_ms=self._speech_ms)
-            return self.detected
+            self.paused_at_ms = self.paused_at_ms or now_ms()
+            return BARGE_IN
+        if self._speech_ms >= self.pause_after_ms and not self.paused_at_ms:
+            self.paused_at_ms = now_ms()
+            return PAUSE
         return None
 
     def _count_speech(self, start_ms: float, pitched: bool) -> None:
         """A voiced frame: it opens a burst or adds to the open one."""
         if self._onset_ms is None:
-            self._onset_ms = start_ms
+            self._onset_ms, self.onset_at_ms = start_ms, now_ms() - FRAME_MS
         self._speech_ms += FRAME_MS
         self._pitched_ms += FRAME_MS if pitched else 0.0
         self._gap_ms = 0.0
 
-    def _give_up(self) -> None:
-        """The burst was a noise: back to waiting (its frames become the pre-roll)."""
-        self._kept.extend(self._burst)
+    def _noise(self, frame: np.ndarray) -> str | None:
+        """The burst was a noise: back to waiting (its last frames become the pre-roll); RESUME if paused."""
+        paused = bool(self.paused_at_ms)
+        self._kept.extend([*self._burst, frame])
         self._burst.clear()
-        self._onset_ms, self._speech_ms, self._pitched_ms, self._gap_ms = None, 0.0, 0.0, 0.0
+        self._close_burst()
+        self.noises += 1
+        return RESUME if paused else None
 
-    async def watch(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> BargeIn | None:
-        """Read the source until the person cuts in (BargeIn, emitted), stop(), or its end (None)."""
+    async def watch(self, source: AudioSource, pause: Callable[[], None] = lambda: None,
+                    resume: Callable[[], None] = lambda: None, turn: int = 0) -> BargeIn | None:
+        """Read the source until the person cuts in (the BargeIn), stop(), or its end (None);
+        pause()/resume() the voice meanwhile."""
         self._stopped = False
         self.reset(float(getattr(source, "position_ms", 0.0)))
-        frames = source.frames()
-        try:
+        async with contextlib.aclosing(source.frames()) as frames:  # type: ignore[type-var]
             async for frame in frames:
                 if self._stopped:
                     return None
-                event = self.push(frame, turn, getattr(source, "last_input", None))
-                if event is not None:
-                    emit(event)
-                    return event
-        finally:
-            aclose = getattr(frames, "aclose", None)
-            if aclose is not None:
-                await aclose()
+                verdict = self.push(frame, turn, getattr(source, "last_input", None))
+                if verdict == PAUSE:
+                    pause()
+                elif verdict == RESUME:
+                    resume()
+                elif verdict == BARGE_IN:
+                    return self.detected
         return None
 
     def stop(self) -> None:
@@ -165,13 +191,13 @@ class BargeInDetector:
 
     def replay(self, source: AudioSource) -> ReplayedSource:
         """The source with the frames heard since the pre-roll put back in front (for the endpointer)."""
-        return ReplayedSource(self.heard_frames(), source)
+        return ReplayedSource(source, self.heard_frames())
 
 
 class ReplayedSource:
-    """An AudioSource that yields some frames already read, then the source's own."""
+    """An AudioSource that yields the last frames already read from a source again, then the source's own."""
 
-    def __init__(self, frames: list[np.ndarray], source: AudioSource) -> None:
+    def __init__(self, source: AudioSource, frames: list[np.ndarray]) -> None:
         self.inner = source
         self.name = source.name
         self._pending: deque[np.ndarray] = deque(frames)
@@ -185,8 +211,9 @@ class ReplayedSource:
         """The replayed frames, then the source's."""
         while self._pending:
             yield self._pending.popleft()
-        async for frame in self.inner.frames():
-            yield frame
+        async with contextlib.aclosing(self.inner.frames()) as frames:  # type: ignore[type-var]
+            async for frame in frames:
+                yield frame
 
     def mute(self, muted: bool) -> None:
         """Mute the source."""

@@ -21,7 +21,7 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig
-from botson.ears.bargein import BargeInDetector
+from botson.ears.bargein import BARGE_IN, BargeInDetector
 from botson.ears.base import FRAME_MS, SpeechToText
 from botson.ears.duplex_script import Turn, scripted_turn
 from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
@@ -120,9 +120,10 @@ async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, rob
         session.mic.play(Audio(session.room.hear(at, FRAME_SAMPLES), SPEECH_RATE_HZ))
         started = time.process_time()
         frame = await session.frame()
-        event = detector.push(frame, raw=session.stage.last_input if session.stage else None)
+        verdict = detector.push(frame, raw=session.stage.last_input if session.stage else None)
         session.cpu_s += time.process_time() - started
-        detected = detected if detected is not None or event is None else event.detected_audio_ms
+        if verdict == BARGE_IN and detector.detected is not None:
+            detected = detector.detected.detected_audio_ms
         cleaned.append(frame)
         if turn.person is None:
             _count_echo(session)

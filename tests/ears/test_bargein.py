@@ -7,7 +7,7 @@ import pytest
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig
-from botson.ears.bargein import BargeInDetector, pitch_strength
+from botson.ears.bargein import BARGE_IN, PAUSE, RESUME, BargeInDetector, pitch_strength
 from botson.ears.duplex_script import at_level, person_phrase, robot_reply
 from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
 from botson.ears.echo_reference import EchoReference
@@ -15,7 +15,7 @@ from botson.ears.endpoint import Endpointer
 from botson.ears.room import Room, RoomAcoustics
 from botson.ears.sources import FakeMic
 from botson.ears.vad import make_vad
-from botson.events import BargeIn, Event
+from botson.events import BargeIn
 
 
 def _detector() -> BargeInDetector:
@@ -27,8 +27,8 @@ def _push_all(detector: BargeInDetector, audio: Audio) -> BargeIn | None:
     found = None
     samples = audio.samples
     for at in range(0, len(samples) - 319, 320):
-        event = detector.push(samples[at : at + 320])
-        found = found or event
+        detector.push(samples[at : at + 320])
+        found = found or detector.detected
     return found
 
 
@@ -73,6 +73,23 @@ def test_a_cough_a_door_or_a_short_noise_is_not(noise: str) -> None:
     assert _push_all(_detector(), _pad(sound)) is None
 
 
+def _verdicts(detector: BargeInDetector, audio: Audio) -> list[str]:
+    """Every verdict push() gave over the audio, in order."""
+    samples = audio.samples
+    verdicts = [detector.push(samples[at : at + 320]) for at in range(0, len(samples) - 319, 320)]
+    return [v for v in verdicts if v is not None]
+
+
+def test_speech_pauses_the_voice_then_confirms_and_a_short_word_pauses_then_resumes() -> None:
+    assert _verdicts(_detector(), _pad(person_phrase(4))) == [PAUSE, BARGE_IN]
+    short = Audio(person_phrase(2).samples[3200:6400], SPEECH_RATE_HZ)  # 200 ms of a word
+    detector = _detector()
+    assert _verdicts(detector, _pad(short)) == [PAUSE, RESUME]
+    assert detector.noises == 1 and detector.detected is None
+    # What the burst heard becomes the pre-roll: the next listen would still get its last frames.
+    assert len(detector.heard_frames()) == detector.pre_roll_frames
+
+
 def test_reset_starts_over_for_the_next_reply() -> None:
     detector = _detector()
     assert _push_all(detector, _pad(person_phrase(3))) is not None
@@ -81,7 +98,7 @@ def test_reset_starts_over_for_the_next_reply() -> None:
     assert _push_all(detector, _pad(_cough())) is None
 
 
-async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, list[Event], BargeInDetector, EchoCancelledSource]:
+async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, BargeInDetector, EchoCancelledSource]:
     """A first reply teaches the canceller the room; over the second the person maybe cuts in at 1.5 s;
     watch() on the echo-cancelled mic during the second."""
     warm, reply = robot_reply(3), robot_reply(2)
@@ -103,9 +120,9 @@ async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, l
     await frames.aclose()
     assert stage.converged
     reference.write_audio(reply, at_ms=reply_at_ms)  # (the reference keeps only the last few seconds)
-    detector, emitted = _detector(), []
-    event = await detector.watch(_Until(stage, reply_at_ms + reply.duration_ms + 1000), emitted.append)
-    return event, emitted, detector, stage
+    detector = _detector()
+    event = await detector.watch(_Until(stage, reply_at_ms + reply.duration_ms + 1000))
+    return event, detector, stage
 
 
 class _Until:
@@ -135,13 +152,13 @@ class _Until:
 
 @pytest.mark.parametrize("gain", [0.25, 1.0])
 async def test_the_robots_own_echo_never_barges_in(gain: float) -> None:
-    event, emitted, _, _ = await _watch_room(gain, with_person=False)
-    assert event is None and emitted == []
+    event, detector, _ = await _watch_room(gain, with_person=False)
+    assert event is None and detector.detected is None
 
 
 async def test_the_person_over_the_robot_barges_in_and_is_heard_from_the_first_syllable() -> None:
-    event, emitted, detector, stage = await _watch_room(0.25, with_person=True)
-    assert event is not None and emitted == [event]
+    event, detector, stage = await _watch_room(0.25, with_person=True)
+    assert event is not None and event is detector.detected
     reply_at_ms = robot_reply(3).duration_ms + 500
     assert reply_at_ms + 1400 <= event.audio_ms <= reply_at_ms + 2200
     endpointer = Endpointer(make_vad(EarsConfig()), end_silence_ms=500)

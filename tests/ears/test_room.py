@@ -60,7 +60,7 @@ async def _session(person_at_s: float | None) -> tuple[BargeIn | None, float, fl
             loudest["db"] = max(loudest["db"], frame_level_db(stage.last_input))
 
     first, second = robot_reply(3).resampled(16000), robot_reply(0).resampled(16000)
-    watch = asyncio.create_task(detector.watch(_Observed(stage, note_level), lambda _e: None))
+    watch = asyncio.create_task(detector.watch(_Observed(stage, note_level)))
     await asyncio.sleep(0.3)
     for _ in range(3):  # the canceller learns the room (it is silenced until then)
         await speaker.play(first)
