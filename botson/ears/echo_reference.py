@@ -19,6 +19,12 @@ from botson.audio import SPEECH_RATE_HZ, Audio
 
 KEEP_MS = 4000
 """How much of the past the reference keeps, milliseconds (far more than any room's echo)."""
+RESAMPLE_QUALITY = "QQ"
+"""soxr's quick (cubic) quality: one 16 kHz sample out per sample's worth in, at once. Its HQ stream holds
+output back and releases it in bursts (0, 0, 538, 540, 0, 540... samples for 20 ms blocks at 22.05 kHz,
+31-65 ms behind): the echo stage then read silence where the robot had played (its echo went
+uncancelled: the self-interruptions seen with a 22.05 kHz speaker), and a run that fell more than
+RESYNC_MS behind its stamps was re-placed, shifting the reference against the echo."""
 RESYNC_MS = 40
 """A block stamped further than this from where its playback's last block ended starts a new run."""
 SAMPLES_PER_MS = SPEECH_RATE_HZ // 1000
@@ -88,13 +94,14 @@ class EchoReference:
         return self.written_until_ms >= at_ms - window_ms
 
     def _to_speech_rate(self, block: np.ndarray, rate_hz: int) -> np.ndarray:
-        """The block at 16 kHz (one streaming resampler per input rate, so blocks join smoothly)."""
+        """The block at 16 kHz, at once (one streaming resampler per input rate, so blocks join smoothly)."""
         if rate_hz == SPEECH_RATE_HZ:
             return block
         import soxr
 
         if rate_hz not in self._resamplers:
-            self._resamplers[rate_hz] = soxr.ResampleStream(rate_hz, SPEECH_RATE_HZ, 1, dtype="int16")
+            self._resamplers[rate_hz] = soxr.ResampleStream(rate_hz, SPEECH_RATE_HZ, 1, dtype="int16",
+                                                            quality=RESAMPLE_QUALITY)
         resampler = self._resamplers[rate_hz]
         return np.asarray(resampler.resample_chunk(block), np.int16)  # type: ignore[attr-defined]
 

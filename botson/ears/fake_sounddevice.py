@@ -178,7 +178,10 @@ class _RoomLink:
         self.cursor = fake.room_index(start_s)
         self.rate_hz = rate_hz
         source, target = (rate_hz, SPEECH_RATE_HZ) if to_room else (SPEECH_RATE_HZ, rate_hz)
-        self._resampler = soxr.ResampleStream(source, target, 1, dtype="int16") if rate_hz != SPEECH_RATE_HZ else None
+        # a speaker's block reaches the room at once, as at a DAC (soxr's HQ stream would hold it back 30-65 ms)
+        quality = "QQ" if to_room else "HQ"
+        self._resampler = (soxr.ResampleStream(source, target, 1, dtype="int16", quality=quality)
+                           if rate_hz != SPEECH_RATE_HZ else None)
         self._pending = np.zeros(0, np.int16)
 
     def play(self, block: np.ndarray) -> None:

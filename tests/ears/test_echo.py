@@ -35,6 +35,29 @@ def test_reference_resamples_a_speaker_at_another_rate() -> None:
     assert abs(len(np.flatnonzero(reference.read(0.0, 3200))) - 1600) < 40  # 100 ms at 16 kHz
 
 
+@pytest.mark.parametrize("rate_hz", [22050, 44100, 48000])
+def test_a_speakers_blocks_at_another_rate_are_in_the_reference_as_soon_as_they_play(rate_hz: int) -> None:
+    """Block by block as the output callback writes them (20 ms each): every block is readable at once and in
+    its place. (soxr's HQ stream held 22.05 kHz blocks back 31-65 ms and let them out in bursts: the echo stage
+    read silence where the robot had played, and runs were re-placed: a 22.05 kHz speaker interrupted itself.)"""
+    reference = EchoReference()
+    block_samples = rate_hz // 50
+    t_s = np.arange(2 * rate_hz) / rate_hz  # 2 s of voice-like harmonics whose pitch glides (deterministic)
+    pitch = 2 * np.pi * np.cumsum(120 + 60 * np.sin(2 * np.pi * 1.5 * t_s)) / rate_hz
+    voice = sum(np.sin(k * pitch) / k for k in range(1, 12)) * (0.6 + 0.4 * np.sin(2 * np.pi * 3 * t_s))
+    samples = (6000 * voice).astype(np.int16)
+    speech = Audio(samples, rate_hz).resampled(SPEECH_RATE_HZ)
+    for index in range(len(samples) // block_samples):
+        at_ms = 1000.0 + 20.0 * index
+        reference.write(samples[index * block_samples : (index + 1) * block_samples], rate_hz, at_ms)
+        assert reference.late_by_ms(at_ms + 20.0) <= 1.0, index
+    played = reference.read(1000.0, len(speech.samples) - 640).astype(np.float64)
+    expected = speech.samples[: len(played)].astype(np.float64)
+    lag = int(np.argmax(np.correlate(played[8000:16000], expected[8000 - 80 : 16000 + 80], "valid"))) - 80
+    assert abs(lag) <= 2  # samples: in its place, not shifted against the echo
+    assert np.corrcoef(played, expected)[0, 1] > 0.95
+
+
 def test_reference_late_only_while_a_playback_runs() -> None:
     reference = EchoReference()
     reference.write(np.ones(320, np.int16), SPEECH_RATE_HZ, at_ms=0.0)

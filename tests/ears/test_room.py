@@ -40,14 +40,14 @@ def test_the_person_and_the_noise_reach_the_mic() -> None:
     assert np.corrcoef(heard[1600:].astype(float), phrase.samples.astype(float))[0, 1] > 0.99
 
 
-async def _session(person_at_s: float | None) -> tuple[BargeIn | None, float, float]:
+async def _session(person_at_s: float | None, speaker_rate_hz: int = 16000) -> tuple[BargeIn | None, float, float]:
     """The real speaker plays a reply into a room; the real mic (48 kHz, resampled) hears it through the echo canceller.
 
-    The speaker runs at 16 kHz: with a 22.05 kHz speaker this path self-interrupted in about 1 run of 3
-    (not found why; see notes/aec.md)."""
+    (A 22.05 kHz speaker self-interrupted here in about 1 run of 3 while the echo reference's resampler
+    held blocks back: see echo_reference.RESAMPLE_QUALITY.)"""
     fake = FakeSoundDevice()
     fake.add_device("room mic", inputs=1, default_rate_hz=48000)
-    fake.add_device("robot speaker", outputs=1, default_rate_hz=16000, rates_hz=(16000,))
+    fake.add_device("robot speaker", outputs=1, default_rate_hz=speaker_rate_hz, rates_hz=(speaker_rate_hz,))
     fake.place_in_room(Room(RoomAcoustics(delay_ms=30, gain=0.5, seed=5)))
     reference = EchoReference()
     speaker = SoundDeviceSpeaker("robot speaker", backend=fake, reference=reference)
@@ -59,7 +59,7 @@ async def _session(person_at_s: float | None) -> tuple[BargeIn | None, float, fl
         if stage.last_input is not None:
             loudest["db"] = max(loudest["db"], frame_level_db(stage.last_input))
 
-    first, second = robot_reply(3).resampled(16000), robot_reply(0).resampled(16000)
+    first, second = robot_reply(3).resampled(speaker_rate_hz), robot_reply(0).resampled(speaker_rate_hz)
     watch = asyncio.create_task(detector.watch(_Observed(stage, note_level)))
     await asyncio.sleep(0.3)
     for _ in range(3):  # the canceller learns the room (it is silenced until then)
@@ -105,8 +105,8 @@ class _Observed:
         self.stage.close()
 
 
-async def test_through_the_room_the_robot_hears_its_echo_but_does_not_barge_in() -> None:
-    event, loudest_db, _ = await _session(person_at_s=None)
+async def test_through_the_room_a_22khz_speakers_echo_reaches_the_mic_but_does_not_barge_in() -> None:
+    event, loudest_db, _ = await _session(person_at_s=None, speaker_rate_hz=22050)
     assert loudest_db > -30  # the echo did reach the mic
     assert event is None
 

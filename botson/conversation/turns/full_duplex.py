@@ -32,7 +32,6 @@ class FullDuplex(HalfDuplex):
     """Hear a whole turn, then speak while still listening: talking over the robot cuts its reply."""
 
     name = "full-duplex"
-    mutes_mic = False
 
     def __init__(self, robot: Robot) -> None:
         super().__init__(robot)
@@ -42,6 +41,12 @@ class FullDuplex(HalfDuplex):
         """Words of a turn whose reply was cut before the person heard any of it."""
         self._paused: ReplyOutput | None = None
         self._last_text = ""
+
+    @property
+    def mutes_mic(self) -> bool:  # type: ignore[override]
+        """False while the mic is echo-free; True once the echo stage gave up (a late reference): half duplex."""
+        ears = self.robot.ears
+        return ears is not None and not getattr(ears.source, "echo_free", True)
 
     def listening_source(self) -> AudioSource:
         """The mic, with what the barge-in watch already heard replayed first."""
@@ -57,9 +62,11 @@ class FullDuplex(HalfDuplex):
                                pre_roll_ms=getattr(ears.endpointer, "pre_roll_ms", 300))
 
     async def answer(self, utterance: Utterance, turn: int, speculator: Speculator | None = None) -> TurnResult:
-        """Reply while the detector listens; a barge-in cuts the reply."""
+        """Reply while the detector listens; a barge-in cuts the reply (half duplex once the mic hears the robot)."""
         ears = self.robot.ears
         assert ears is not None
+        if self.mutes_mic:
+            return await super().answer(utterance, turn, speculator)
         detector = self.detector()
         answering = asyncio.create_task(super().answer(utterance, turn, speculator))
         watching = asyncio.create_task(detector.watch(ears.source, self._pause, self._resume, turn))
