@@ -1,6 +1,9 @@
 """Duplex: barge-in and self-hearing on scripted turns in a simulated room, over echo gains and delays.
 
-For each (gain, delay) one session runs: every turn twice, once with the person quiet
+By default through the real turn loop, in real time (botson.conversation.duplex_eval:
+reaction = person's onset -> the robot's voice silent at the speaker, false stops on
+noises, WER of the words said over the robot), medians over --runs. With --ears-only,
+for each (gain, delay) one session runs at the ears level: every turn twice, once with the person quiet
 (the robot must not interrupt itself) and once with the person cutting in (it must
 notice, and fast). All through the real ears: room -> mic -> echo canceller -> barge-in
 detector, faster than real time on the room's clock. The robot's audio is not stopped
@@ -20,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
-from botson.config import EarsConfig
+from botson.config import EarsConfig, VoiceConfig
 from botson.ears.bargein import BARGE_IN, BargeInDetector
 from botson.ears.base import FRAME_MS, SpeechToText
 from botson.ears.duplex_script import Turn, scripted_turn
@@ -50,11 +53,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-stops", action="store_true",
                         help="fade the reply out at the detection, as the turn loop does (else it talks on)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--ears-only", action="store_true",
+                        help="frame-level sweep of room -> canceller -> detector, faster than real time (no turn loop)")
+    parser.add_argument("--runs", type=int, default=3, help="turn-loop runs per condition (medians are reported)")
+    parser.add_argument("--barge-ins", type=int, default=5, help="turn loop: turns where the person cuts in, per run")
+    parser.add_argument("--quiet", type=int, default=3, help="turn loop: turns where the person only listens, per run")
+    parser.add_argument("--noises", type=int, default=3, help="turn loop: turns with a cough, a door or a short word")
+    parser.add_argument("--speaker-rate-hz", type=int, default=22050, help="turn loop: the fake speaker's rate")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run every condition and print the table (or JSON)."""
     from botson.ears.stt import make_stt
+
+    if not args.ears_only:
+        return run_loop(args, make_stt(EarsConfig()))
 
     stt = make_stt(EarsConfig()) if args.wer_turns > 0 else None
     rows = []
@@ -63,6 +76,25 @@ def run(args: argparse.Namespace) -> int:
             rows.append(asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt,
                                                        args.min_speech_ms, args.seed, args.robot_stops)))
     print(json.dumps(rows, indent=1) if args.json else table(rows))
+    return 0
+
+
+def run_loop(args: argparse.Namespace, stt: SpeechToText) -> int:
+    """Every (gain, delay) through the turn loop, --runs times each; print the medians."""
+    from botson.conversation import duplex_eval as loop
+    from botson.profile import load_profile
+    from botson.voice.tts import make_tts
+
+    tts = make_tts(VoiceConfig(), load_profile("botson"))
+    plan = loop.plan_turns(args.barge_ins, args.quiet, args.noises)
+    runs = []
+    for run_index in range(args.runs):
+        rows = [asyncio.run(loop.evaluate_condition(gain, delay_ms, plan, stt, tts, args.speaker_rate_hz,
+                                               args.seed + run_index))
+                for gain in _floats(args.gains) for delay_ms in _floats(args.delays_ms)]
+        runs.append(rows)
+    medians = loop.median_rows(runs)
+    print(json.dumps({"medians": medians, "runs": runs}, indent=1) if args.json else loop.loop_table(medians))
     return 0
 
 

@@ -101,3 +101,27 @@ def scripted_turn(index: int, barge_in: bool, rng: np.random.Generator) -> Turn:
     latest_ms = max(900.0, min(2500.0, reply.duration_ms - 800.0))
     onset_ms = LEAD_MS + float(rng.uniform(800.0, latest_ms))
     return Turn(reply, LEAD_MS, person_phrase(index), INTERRUPTIONS[index % len(INTERRUPTIONS)], onset_ms)
+
+
+def cough(seed: int = 5) -> Audio:
+    """A 400 ms cough: a loud burst of shaped noise, no pitch."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(6400) / SPEECH_RATE_HZ
+    burst = rng.normal(0, 1, 6400) * np.exp(-t / 0.12) * (1 - np.exp(-t / 0.01))
+    return at_level(Audio((burst * 1000).astype(np.int16), SPEECH_RATE_HZ), -20.0)
+
+
+def door(seed: int = 9) -> Audio:
+    """A door closing: a low thud and a rattle, 150 ms."""
+    t = np.arange(2400) / SPEECH_RATE_HZ
+    thud = np.sin(2 * np.pi * 70 * t) * np.exp(-t / 0.04) + np.random.default_rng(seed).normal(0, 0.3, 2400) * np.exp(-t / 0.02)
+    return at_level(Audio((thud * 1000).astype(np.int16), SPEECH_RATE_HZ), -15.0)
+
+
+def short_word(index: int = 2) -> Audio:
+    """200 ms of a spoken word: voiced, but too short to be a barge-in."""
+    return Audio(person_phrase(index).samples[3200:6400], SPEECH_RATE_HZ)
+
+
+NOISES = {"cough": cough, "door": door, "short word": short_word}
+"""Sounds that must not stop the robot, by name."""

@@ -61,6 +61,8 @@ class Room:
         self._lock = threading.Lock()
         self.echo_energy = 0.0
         """Sum of squared echo samples mixed in so far (for echo-removed measurements)."""
+        self.sounding_until = 0
+        """Sample index just after the last non-silent sample the speaker played (when its voice stopped)."""
 
     @property
     def heard_until(self) -> int:
@@ -72,7 +74,10 @@ class Room:
         if not len(samples):
             return
         echo = np.convolve(samples.astype(np.float64), self._ir)
+        loud = np.flatnonzero(np.abs(samples) > 1)
         with self._lock:
+            if len(loud):
+                self.sounding_until = max(self.sounding_until, at + int(loud[-1]) + 1)
             self.echo_energy += float(np.sum(echo**2))
             self._mix(echo, at)
 

@@ -8,7 +8,7 @@ import pytest
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig
 from botson.ears.bargein import BARGE_IN, PAUSE, RESUME, BargeInDetector, pitch_strength
-from botson.ears.duplex_script import at_level, person_phrase, robot_reply
+from botson.ears.duplex_script import cough, door, person_phrase, robot_reply, short_word
 from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
 from botson.ears.echo_reference import EchoReference
 from botson.ears.endpoint import Endpointer
@@ -32,21 +32,6 @@ def _push_all(detector: BargeInDetector, audio: Audio) -> BargeIn | None:
     return found
 
 
-def _cough(seed: int = 5) -> Audio:
-    """A 400 ms cough: a loud burst of shaped noise, no pitch."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(6400) / SPEECH_RATE_HZ
-    burst = rng.normal(0, 1, 6400) * np.exp(-t / 0.12) * (1 - np.exp(-t / 0.01))
-    return at_level(Audio((burst * 1000).astype(np.int16), SPEECH_RATE_HZ), -20.0)
-
-
-def _door() -> Audio:
-    """A door closing: a low thud and a rattle, 150 ms."""
-    t = np.arange(2400) / SPEECH_RATE_HZ
-    thud = np.sin(2 * np.pi * 70 * t) * np.exp(-t / 0.04) + np.random.default_rng(9).normal(0, 0.3, 2400) * np.exp(-t / 0.02)
-    return at_level(Audio((thud * 1000).astype(np.int16), SPEECH_RATE_HZ), -15.0)
-
-
 def _pad(audio: Audio) -> Audio:
     return Audio.concat([Audio.silence(400), audio, Audio.silence(600)])
 
@@ -55,7 +40,7 @@ def test_speech_is_pitched_and_noise_is_not() -> None:
     speech = person_phrase(0).samples
     voiced = [pitch_strength(speech[i : i + 640]) for i in range(0, len(speech) - 640, 320)]
     assert np.mean(np.array(voiced) > 0.45) > 0.4
-    assert pitch_strength(_cough().samples[:640]) < 0.45
+    assert pitch_strength(cough().samples[:640]) < 0.45
 
 
 def test_a_person_talking_is_a_barge_in_with_onset_and_detection_times() -> None:
@@ -68,8 +53,7 @@ def test_a_person_talking_is_a_barge_in_with_onset_and_detection_times() -> None
 
 @pytest.mark.parametrize("noise", ["cough", "door", "short"])
 def test_a_cough_a_door_or_a_short_noise_is_not(noise: str) -> None:
-    sound = {"cough": _cough, "door": _door,
-             "short": lambda: Audio(person_phrase(2).samples[3200:6400], SPEECH_RATE_HZ)}[noise]()  # 200 ms of a word
+    sound = {"cough": cough, "door": door, "short": short_word}[noise]()
     assert _push_all(_detector(), _pad(sound)) is None
 
 
@@ -82,7 +66,7 @@ def _verdicts(detector: BargeInDetector, audio: Audio) -> list[str]:
 
 def test_speech_pauses_the_voice_then_confirms_and_a_short_word_pauses_then_resumes() -> None:
     assert _verdicts(_detector(), _pad(person_phrase(4))) == [PAUSE, BARGE_IN]
-    short = Audio(person_phrase(2).samples[3200:6400], SPEECH_RATE_HZ)  # 200 ms of a word
+    short = short_word()
     detector = _detector()
     assert _verdicts(detector, _pad(short)) == [PAUSE, RESUME]
     assert detector.noises == 1 and detector.detected is None
@@ -95,7 +79,7 @@ def test_reset_starts_over_for_the_next_reply() -> None:
     assert _push_all(detector, _pad(person_phrase(3))) is not None
     detector.reset()
     assert detector.detected is None
-    assert _push_all(detector, _pad(_cough())) is None
+    assert _push_all(detector, _pad(cough())) is None
 
 
 async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, BargeInDetector, EchoCancelledSource]:

@@ -65,3 +65,21 @@ async def test_eval_duplex_counts_self_interruptions_barge_ins_and_echo_removed(
     assert row["wer_without_echo"] is not None and row["wer_while_robot_talks"] is not None
     assert row["cpu_percent_of_core"] > 0
     assert "| no | 0.25 | 20 |" in table([row])
+
+
+async def test_eval_duplex_through_the_turn_loop_times_the_cut_at_the_speaker_and_hears_the_person(whisper) -> None:  # type: ignore[no-untyped-def]
+    """A real-time full-duplex robot in the room (22.05 kHz piper speaker, 48 kHz mic): a warm-up reply, a turn
+    the person listens to, and one they cut into; the row has the reaction at the speaker and their words."""
+    from botson.config import VoiceConfig
+    from botson.conversation.duplex_eval import evaluate_condition as through_the_loop
+    from botson.conversation.duplex_eval import loop_table
+    from botson.profile import load_profile
+    from botson.voice.tts import make_tts
+
+    tts = make_tts(VoiceConfig(), load_profile("botson"))
+    row = await through_the_loop(0.25, 30.0, ["quiet", "barge_in"], whisper, tts, speaker_rate_hz=22050, seed=1)
+    assert row["quiet_turns"] == 1 and row["barge_ins"] == 1 and row["self_interruptions"] == 0
+    if not row["missed_barge_ins"]:  # (a loaded machine may miss one: counted, not asserted)
+        assert row["reaction_median_ms"] > 0 and row["detection_median_ms"] >= 250
+        assert row["wer_while_robot_talks"] is not None and row["heard"] != [""]
+    assert "| 0.25 | 30 | 22050 |" in loop_table([{**row, "runs": 1}])
