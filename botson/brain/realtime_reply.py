@@ -120,6 +120,8 @@ class RealtimeReply:
                 self.outcome.started_audio = True
                 self.emit(AudioStarted(turn=self.turn, text=self.outcome.said))
 
+        if self._cut:  # cut between two stretches: this one was taken off the queue, but is never heard
+            return
         self._playing_ms = audio.duration_ms
         completed = await self.speaker.play(audio, on_start=started)
         self.outcome.audio.append(audio)

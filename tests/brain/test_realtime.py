@@ -55,16 +55,19 @@ class Rig:
     """A robot on the realtime model with the reference server, a fake mic, a recording speaker, a log."""
 
     def __init__(self, server: RealtimeReferenceServer, tmp_path, speaker_realtime: bool = False,
-                 **brain: object) -> None:
+                 duplex: str = "half", **brain: object) -> None:
         overrides = {"brain.model": "realtime:gpt-realtime", "brain.base_url": server.base_url,
                      "brain.api_key_env": KEY_ENV, "brain.realtime_first_audio_timeout_s": 10.0,
-                     "ears.speculative_reply": False, **{f"brain.{k}": v for k, v in brain.items()}}
+                     "ears.speculative_reply": False, "ears.duplex": duplex,
+                     **{f"brain.{k}": v for k, v in brain.items()}}
         config = load_config(None, overrides)
         self.bus = EventBus()
         self.events: list = []
         self.bus.listen(self.events.append)
         # The speaker plays in real time only where a test cuts a reply by what was heard (barge-in).
-        self.mic, self.speaker = FakeMic(realtime=True), RecordingSpeaker(realtime=speaker_realtime)
+        # Full duplex: a mic behind a perfect echo canceller (it hears the person, never the robot).
+        self.mic = FakeMic(realtime=True, echo_free=duplex != "half")
+        self.speaker = RecordingSpeaker(realtime=speaker_realtime)
         self.recorder = Recorder(tmp_path / "log.sqlite")
         self.robot = build_robot(config, PROFILE, source=self.mic, speaker=self.speaker,
                                  body=SimBody(self.bus, seed=3, time_scale=0.2), bus=self.bus,
@@ -194,6 +197,36 @@ async def test_barge_in_cancels_stops_and_truncates_at_what_was_played(server, t
     assert 0 < len(result.reply) < len(full)
     assert server.conversation[1]["text"] != full  # the model's memory matches what was heard
     assert any(e.kind == "audio_ended" and e.stopped for e in rig.events)
+    _check_protocol(server)
+
+
+async def test_full_duplex_talking_over_the_reply_cancels_truncates_and_is_heard_next(server, tmp_path):
+    """The barge-in detector on the open mic cuts the realtime reply; the person's words are the next turn."""
+    rig = Rig(server, tmp_path, speaker_realtime=True, duplex="full")
+    await rig.robot.start()
+    assert not rig.robot.turn_taking.mutes_mic
+    loop, cut_in = asyncio.get_running_loop(), []
+
+    def talk_over(event) -> None:
+        if event.kind == "audio_started" and not cut_in:
+            cut_in.append(loop.call_later(0.8, rig.mic.play, _utterance(1)))
+
+    rig.bus.listen(talk_over)
+    cut = await rig.turn(0)
+    assert cut is not None and cut.interrupted and cut.repaired[0].startswith("cut by the person")
+    kinds = [e.kind for e in rig.events]
+    assert kinds.index("barge_in") < kinds.index("reply_interrupted")
+    truncate = [e for e in server.received if e["type"] == "conversation.item.truncate"][-1]  # (this test's)
+    played_ms = sum(a.duration_ms for a in rig.speaker.played())
+    assert abs(truncate["audio_end_ms"] - played_ms) < 150
+    assert any(e["type"] == "response.cancel" for e in server.received)
+    assert rig.mic.heard_while_muted_ms == 0  # the mic stayed open
+    # The next turn hears what the person said over the reply, from its start (the server transcribes it).
+    answer = await asyncio.wait_for(rig.robot.hear_and_reply(), 60)
+    await rig.robot.close()
+    assert answer is not None and not answer.interrupted and answer.reply
+    said = ensure_bench_utterances()[1][0].lower().strip(".?!").split()
+    assert said[0] in answer.transcript.lower()
     _check_protocol(server)
 
 

@@ -12,10 +12,13 @@ class TurnTaking(Protocol):
     """One way of taking turns (the paper's half-duplex, full-duplex with barge-in, a realtime server)."""
 
     name: str
-    mutes_mic: bool
-    """True when the mic is muted while the robot speaks (it cannot be interrupted)."""
     speculative: bool
     """True when the reply may start on the pause transcript, before the end of the turn is confirmed."""
+
+    @property
+    def mutes_mic(self) -> bool:
+        """True when the mic is muted while the robot speaks (it cannot be interrupted)."""
+        ...
 
     async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
         """Listen for one utterance and answer it; None when nobody spoke (within no_speech_ms, silently, if given)."""

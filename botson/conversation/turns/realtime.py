@@ -28,10 +28,12 @@ from botson.conversation.turns.half_duplex import (
     NOTHING_HEARD_TEXT,
     transcribe,
 )
-from botson.ears.base import Utterance
+from botson.ears.bargein import BargeInDetector, ReplayedSource
+from botson.ears.base import AudioSource, Utterance
 from botson.events import (
     ListeningStarted,
     ReplyDone,
+    ReplyInterrupted,
     SentimentKnown,
     StageError,
     Transcript,
@@ -69,20 +71,45 @@ class _StreamingSource:
 
 
 class Realtime:
-    """Turns with a realtime model; the cascaded pipeline answers whenever it cannot."""
+    """Turns with a realtime model; the cascaded pipeline answers whenever it cannot.
+
+    With full duplex (ears.duplex and an echo-free mic, as for the cascaded turn) the mic stays
+    open while the reply plays and the barge-in detector watches it: the person cutting in
+    cancels the response, stops the speaker and truncates the item at what was played; their
+    words (the detector's pre-roll onward) go up to the session as the next turn's audio."""
 
     name = "realtime"
-    mutes_mic = True
     speculative = False
 
     def __init__(self, robot: Robot, settings: RealtimeSettings) -> None:
+        from botson.conversation.turns.choose import turn_taking_for
+        from botson.conversation.turns.full_duplex import FullDuplex
+
         self.robot = robot
+        source = robot.ears.source if robot.ears is not None else None
+        self.full_duplex = turn_taking_for(robot.config, robot.profile, source) is FullDuplex
+        """The mic stays open while the reply plays (a barge-in cuts it)."""
+        self.carried: list[np.ndarray] = []
+        """Frames the barge-in detector heard that the next turn must hear (and send up) first."""
         names = robot.profile.sentiment_names
         self.session = RealtimeSession(settings, instructions_for(robot.profile.preprompt, names, settings.sentiment),
                                        names)
         self.current: RealtimeReply | None = None
         """The reply being spoken (barge_in() cuts it)."""
         self._conversation = ""
+
+    @property
+    def mutes_mic(self) -> bool:
+        """Half duplex unless full duplex is on and the echo stage has not given up (a late reference)."""
+        ears = self.robot.ears
+        return not (self.full_duplex and ears is not None and getattr(ears.source, "echo_free", False))
+
+    def listening_source(self) -> AudioSource:
+        """The mic, with what the barge-in detector already heard replayed first."""
+        assert self.robot.ears is not None
+        carried, self.carried = self.carried, []
+        source = self.robot.ears.source
+        return ReplayedSource(source, carried) if carried else source
 
     async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
         """One spoken turn: stream it up, then the realtime reply (or the cascaded one); with no_speech_ms
@@ -97,8 +124,8 @@ class Realtime:
         if no_speech_ms is not None:
             ears.endpointer.no_speech_timeout_ms = no_speech_ms
         try:
-            utterance = await ears.endpointer.listen(_StreamingSource(ears.source, self.session), robot.bus.emit,
-                                                     turn)
+            utterance = await ears.endpointer.listen(_StreamingSource(self.listening_source(), self.session),
+                                                     robot.bus.emit, turn)
         finally:
             ears.endpointer.no_speech_timeout_ms = usual_ms
         if utterance is None:
@@ -165,7 +192,9 @@ class Realtime:
             gestures.append(asyncio.create_task(robot.play_gesture(result.gesture, turn)))
 
         reply = self.current = RealtimeReply(self.session, robot.speaker, robot.bus.emit, turn, on_sentiment)
-        _mute(robot, True)
+        muted = self.mutes_mic
+        _mute(robot, muted)
+        watching = None if muted else asyncio.create_task(self._watch(reply, turn))
         try:
             outcome = await reply.run()
         except Exception as exc:  # noqa: BLE001 - dropped, refused, silent: the cascaded brain answers
@@ -174,8 +203,30 @@ class Realtime:
             return None
         finally:
             self.current = None
+            if watching is not None:
+                watching.cancel()
+                await asyncio.gather(watching, return_exceptions=True)
             _mute(robot, False)
+        result.interrupted = outcome.status == "cancelled"
         return await self._finish(utterance, turn, outcome, result, gestures)
+
+    async def _watch(self, reply: RealtimeReply, turn: int) -> None:
+        """While the reply plays: the person cutting in cuts it (cancel, stop, truncate); what the detector
+        heard is kept for the next turn either way."""
+        ears = self.robot.ears
+        assert ears is not None
+        detector = BargeInDetector(ears.endpointer.vad, self.robot.config.ears.barge_in_min_speech_ms,
+                                   pre_roll_ms=getattr(ears.endpointer, "pre_roll_ms", 300))
+        try:
+            barged = await detector.watch(ears.source, turn=turn)
+        finally:
+            self.carried = detector.heard_frames()
+        if barged is None:
+            return
+        self.robot.bus.emit(barged)
+        await reply.barge_in()
+        self.robot.bus.emit(ReplyInterrupted(turn=turn, spoken=reply.outcome.said,  # the heard part, once cut
+                                             reaction_ms=round(now_ms() - detector.onset_at_ms, 1)))
 
     async def _failed(self, outcome: RealtimeOutcome, exc: Exception, turn: int) -> None:
         """Say in the record what the person heard before the failure; close the broken session."""
@@ -235,7 +286,7 @@ class Realtime:
 
 
 def _mute(robot: Robot, muted: bool) -> None:
-    """The robot must not hear itself (no echo canceller yet)."""
+    """Half duplex: the robot must not hear itself."""
     if robot.ears is not None:
         robot.ears.source.mute(muted)
 
