@@ -7,7 +7,8 @@ fade out (PAUSE: the person is not talked over while the detector makes up its m
 at min_speech_ms it is a barge-in (BARGE_IN), provided at least PITCHED_SHARE of it was
 pitched (a clear autocorrelation peak between 60 and 400 Hz: vowels have one; a cough,
 a door, a chair, hiss do not). A burst that closes before that was a noise (RESUME if
-the voice had paused: it goes on where it stopped).
+the voice had paused: it goes on where it stopped); if it was pitched, the next burst
+within REJOIN_MS carries on from it (a first word and a comma: "Wait, ...").
 
 Feed it the echo-cancelled mic: the robot's own voice is gone before it looks. Given
 the raw mic frame as well (the source's `last_input`), a frame the canceller cut by more
@@ -35,6 +36,8 @@ from botson.events import BargeIn, now_ms
 
 MAX_GAP_MS = 200
 """Unvoiced time inside one burst of speech (between syllables); a longer gap ends it, milliseconds."""
+REJOIN_MS = 500
+"""A pitched burst that ended too short ("Wait,") joins the next one if it starts within this, milliseconds."""
 PAUSE_AFTER_MS = 100
 """Voiced, pitched audio over the robot's voice that fades the voice out, milliseconds."""
 PITCHED_SHARE = 0.4
@@ -44,8 +47,8 @@ PITCH_MIN_CORRELATION = 0.45
 PRE_ROLL_MS = 300
 """Audio kept before the onset, so replay() gives the endpointer the first syllable."""
 LOWEST_PITCH_HZ, HIGHEST_PITCH_HZ = 60, 400
-ECHO_CUT_DB = 12.0
-"""A frame the canceller made this much quieter was (mostly) the robot's echo, dB."""
+ECHO_CUT_DB = 24.0
+"""A frame the canceller made this much quieter was (mostly) the robot's echo, dB (echo.RESIDUE_CUT_DB's reason)."""
 MIN_LEVEL_DB = -50.0
 """Quieter frames are never the person talking to the robot, dBFS."""
 
@@ -85,6 +88,9 @@ class BargeInDetector:
         self._previous = np.zeros(0, np.int16)
         self._kept: deque[np.ndarray] = deque(maxlen=self.pre_roll_frames)
         self._burst: list[np.ndarray] = []
+        self._held: tuple[float, float, float, float] | None = None
+        """A short pitched burst that may go on: (onset_ms, onset_at_ms, speech_ms, pitched_ms)."""
+        self._held_until_ms = 0.0
         self._close_burst()
         self.detected: BargeIn | None = None
         self.noises = 0
@@ -125,10 +131,18 @@ class BargeInDetector:
             if self._gap_ms > MAX_GAP_MS:
                 return self._noise(frame)
         if self._onset_ms is None:
-            self._kept.append(frame)
+            self._wait(frame)
             return None
         self._burst.append(frame)
         return self._verdict(turn)
+
+    def _wait(self, frame: np.ndarray) -> None:
+        """A frame outside any burst: kept with a held burst (until it is too old to rejoin), else pre-roll."""
+        if self._held is not None and self.position_ms > self._held_until_ms:
+            self._held = None
+            self._kept.extend(self._burst)
+            self._burst.clear()
+        (self._burst if self._held is not None else self._kept).append(frame)
 
     def _verdict(self, turn: int) -> str | None:
         """PAUSE or BARGE_IN once the open burst holds enough pitched speech."""
@@ -147,17 +161,26 @@ class BargeInDetector:
 
     def _count_speech(self, start_ms: float, pitched: bool) -> None:
         """A voiced frame: it opens a burst or adds to the open one."""
-        if self._onset_ms is None:
+        if self._onset_ms is None and self._held is not None:
+            (self._onset_ms, self.onset_at_ms, self._speech_ms, self._pitched_ms), self._held = self._held, None
+        elif self._onset_ms is None:
             self._onset_ms, self.onset_at_ms = start_ms, now_ms() - FRAME_MS
         self._speech_ms += FRAME_MS
         self._pitched_ms += FRAME_MS if pitched else 0.0
         self._gap_ms = 0.0
 
     def _noise(self, frame: np.ndarray) -> str | None:
-        """The burst was a noise: back to waiting (its last frames become the pre-roll); RESUME if paused."""
+        """The burst was too short: back to waiting, RESUME if paused. A pitched one is held for REJOIN_MS
+        (its frames with it); an unpitched one was a noise (its last frames become the pre-roll)."""
         paused = bool(self.paused_at_ms)
-        self._kept.extend([*self._burst, frame])
-        self._burst.clear()
+        assert self._onset_ms is not None
+        if self._pitched_ms and self._pitched_ms >= PITCHED_SHARE * self._speech_ms:
+            self._held = (self._onset_ms, self.onset_at_ms, self._speech_ms, self._pitched_ms)
+            self._held_until_ms = self.position_ms + REJOIN_MS
+            self._burst.append(frame)
+        else:
+            self._kept.extend([*self._burst, frame])
+            self._burst.clear()
         self._close_burst()
         self.noises += 1
         return RESUME if paused else None

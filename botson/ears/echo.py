@@ -30,8 +30,10 @@ APM_FRAME_SAMPLES = SPEECH_RATE_HZ // 100
 """WebRTC's audio processing takes 10 ms frames."""
 LATE_REFERENCE_MS = 60
 """A reference further behind the mic than this defeats WebRTC's canceller, milliseconds."""
-RESIDUE_CUT_DB = 12.0
-"""While the robot plays, a frame the canceller made this much quieter is its echo's residue, dB."""
+RESIDUE_CUT_DB = 24.0
+"""While the robot plays, a frame the canceller made this much quieter is its echo's residue, dB. (At 12 dB
+the gate also zeroed the person's onset: WebRTC's suppressor ducks a new voice over the robot's by 13-45 dB
+for its first 40-130 ms, until it sees double talk; measured with `botson eval duplex --ears-only`.)"""
 RESIDUE_LEVEL_DB = -50.0
 """While the robot plays, a frame left quieter than this is residue too, dBFS."""
 CONVERGE_MS = 3000

@@ -70,8 +70,15 @@ def test_speech_pauses_the_voice_then_confirms_and_a_short_word_pauses_then_resu
     detector = _detector()
     assert _verdicts(detector, _pad(short)) == [PAUSE, RESUME]
     assert detector.noises == 1 and detector.detected is None
-    # What the burst heard becomes the pre-roll: the next listen would still get its last frames.
-    assert len(detector.heard_frames()) == detector.pre_roll_frames
+    assert len(detector.heard_frames()) >= detector.pre_roll_frames  # the next listen would still get it
+
+
+def test_a_first_word_and_a_comma_are_one_barge_in_from_the_first_word() -> None:
+    """"Wait, stop for a second": "Wait" alone is too short, but the words after the comma carry on from it."""
+    detector = _detector()
+    verdicts = _verdicts(detector, _pad(person_phrase(0)))
+    assert verdicts[-1] == BARGE_IN
+    assert detector.detected is not None and 380 <= detector.detected.audio_ms <= 480  # "Wait" starts at 400 ms
 
 
 def test_reset_starts_over_for_the_next_reply() -> None:
