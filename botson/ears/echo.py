@@ -13,6 +13,7 @@ an aarch64 wheel under an open licence (see README, "Echo cancellation").
 
 from __future__ import annotations
 
+import asyncio
 import importlib.util
 from collections.abc import AsyncIterator, Callable
 from typing import Any, Protocol
@@ -30,6 +31,12 @@ APM_FRAME_SAMPLES = SPEECH_RATE_HZ // 100
 """WebRTC's audio processing takes 10 ms frames."""
 LATE_REFERENCE_MS = 60
 """A reference further behind the mic than this defeats WebRTC's canceller, milliseconds."""
+WAIT_FOR_REFERENCE_MS = 40
+"""While the robot plays, a mic frame whose reference is not written yet waits this long for it, milliseconds
+(the speaker's callback thread can stall behind the GIL: measured in the real-time room under load)."""
+GIVE_UP_LATE_MS = 500
+"""A reference late for this long in a row (or this far behind at once) is broken: half duplex, milliseconds."""
+REFERENCE_POLL_S = 0.005
 RESIDUE_CUT_DB = 24.0
 """While the robot plays, a frame the canceller made this much quieter is its echo's residue, dB. (At 12 dB
 the gate also zeroed the person's onset: WebRTC's suppressor ducks a new voice over the robot's by 13-45 dB
@@ -119,8 +126,9 @@ class EchoCancelledSource:
 
     The mic's clock is its `frame_start_ms` (a live mic stamps each frame when captured),
     or its `position_ms` for files; the reference must be written on the same clock.
-    `full_duplex` turns False (once, with `on_fallback(reason)`) when the reference arrives
-    later than LATE_REFERENCE_MS behind the mic while the robot speaks."""
+    While the robot speaks, a frame whose reference is not there yet waits for it (up to
+    WAIT_FOR_REFERENCE_MS) and is silenced if it is still more than LATE_REFERENCE_MS late;
+    `full_duplex` turns False (once, with `on_fallback(reason)`) when that lasts GIVE_UP_LATE_MS."""
 
     def __init__(self, source: AudioSource, canceller: EchoCanceller, reference: EchoReference,
                  on_fallback: Callable[[str], None] | None = None) -> None:
@@ -138,6 +146,7 @@ class EchoCancelledSource:
         """Robot speech the canceller has processed so far, milliseconds (see CONVERGE_MS)."""
         self.last_cancelled: np.ndarray | None = None
         """The last frame as the canceller left it, before the residue gate (for measurements)."""
+        self._late_run_ms = 0.0
 
     @property
     def position_ms(self) -> float:
@@ -154,7 +163,10 @@ class EchoCancelledSource:
         async for frame in self.inner.frames():
             start_ms = self._clock_ms()
             self.frame_start_ms = start_ms
-            self._check_late(start_ms + FRAME_MS)
+            if await self._late(start_ms + FRAME_MS):
+                self.last_input = self.last_cancelled = frame
+                yield np.zeros_like(frame)  # its echo cannot be taken out: never heard as the person
+                continue
             self.last_input = frame
             reference = self.reference.read(start_ms, len(frame))
             playing = self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any()
@@ -178,13 +190,21 @@ class EchoCancelledSource:
         """True once the canceller has heard CONVERGE_MS of the robot: its output is trusted while it plays."""
         return self.reference_heard_ms >= CONVERGE_MS
 
-    def _check_late(self, frame_end_ms: float) -> None:
-        """Fall back to half-duplex (once) when the speaker's reference lags the mic too far."""
+    async def _late(self, frame_end_ms: float) -> bool:
+        """True if the speaker's reference, waited for up to WAIT_FOR_REFERENCE_MS, still lags the frame by more
+        than LATE_REFERENCE_MS; late for GIVE_UP_LATE_MS in a row (or that far behind): half duplex, said once."""
         late_ms = self.reference.late_by_ms(frame_end_ms)
-        if self.full_duplex and late_ms > LATE_REFERENCE_MS:
+        waited_ms = 0.0
+        while 0 < late_ms < GIVE_UP_LATE_MS and waited_ms < WAIT_FOR_REFERENCE_MS:
+            await asyncio.sleep(REFERENCE_POLL_S)
+            waited_ms += 1000 * REFERENCE_POLL_S
+            late_ms = self.reference.late_by_ms(frame_end_ms)
+        self._late_run_ms = self._late_run_ms + FRAME_MS if late_ms > LATE_REFERENCE_MS else 0.0
+        if self.full_duplex and (late_ms >= GIVE_UP_LATE_MS or self._late_run_ms >= GIVE_UP_LATE_MS):
             self.full_duplex = False
             if self.on_fallback:
                 self.on_fallback(f"the echo reference is {late_ms:.0f} ms late")
+        return late_ms > LATE_REFERENCE_MS
 
     def mute(self, muted: bool) -> None:
         """Mute the wrapped source."""

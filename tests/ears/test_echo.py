@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+
 import numpy as np
 import pytest
 
@@ -142,6 +144,30 @@ async def test_a_late_reference_turns_the_stage_half_duplex_once() -> None:
     await frames.aclose()
     assert not stage.full_duplex
     assert len(reasons) == 1 and "late" in reasons[0]
+
+
+async def test_a_reference_a_little_behind_the_mic_is_waited_for_and_stays_full_duplex() -> None:
+    """The speaker's callback thread can stall (the GIL, under load): a frame waits for its reference."""
+    reasons: list[str] = []
+    reference = EchoReference()
+    tone = (3000 * np.sin(2 * np.pi * 300 * np.arange(320) / SPEECH_RATE_HZ)).astype(np.int16)
+    mic = FakeMic()
+    mic.play(Audio(np.tile(tone, 50), SPEECH_RATE_HZ))
+    reference.write(tone, SPEECH_RATE_HZ, at_ms=0.0)  # a playback runs
+    stage = EchoCancelledSource(mic, WebrtcEchoCanceller(), reference, on_fallback=reasons.append)
+
+    async def speaker_behind_the_mic() -> None:
+        for block in range(1, 50):
+            await asyncio.sleep(0.01)
+            reference.write(tone, SPEECH_RATE_HZ, at_ms=20.0 * block)
+
+    writing = asyncio.create_task(speaker_behind_the_mic())
+    frames = stage.frames()
+    for _ in range(40):
+        await frames.__anext__()
+    await frames.aclose()
+    writing.cancel()
+    assert stage.full_duplex and reasons == []
 
 
 def test_an_echo_cancelled_mic_gets_full_duplex_and_a_plain_or_paper_one_does_not() -> None:
