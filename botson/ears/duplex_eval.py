@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -89,9 +90,14 @@ def run_loop(args: argparse.Namespace, stt: SpeechToText) -> int:
     plan = loop.plan_turns(args.barge_ins, args.quiet, args.noises)
     runs = []
     for run_index in range(args.runs):
-        rows = [asyncio.run(loop.evaluate_condition(gain, delay_ms, plan, stt, tts, args.speaker_rate_hz,
-                                               args.seed + run_index))
-                for gain in _floats(args.gains) for delay_ms in _floats(args.delays_ms)]
+        rows = []
+        for gain in _floats(args.gains):
+            for delay_ms in _floats(args.delays_ms):
+                rows.append(asyncio.run(loop.evaluate_condition(gain, delay_ms, plan, stt, tts, args.speaker_rate_hz,
+                                                                args.seed + run_index)))
+                print(f"botson eval duplex: run {run_index + 1}/{args.runs}, gain {gain}, delay {delay_ms:.0f} ms: "
+                      f"{rows[-1]['missed_barge_ins']} missed, {rows[-1]['self_interruptions']} self-interruptions",
+                      file=sys.stderr, flush=True)
         runs.append(rows)
     medians = loop.median_rows(runs)
     print(json.dumps({"medians": medians, "runs": runs}, indent=1) if args.json else loop.loop_table(medians))
