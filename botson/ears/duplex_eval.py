@@ -174,6 +174,8 @@ async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, rob
 def _speak(session: Session, turn: Turn, at_ms: float, stop_ms: float | None) -> None:
     """The speaker's frame at turn time at_ms: into the room and the reference (faded out after stop_ms)."""
     offset = int((at_ms - turn.reply_at_ms) * SAMPLES_PER_MS)
+    if offset >= len(turn.reply.samples):
+        session.reference.end_run()  # the playback is over (as the speaker says when its stream ends)
     if offset < 0 or offset >= len(turn.reply.samples):
         return
     block = turn.reply.samples[offset : offset + FRAME_SAMPLES].astype(np.float64)
@@ -181,6 +183,7 @@ def _speak(session: Session, turn: Turn, at_ms: float, stop_ms: float | None) ->
         times_ms = at_ms + np.arange(len(block)) / SAMPLES_PER_MS
         block *= np.clip(1.0 - (times_ms - stop_ms) / FADE_MS, 0.0, 1.0)
         if not block.any():
+            session.reference.end_run()
             return
     samples = block.astype(np.int16)
     where_ms = session.clock_ms + at_ms
