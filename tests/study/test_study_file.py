@@ -72,7 +72,7 @@ def test_order_naming_an_unknown_condition_is_refused(paper_text: str, write_stu
     ('gesture_mode = "off"', 'gesture_mode = "still"', "gesture_mode 'still' is not allowed"),
     ('profile = "paper"', 'profile = "nobody"', "profile = 'nobody': allowed values are"),
     ('low = "voice-only"\n', "", "preference item 'trust_preference' needs low and high"),
-    ('model = "embedded"', 'model = "gpt-4o"', "model = 'gpt-4o': allowed values are embedded, auto, openai:MODEL"),
+    ('model = "embedded"', 'model = "gpt-4o"', "model = 'gpt-4o': allowed values are embedded, auto, gguf:PATH, openai:MODEL"),
     ('id = "helpful_botson"', 'id = "helpful_voice"', "survey item 'helpful_voice' is defined twice"),
     ('body = "sim://"', 'body = "bogus://"', "body = 'bogus://': allowed values are sim://, none://"),
     ('body = "sim://"', 'body = "serial://"', "body = 'serial://': name a port"),
