@@ -2,7 +2,7 @@
 #ifndef BOTSON_CONFIG_H
 #define BOTSON_CONFIG_H
 
-#define FW_VERSION "1.1.0"
+#define FW_VERSION "1.1.1"
 #define PROTO_VERSION 2
 #define PROTO_VERSION_TEXT "2"     /* the same, for flash strings */
 #define SERIAL_BAUD 115200UL
@@ -15,7 +15,9 @@
 #define STREAM_QUEUE_DEPTH 8
 #define POSE_MAX_MS 10000
 #define TRIM_MAX_DEG 30
-#define REST_MOVE_MS 400           /* duration of a move to rest */
+#define REST_MOVE_MS 400           /* longest move to rest (REST, watchdog); a gesture's own start */
+#define REST_DEG_PER_S 150         /* a move to rest lasts what its farthest joint needs at this */
+#define REST_MIN_MS 20
 #define NECK_JOINT 6               /* the joint NECK moves */
 
 #endif

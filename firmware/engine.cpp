@@ -95,10 +95,24 @@ bool engine_neck(uint16_t duration_ms, int16_t neck_deg, uint32_t now_ms) {
   return true;
 }
 
+/* A move to rest lasts what its farthest joint needs at REST_DEG_PER_S, within REST_MIN_MS..REST_MOVE_MS:
+   a gesture cut a few degrees from rest (the voice ended) is back at once; from far it still eases in. */
+static uint16_t rest_move_ms() {
+  uint16_t farthest_deg = 0;
+  for (uint8_t j = 0; j < JOINT_COUNT; j++) {
+    int16_t off_deg = (int16_t)motion_angle_deg(j) - REST_DEG;
+    uint16_t distance_deg = (uint16_t)(off_deg < 0 ? -off_deg : off_deg);
+    if (distance_deg > farthest_deg) farthest_deg = distance_deg;
+  }
+  uint32_t ms = (uint32_t)farthest_deg * 1000UL / REST_DEG_PER_S;
+  if (ms < REST_MIN_MS) ms = REST_MIN_MS;
+  return ms > REST_MOVE_MS ? REST_MOVE_MS : (uint16_t)ms;
+}
+
 void engine_rest(uint32_t now_ms) {
   queue_len = 0;
   set_moving(ST_RESTING);
-  motion_move_to(REST_POSE, REST_MOVE_MS, now_ms);
+  motion_move_to(REST_POSE, rest_move_ms(), now_ms);
 }
 
 void engine_stop() {

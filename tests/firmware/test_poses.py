@@ -74,3 +74,23 @@ def test_servos_detach_when_idle_at_rest_and_come_back_on_motion(idle_board: Boa
     assert "attached=1" in link.command("STATUS")
     link.wait_for("DONE pose", REST_WAIT_S)
     assert idle_board.frames_after_now(count=2)
+
+
+@pytest.mark.parametrize(("offset_deg", "shortest_ms", "longest_ms"), [(6, 0, 100), (60, 360, 460)])
+def test_a_move_to_rest_lasts_what_its_distance_needs(idle_board: Board, offset_deg: int,
+                                                      shortest_ms: float, longest_ms: float) -> None:
+    """REST from a few degrees away (a gesture cut as the voice ends) is back at once; from far it eases in 400 ms."""
+    link = idle_board.link
+    arm = 4  # left_arm: 0..180, so neither pose is clamped
+    held_us = expected_pulse_us(arm, 90 + offset_deg)
+    assert link.command(f"POSE 0 90 90 90 90 {90 + offset_deg} 90 90") == "OK pose"
+    link.wait_for("DONE pose", REST_WAIT_S)
+    idle_board.frames_after_now(count=2)
+    seen = len(idle_board.sim.pulses())
+    assert link.command("REST") == "OK rest"
+    link.wait_for("DONE rest", REST_WAIT_S)
+    idle_board.frames_after_now(count=2)
+    frames = idle_board.sim.pulses()[seen - 1:]
+    last_held = max(f.t_ms for f in frames if f.us[arm] is not None and abs(f.us[arm] - held_us) <= 3)
+    first_rest = min(f.t_ms for f in frames if f.us[arm] is not None and abs(f.us[arm] - 1500) <= 3)
+    assert shortest_ms <= first_rest - last_held <= longest_ms, first_rest - last_held
