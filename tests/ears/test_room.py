@@ -79,6 +79,10 @@ async def _session(person_at_s: float | None, speaker_rate_hz: int = 16000) -> t
     return event, loudest["db"], person_from_ms
 
 
+ONSET_SLACK_MS = 300
+"""How far before the scheduled start the detector's onset (its pre-roll) may fall (seen: 180 ms once)."""
+
+
 class _Observed:
     """The stage, calling a function on each frame (to see how loud the raw mic was)."""
 
@@ -114,4 +118,7 @@ async def test_through_the_room_a_22khz_speakers_echo_reaches_the_mic_but_does_n
 async def test_through_the_room_the_person_cutting_in_is_a_barge_in() -> None:
     event, _, person_from_ms = await _session(person_at_s=1.5)
     assert event is not None
-    assert event.audio_ms >= person_from_ms - 100
+    # person_from_ms is where the person was scheduled (call_later on the loop's clock) in the stage's
+    # audio position, which lags real time by the mic's queued frames: an estimate good to ~0.3 s under load.
+    assert event.audio_ms >= person_from_ms - ONSET_SLACK_MS
+    assert event.detected_audio_ms >= person_from_ms
