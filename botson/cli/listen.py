@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _list_devices() -> int:
     """Print the input devices sounddevice sees."""
-    from botson.ears.sources import list_input_devices
+    from botson.devices import list_input_devices
 
     devices = list_input_devices()
     for dev in devices:

@@ -122,7 +122,7 @@ class SoundDeviceSpeaker:
     """Plays through a sounddevice output stream; stop() ends playback within one block."""
 
     def __init__(self, device: str | int = "default", backend: Any = None, reference: Any = None) -> None:
-        from botson.ears.sources import resolve_device, sounddevice_backend
+        from botson.devices import resolve_device, sounddevice_backend
 
         self._sd = sounddevice_backend(backend)
         self._spec = device
@@ -142,7 +142,7 @@ class SoundDeviceSpeaker:
         A device that vanishes mid-playback raises DeviceError (the caller reports it and goes on)."""
         if not len(audio.samples):
             return True
-        from botson.ears.sources import pick_rate, resolve_device
+        from botson.devices import pick_rate, resolve_device
 
         # found again by name each time: PortAudio renumbers its devices when it lists them again (a mic replugged)
         self._device = resolve_device(self._spec, "output", self._sd)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from botson.audio import Audio
-from botson.ears.sources import FRAME_SAMPLES, SoundDeviceMic, list_input_devices
+from botson.devices import list_input_devices
+from botson.ears.sources import FRAME_SAMPLES, SoundDeviceMic
 
 pytestmark = pytest.mark.hardware
 

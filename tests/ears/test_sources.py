@@ -129,7 +129,7 @@ def test_frame_assembler_resamples_device_blocks_to_16k(rate_hz: int) -> None:
 
 
 def test_list_input_devices_is_a_list() -> None:
-    from botson.ears.sources import list_input_devices
+    from botson.devices import list_input_devices
 
     devices = list_input_devices()
     assert isinstance(devices, list)

@@ -42,7 +42,7 @@ def test_nothing_speakable(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
 
 def test_no_speaker_device_names_the_fix(capsys: pytest.CaptureFixture[str]) -> None:
-    from botson.ears.sources import list_input_devices
+    from botson.devices import list_input_devices
 
     if list_input_devices():
         pytest.skip("this machine has audio devices; the no-device path cannot be shown")
