@@ -11,30 +11,22 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import re
 from collections.abc import Awaitable
 
 from serial import SerialException
 
-from botson.body.gesture import BUILT_IN, Gesture, GestureError, Keyframe, duration_ms
+from botson.body.gesture import BUILT_IN, Gesture, GestureError, Keyframe
 from botson.body.joints import REST_ANGLES, as_dict
 from botson.body.library import bundled, resolve
 from botson.body.link import SerialLink
 from botson.body.ports import find_port
+from botson.body.replies import ASYNC_PREFIXES, BANNER, parse_angles, reply_fits
 from botson.body.sim import next_seed
 from botson.events import EventBus, GestureDone, GestureStarted, PoseSent, StageError
-
-BANNER = re.compile(r"^(READY|VERSION) botson-fw (\S+) proto=(\d+)")
-"""The ready banner (or the VERSION reply, for a board that didn't reset)."""
-
-STATUS_ANGLES = re.compile(r"\bangles=(-?\d+(?:,-?\d+){6})\b")
-"""The angles field of a STATUS reply."""
 
 POLL_S = 0.1
 """How often the pose is read back (STATUS) while a built-in gesture plays, seconds."""
 
-ASYNC_PREFIXES = ("DONE", "READY", "ERR watchdog")
-"""Lines the board sends on its own, not as the reply to a command."""
 CLOSE_REST_S = 0.5
 """Longest wait for the board to accept REST when the body closes (a stop must end within 2 s), seconds."""
 
@@ -410,31 +402,3 @@ class SerialBody:
         link, self._link = self._link, None
         if link:
             await asyncio.to_thread(link.close)
-
-
-def table_duration_ms(gesture: Gesture, seed: int) -> int:
-    """How long a play takes by the host's table (for comparing with measured durations)."""
-    return duration_ms(gesture.keyframes(seed))
-
-
-def parse_angles(reply: str | None) -> tuple[int, ...] | None:
-    """The 7 angles of a STATUS reply, or None if it isn't one."""
-    match = STATUS_ANGLES.search(reply or "")
-    return tuple(int(a) for a in match.group(1).split(",")) if match else None
-
-
-REPORTS = ("STATUS", "VERSION", "TRIMS")
-"""Commands answered by a line starting with their own name."""
-
-
-def reply_fits(command: str, reply: str) -> bool:
-    """Whether a reply can be the answer to a command (protocol v1's reply forms)."""
-    verb = command.split()[0] if command.split() else ""
-    if reply.startswith("ERR"):
-        return True
-    if verb in REPORTS:
-        return reply.startswith(verb)
-    if reply == "BUSY":
-        return True
-    word = "play" if verb in ("a", "b", "c", "d", "e") else verb.lower()
-    return reply == f"OK {word}" or reply.startswith(f"OK {word} ")

@@ -174,7 +174,7 @@ async def test_a_missing_port_is_voice_only_not_a_crash(tmp_path: object) -> Non
 
 
 def test_replies_are_matched_to_their_commands() -> None:
-    from botson.body.serial_body import parse_angles, reply_fits
+    from botson.body.replies import parse_angles, reply_fits
 
     assert reply_fits("PLAY happy 3", "OK play happy 3") and reply_fits("c", "OK play sad 9")
     assert reply_fits("KF 50 90 90 90 90 90 90 90", "BUSY") and reply_fits("REST", "ERR garbage")
