@@ -117,9 +117,12 @@ def test_board_and_sim_follow_the_same_trajectory(idle_board: Board, name: str, 
     samples = joint_samples(frames)
     start_ms = best_start_ms(samples, segments, moving[0].t_ms)
     errors = errors_deg(samples, segments, start_ms)
-    assert statistics.mean(errors) <= MEAN_ERROR_DEG, statistics.mean(errors)
-    assert max(errors) <= MAX_ERROR_DEG, (max(errors), ok)
-    assert off_path(samples, segments, start_ms) == [], (max(errors), ok)
+    worst = max(range(len(errors)), key=errors.__getitem__)
+    where = (ok, "worst (joint, ms from start, deg)", samples[worst][0], samples[worst][1] - start_ms, samples[worst][2],
+             "start - first moving ms", start_ms - moving[0].t_ms, "off path", off_path(samples, segments, start_ms)[:5])
+    assert statistics.mean(errors) <= MEAN_ERROR_DEG, (statistics.mean(errors), where)
+    assert max(errors) <= MAX_ERROR_DEG, (max(errors), where)
+    assert off_path(samples, segments, start_ms) == [], (max(errors), where)
     assert moving[-1].t_ms - start_ms >= sum(s.duration_s for s in segments) * 1000 - 2 * FRAME_MS
 
 
