@@ -19,9 +19,15 @@ def require_sim() -> None:
         pytest.skip(f"firmware simulator needs: apt-get install {' '.join(missing)}")
 
 
-def is_moving(frame: PulseFrame) -> bool:
-    """True when some joint's pulse is away from the 1500 us rest."""
-    return any(u is not None and abs(u - 1500) > 3 for u in frame.us)
+def is_moving(frame: PulseFrame, beyond_us: float = 3.0) -> bool:
+    """True when some joint's pulse is more than beyond_us away from the 1500 us rest."""
+    return any(u is not None and abs(u - 1500) > beyond_us for u in frame.us)
+
+
+CLEARLY_MOVING_US = 2000 / 180
+"""One degree: a play is surely under way. A pulse at rest reads up to ~5.6 us long when a serial
+byte's interrupt lands on its edge (the command that starts a play arrives just before it), so a
+frame 3 us from rest may not be motion yet."""
 
 
 FRAME_GAP_MS = 30.0

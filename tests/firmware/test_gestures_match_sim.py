@@ -20,7 +20,7 @@ from botson.body.motion import Segment, plan, pose_at
 from botson.firmware.gestures_h import built_in_gestures, header_path, render_header
 from botson.firmware.sim import PulseFrame
 
-from .helpers import Board, is_moving, since_attached
+from .helpers import CLEARLY_MOVING_US, Board, is_moving, since_attached
 
 GESTURE_WAIT_S = 30.0
 """Plays last 2 to 6 s; the simulation may run slower than real time on a loaded machine."""
@@ -32,9 +32,13 @@ TIME_SLACK_MS = 10
 TIME_SLACK_MS of its time: the board moves at 5 ms ticks, its pulses show the last tick, and a
 play starts at the tick after the command."""
 MEAN_ERROR_DEG = 0.5
-SHIFTS_MS = range(-60, 21)
-"""Where the play may have started, ms relative to the first pulse frame away from rest (a frame
-stamps joint 0's edge, so a later joint's pulse in it may already show the start)."""
+SHIFTS_MS = range(-100, 21)
+"""Where the play may have started, ms relative to the first frame a degree away from rest: a slow
+start (sad) takes up to 61 ms to move a degree, plus a frame; and a frame stamps joint 0's edge, so
+a later joint's pulse in it may already show the start. (Anchoring on the first frame 3 us from rest
+failed when a serial interrupt stretched a rest pulse 5 us, 100 ms before the play.)"""
+COARSE_MS = 5
+"""The fit tries every COARSE_MS shift, then every ms around the best."""
 FRAME_MS = 20.0
 MOTION_TICK_MS = 5.0
 """The firmware steps the servos this often (firmware/config.h)."""
@@ -78,7 +82,9 @@ def best_start_ms(samples: list[tuple[int, float, float]], segments: list[Segmen
     def cost(shift_ms: int) -> float:
         return sum(e * e for e in errors_deg(samples, segments, first_moving_ms + shift_ms))
 
-    return first_moving_ms + min(SHIFTS_MS, key=cost)
+    coarse = min(SHIFTS_MS[::COARSE_MS], key=cost)
+    fine = range(max(coarse - COARSE_MS, SHIFTS_MS.start), min(coarse + COARSE_MS + 1, SHIFTS_MS.stop))
+    return first_moving_ms + min(fine, key=cost)
 
 
 def play_on_board(board: Board, name: str, seed: int) -> tuple[str, list[PulseFrame]]:
@@ -115,7 +121,7 @@ def test_board_and_sim_follow_the_same_trajectory(idle_board: Board, name: str, 
     assert ok.startswith(f"OK play {name} {seed} ")
     moving = [f for f in frames if is_moving(f)]
     samples = joint_samples(frames)
-    start_ms = best_start_ms(samples, segments, moving[0].t_ms)
+    start_ms = best_start_ms(samples, segments, next(f for f in frames if is_moving(f, CLEARLY_MOVING_US)).t_ms)
     errors = errors_deg(samples, segments, start_ms)
     worst = max(range(len(errors)), key=errors.__getitem__)
     where = (ok, "worst (joint, ms from start, deg)", samples[worst][0], samples[worst][1] - start_ms, samples[worst][2],
