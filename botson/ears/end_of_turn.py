@@ -5,7 +5,10 @@ which runs the turn model on it in a worker thread. From then on, each silent
 frame asks silence_needed_ms(): the TurnPolicy maps (probability, words) to how
 much silence ends this turn: min_silence_ms when the turn is clearly finished,
 end_silence_ms when unsure, max_silence_ms when it is clearly not (an open last
-word, '...', or a low probability). A voiced frame starts a new pause.
+word, '...'). The pitch at the end of the speech (prosody.tone, measured at once,
+a few ms) vetoes finished-looking words whose pitch stayed level: Whisper punctuates
+a held first half ('Could you please?'), the voice does not fall. A voiced frame
+starts a new pause.
 Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 """
 
@@ -17,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from botson.ears.prosody import LEVEL_LOW_ST, MIN_PITCHED_MS, RISEN_ST, Contour, Tone, contour, tone
 from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
 JUDGE_AT_MS = 200
@@ -25,8 +29,9 @@ SURE_P = 1.01
 """Model probability at or above which the turn ends without waiting for the words (above 1: never)."""
 FINISHED_P = 1.01
 """With words that say neither finished nor unfinished: the model's probability that ends the turn (never)."""
-UNFINISHED_P = 0.5
-"""Below this the model overrules finished-looking words: wait the unsure end silence, not the short one."""
+UNFINISHED_P = 0.0
+"""Below this the model overrules finished-looking words (wait the unsure silence): off. On the turn set the
+model's veto (0.5) cost more finished turns than the splits it saved; the level tone vetoes instead."""
 LOOPED_P = 0.9
 """Finished words whose transcript ended in Whisper's loop end the turn quickly only at or above this
 probability (else the unsure silence): chosen by `botson eval ears --turns` (docs/latency.md)."""
@@ -58,12 +63,24 @@ class TurnPolicy:
     looped_p: float = LOOPED_P
     wait_for_words: bool = True
     """Until the transcript is known (and the model is not sure), hold the turn open up to max_silence_ms."""
+    level_vetoes: bool = True
+    """Finished-looking words whose pitch ended level (prosody.Tone.LEVEL) wait the unsure silence."""
+    level_low_st: float = LEVEL_LOW_ST
+    risen_st: float = RISEN_ST
+    min_pitched_ms: float = MIN_PITCHED_MS
+
+    def tone(self, pitch: Contour | None) -> Tone | None:
+        """The contour read with this policy's thresholds."""
+        return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms)
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
-                          looped: bool = False) -> int:
+                          looped: bool = False, pitch: Contour | None = None) -> int:
         """The silence that ends the turn (probability None: the model has not answered yet).
 
-        looped: the transcript ended in Whisper's looped tail (cut before words were judged)."""
+        looped: the transcript ended in Whisper's looped tail (cut before words were judged).
+        pitch: how the speech before the pause ended (None: not measured or too little pitched)."""
+        if words is Verdict.COMPLETE and self.level_vetoes and self.tone(pitch) is Tone.LEVEL:
+            return self.end_silence_ms
         if looped and words is Verdict.COMPLETE:
             if probability is None:
                 return self.max_silence_ms  # the model must agree: wait for it
@@ -75,11 +92,19 @@ class TurnPolicy:
         if not words_known:
             return self.max_silence_ms if self.wait_for_words else self.end_silence_ms
         if words is Verdict.COMPLETE:
-            finished = probability is None or probability >= self.unfinished_p
-            return self.min_silence_ms if finished else self.end_silence_ms
+            if self.unfinished_p <= 0.0:
+                return self.min_silence_ms
+            if probability is None:
+                return self.max_silence_ms  # the model's veto is on: wait for it
+            return self.min_silence_ms if probability >= self.unfinished_p else self.end_silence_ms
         if probability is not None and probability >= self.finished_p:
             return self.min_silence_ms
         return self.end_silence_ms
+
+
+def pause_contour(audio: np.ndarray) -> Contour:
+    """The pitch contour at the end of the speech in 16 kHz audio that ends in JUDGE_AT_MS of silence."""
+    return contour(audio[: max(0, len(audio) - JUDGE_AT_MS * 16)])
 
 
 class EndOfTurn:
@@ -96,10 +121,13 @@ class EndOfTurn:
         self._pending: concurrent.futures.Future[float] | None = None
         self.probability: float | None = None
         """The model's answer on the newest pause (None before it)."""
+        self.pitch: Contour | None = None
+        """How the pitch ended before the newest pause (None before it)."""
 
     def pause(self, samples: np.ndarray) -> None:
         """A pause reached JUDGE_AT_MS: judge the audio so far (int16 or float, 16 kHz)."""
         audio = samples.astype(np.float32) / 32768.0 if samples.dtype == np.int16 else samples
+        self.pitch = pause_contour(audio)
         self.probability = None
         self._pending = self._pool.submit(lambda: self.engine.judge(audio, "").probability)
         if self.wait:
@@ -109,7 +137,7 @@ class EndOfTurn:
         """The person spoke again: the pause's judgement no longer applies."""
         if self._pending is not None:
             self._pending.cancel()
-        self._pending, self.probability = None, None
+        self._pending, self.probability, self.pitch = None, None, None
 
     def silence_needed_ms(self) -> int:
         """The silence that ends the turn as things stand."""
@@ -117,11 +145,11 @@ class EndOfTurn:
         if pending is not None and pending.done() and not pending.cancelled() and self.probability is None:
             self.probability = pending.result()
         if self.words is None:
-            return self.policy.silence_needed_ms(self.probability, None, True)
+            return self.policy.silence_needed_ms(self.probability, None, True, pitch=self.pitch)
         text = self.words()
         if text is None:
-            return self.policy.silence_needed_ms(self.probability, None, False)
-        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text))
+            return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
+        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch)
 
     def close(self) -> None:
         """Stop the worker thread."""

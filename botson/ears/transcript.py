@@ -20,7 +20,12 @@ OPEN_ENDINGS = frozenset({
 })
 """Last words that promise more (conjunctions, prepositions, articles, copulas, fillers)."""
 MIN_FINISHED_WORDS = 2
-"""A shorter transcript is too little to call a finished turn ('Yes.' may go on)."""
+"""A shorter transcript is too little to call a finished turn, unless it is a short answer."""
+SHORT_ANSWERS = frozenset({
+    "yes", "yeah", "yep", "no", "nope", "okay", "ok", "sure", "thanks", "bye", "goodbye", "maybe", "fine",
+})
+"""One word that answers and ends a turn ('Yes.', 'Okay'), with or without Whisper's full stop. Not greetings
+('Hello' usually leads into more) nor 'What?' (Whisper writes it at a pause before the rest of a question)."""
 MIN_LOOP_WORDS = 2
 """A repeated tail this long or longer is a loop; one word ('What time is it? What') may be the person going on."""
 _WORD = re.compile(r"[a-z0-9']+", re.IGNORECASE)

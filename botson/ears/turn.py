@@ -20,7 +20,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from botson.ears.transcript import MIN_FINISHED_WORDS, OPEN_ENDINGS, without_looped_tail
+from botson.ears.transcript import (
+    MIN_FINISHED_WORDS,
+    OPEN_ENDINGS,
+    SHORT_ANSWERS,
+    without_looped_tail,
+)
 from botson.errors import ConfigError, ModelMissingError
 
 TURN_ENGINES = ("silence", "words", "model")
@@ -70,7 +75,7 @@ class SilenceTurn:
 
 
 def words_verdict(text: str) -> Verdict | None:
-    """INCOMPLETE for '...', ',' or an open last word, COMPLETE for . ? ! after 2+ words, else None.
+    """INCOMPLETE for '...', ',' or an open last word, COMPLETE for . ? ! after 2+ words or a short answer, else None.
 
     An open word before '?' counts too: Whisper writes 'What do you know about?' at a pause inside
     the question far more often than a person asks 'Where are you from?' (which then waits longer).
@@ -82,6 +87,8 @@ def words_verdict(text: str) -> Verdict | None:
     if text.endswith(("..", "\u2026", ",", "-")) or words[-1] in OPEN_ENDINGS:
         return Verdict.INCOMPLETE
     if text.endswith((".", "?", "!")) and len(words) >= MIN_FINISHED_WORDS:
+        return Verdict.COMPLETE
+    if len(words) == 1 and words[0] in SHORT_ANSWERS:
         return Verdict.COMPLETE
     return None
 

@@ -7,8 +7,12 @@ a `<break time="..."/>` after the unfinished phrase (`-m`); piper synthesises
 the whole sentence and silence is inserted at the quietest point near where
 the unfinished phrase ends (its share of the two phrases' lengths said alone).
 Pauses last 650 to 1000 ms (seeded). Finished turns are whole sentences from
-both engines. Every item exists clean and with pink noise at 20 and at 10 dB SNR. `python -m botson.ears.turnset [OUT_DIR]` builds it
-(default $BOTSON_HOME/testsets/turns-v1); the manifest is the testset's format.
+both engines: questions, statements and short answers ('Yes.', 'No thanks.').
+A held-out part (ids 'held-...': other sentences, other espeak voices) is never
+used to choose a threshold; `botson eval ears --turns` reports it apart. Every
+item exists clean and with pink noise at 20 and at 10 dB SNR. `python -m
+botson.ears.turnset [OUT_DIR]` builds it (default $BOTSON_HOME/testsets/turns-v2);
+the manifest is the testset's format. The v1 items come first and are unchanged.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from botson.audio import SPEECH_RATE_HZ, Audio, write_wav
 from botson.config import data_dir
 from botson.ears.testset import Item, add_noise, load_manifest, trim_silence
 
-VERSION = "turns-v1"
+VERSION = "turns-v2"
 CONDITIONS = {"clean": None, "snr20": 20.0, "snr10": 10.0}
 LEAD_MS, TRAIL_MS = 600, 2600
 """Silence before the speech, and after it (more than the longest end silence)."""
@@ -50,7 +54,30 @@ FINISHED: tuple[str, ...] = (
     "Can you dance for me?", "The weather is lovely today.", "Where do you live?", "I like pizza.",
     "Good morning Botson.", "What time is it in Tokyo?", "My sister is a doctor.", "Thank you very much.",
 )
+SHORT_ANSWERS: tuple[str, ...] = ("No.", "Yes please.", "Sure.", "Thanks.")
+"""Short finished turns (tuning part)."""
+HELD_PAUSED: tuple[tuple[str, str], ...] = (
+    ("Can you help me", "find my keys?"),
+    ("I really like", "playing football with my friends."),
+    ("Tomorrow I have to", "go to the dentist."),
+    ("Do you know", "how tall a giraffe is?"),
+    ("My brother said that", "you can sing."),
+    ("Please tell me", "a story about dragons."),
+    ("I am going to", "visit my grandmother."),
+    ("Would you like", "to hear a song?"),
+    ("The thing I want most is", "a new bicycle."),
+    ("Why do you", "always blink like that?"),
+    ("I saw a", "big dog in the park."),
+    ("When I grow up", "I want to be a pilot."),
+)
+"""Held out: never used to choose a threshold."""
+HELD_FINISHED: tuple[str, ...] = (
+    "Yes.", "No thanks.", "Do you like music?", "I am hungry.", "Sing me a song.", "What is the capital of France?",
+    "That was funny.", "Okay.", "Can we play a game?", "I live in London.", "Goodbye Botson.", "How are you today?",
+)
+HELD_PREFIX = "held-"
 ESPEAK_VOICES = (("espeak", "en-us", 165, 50), ("espeak-gb", "en-gb", 150, 40))
+HELD_ESPEAK_VOICES = (("espeak-f", "en-us+f3", 170, 60), ("espeak-rp", "en-gb-x-rp", 155, 45))
 QUIET_DB = -45.0
 
 
@@ -128,26 +155,52 @@ def default_dir() -> Path:
 
 
 def _speeches(limit: int) -> list[tuple[str, str, str, Audio, list]]:
-    """(id, voice, text, speech, bounds) for every item: paused sentences, then finished ones."""
-    from botson.voice.tts import EspeakTTS, PiperTTS
+    """(id, voice, text, speech, bounds) for every item: the v1 paused and finished ones, short answers, held out."""
+    from botson.voice.tts import PiperTTS
 
-    rng, piper, out = np.random.default_rng(20261216), PiperTTS(), []
-    for i, (head, rest) in enumerate(PAUSED[:limit] if limit else PAUSED):
-        voice = ESPEAK_VOICES[i % len(ESPEAK_VOICES)]
+    rng, piper = np.random.default_rng(20261216), PiperTTS()
+    few = max(1, limit // 2)
+    out = _paused(PAUSED[:limit] if limit else PAUSED, "", ESPEAK_VOICES, piper, rng)
+    out += _finished(FINISHED[:limit] if limit else FINISHED, "done", ESPEAK_VOICES, piper)
+    out += _finished(SHORT_ANSWERS[:few] if limit else SHORT_ANSWERS, "short", ESPEAK_VOICES, piper)
+    out += _paused(HELD_PAUSED[:few] if limit else HELD_PAUSED, HELD_PREFIX, HELD_ESPEAK_VOICES, piper, rng)
+    held = HELD_FINISHED[:few] if limit else HELD_FINISHED
+    return out + _finished(held, HELD_PREFIX + "done", HELD_ESPEAK_VOICES, piper)
+
+
+def _paused(texts: tuple, prefix: str, voices: tuple, piper: object, rng: np.random.Generator) -> list:
+    """Each sentence with a pause inside: by espeak-ng (voices in turn) and by piper."""
+    out = []
+    for i, (head, rest) in enumerate(texts):
+        voice = voices[i % len(voices)]
         pause_ms = float(rng.uniform(*PAUSE_RANGE_MS))
-        out.append((f"pause-{i:02d}-espeak", voice[0], f"{head} {rest}", *paused_espeak(head, rest, pause_ms, voice)))
+        out.append((f"{prefix}pause-{i:02d}-espeak", voice[0], f"{head} {rest}",
+                    *paused_espeak(head, rest, pause_ms, voice)))
         pause_ms = float(rng.uniform(*PAUSE_RANGE_MS))
-        out.append((f"pause-{i:02d}-piper", "piper", f"{head} {rest}", *paused_piper(piper, head, rest, pause_ms)))
-    espeaks = [EspeakTTS(v, r, p) for _, v, r, p in ESPEAK_VOICES]
-    for i, text in enumerate(FINISHED[:limit] if limit else FINISHED):
-        for name, tts in (("espeak", espeaks[i % 2]), ("piper", piper)):
-            speech = trim_silence(tts.synthesize(text).resampled(SPEECH_RATE_HZ))  # type: ignore[attr-defined]
-            out.append((f"done-{i:02d}-{name}", name, text, speech, [(0.0, speech.duration_ms)]))
+        out.append((f"{prefix}pause-{i:02d}-piper", "piper", f"{head} {rest}", *paused_piper(piper, head, rest, pause_ms)))
     return out
 
 
+def _finished(texts: tuple, prefix: str, voices: tuple, piper: object) -> list:
+    """Each finished turn by espeak-ng (voices in turn) and by piper."""
+    from botson.voice.tts import EspeakTTS
+
+    espeaks, out = [EspeakTTS(v, r, p) for _, v, r, p in voices], []
+    for i, text in enumerate(texts):
+        for name, tts in ((voices[i % 2][0], espeaks[i % 2]), ("piper", piper)):
+            speech = trim_silence(tts.synthesize(text).resampled(SPEECH_RATE_HZ))  # type: ignore[attr-defined]
+            out.append((f"{prefix}-{i:02d}-{name.split('-')[0]}", name, text, speech, [(0.0, speech.duration_ms)]))
+    return out
+
+
+def held_out(item_id: str) -> bool:
+    """True for an item of the held-out part."""
+    return item_id.startswith(HELD_PREFIX)
+
+
 def build(folder: Path | None = None, limit: int = 0) -> tuple[Path, list[Item]]:
-    """Generate the set (cached: a complete one is reused); limit: the first N texts of each kind."""
+    """Generate the set (cached: a complete one is reused); limit: the first N paused and finished texts
+    (and half as many short answers and held-out texts, at least one)."""
     folder = Path(folder) if folder else default_dir()
     items = load_manifest(folder, VERSION)
     if items and all((folder / f).is_file() for item in items for f in item.files.values()):

@@ -53,7 +53,8 @@ async def _silence_at_end_ms(endpointer: Endpointer, audio: Audio) -> float:
     ("I would like, um.", False),
     ("Hello Botson,", False),
     ("I think...", False),
-    ("Yes.", False),
+    ("Yes.", True),  # a short answer is a whole turn (the turn set's 'Yes.', 'No.', 'Okay')
+    ("Hello", False),
     ("", False),
     ("The best thing about school is.", False),  # the same open endings as the end-of-turn decision
     ("Do you remember me? Do you remember", True),  # Whisper's looped tail is not the person's

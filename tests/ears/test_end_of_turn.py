@@ -80,6 +80,17 @@ async def test_a_pause_inside_a_sentence_does_not_end_the_turn(tmp_path: Path, w
     assert utterance.turn_probability is not None
 
 
+async def test_a_held_first_half_that_reads_finished_waits_for_the_rest(tmp_path: Path, whisper) -> None:  # type: ignore[no-untyped-def]
+    """Whisper punctuates 'Could you please' as a sentence at the pause; its pitch stayed level, so the ears wait."""
+    speech = espeak_ssml('Could you please <break time="850ms"/> remind me about the meeting?', "en-us", 165, 50)
+    _, gap_end_ms = longest_gap_ms(speech)
+    path = write_wav(tmp_path / "paused.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
+    hearing = _hearing(whisper, path)
+    utterance = await _listen(hearing)
+    assert utterance.end_audio_ms > 500 + gap_end_ms + 500  # the whole sentence, not 'Could you please?'
+    assert hearing.endpointer.end_of_turn is not None and hearing.endpointer.end_of_turn.pitch is not None
+
+
 async def test_a_finished_question_ends_sooner_than_the_end_silence(tmp_path: Path, whisper) -> None:  # type: ignore[no-untyped-def]
     speech = espeak_ssml("Tell me a joke.", "en-us", 165, 50)
     path = write_wav(tmp_path / "done.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))

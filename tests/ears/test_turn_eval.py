@@ -11,12 +11,13 @@ from botson.cli.main import main
 from botson.ears.end_of_turn import TurnPolicy
 from botson.ears.evaluate_turns import Observed, Pause, replay
 from botson.ears.testset import Item
-from botson.ears.turnset import CONDITIONS, PAUSE_RANGE_MS, build
+from botson.ears.turnset import CONDITIONS, PAUSE_RANGE_MS, build, held_out
 
 
 @pytest.fixture(scope="module")
 def turn_set(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Item]]:
-    """Two paused sentences (espeak-ng and piper each) and two finished ones."""
+    """Two paused sentences (espeak-ng and piper each), two finished ones, a short answer, and a held-out
+    paused sentence and finished turn."""
     return build(tmp_path_factory.mktemp("turnset"), limit=2)
 
 
@@ -27,8 +28,13 @@ def test_paused_items_hold_one_pause_of_the_stated_length(turn_set: tuple[Path, 
     for item in paused:
         (_, first_end), (second_start, _) = item.phrases_ms
         assert PAUSE_RANGE_MS[0] - 150 <= second_start - first_end <= PAUSE_RANGE_MS[1] + 150
-    assert all(len(i.phrases_ms) == 1 for i in items if i.id.startswith("done"))
+    assert all(len(i.phrases_ms) == 1 for i in items if i.id.startswith(("done", "short")))
     assert all(set(i.files) == set(CONDITIONS) and (folder / i.files["snr10"]).is_file() for i in items)
+    held = [i for i in items if held_out(i.id)]
+    assert {i.id for i in held} == {"held-pause-00-espeak", "held-pause-00-piper", "held-done-00-espeak",
+                                    "held-done-00-piper"}
+    assert {i.voice for i in held} == {"espeak-f", "piper"}  # other espeak voices than the tuning part's
+    assert {i.text for i in items if i.id.startswith("short")} == {"No."}
 
 
 def test_replay_splits_at_a_pause_the_policy_does_not_hold() -> None:
@@ -48,9 +54,14 @@ def test_eval_ears_turns_reports_policies_and_the_confusion_table(
     assert main(["eval", "ears", "--turns", "--dir", str(folder), "--conditions", "clean", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     policies = {r["policy"] for r in report["rows"]}
-    assert {"silence 800 ms", "words", "model", "model + words (default)"} <= policies
-    silence = next(r for r in report["rows"] if r["policy"] == "silence 800 ms" and r["condition"] == "clean")
-    assert silence["real"]["paused"] == 4 and silence["real"]["finished"] == 4
+    assert {"silence 800 ms", "words", "model", "model + words (s4)", "words + tone (default)"} <= policies
+    rows = {(r["policy"], r["part"]): r for r in report["rows"] if r["condition"] == "clean"}
+    silence = rows["silence 800 ms", "tune"]
+    assert silence["real"]["paused"] == 4 and silence["real"]["finished"] == 6
     assert silence["real"]["finished_delay_ms"]["median"] == 800.0
+    assert rows["silence 800 ms", "held"]["real"]["paused"] == 2 and rows["silence 800 ms", "held"]["real"]["finished"] == 2
     table = report["confusion_model_at_200ms"]
-    assert sum(table["end"].values()) >= 8 and sum(table["mid-sentence"].values()) >= 4
+    assert sum(table["end"].values()) >= 10 and sum(table["mid-sentence"].values()) >= 4
+    tone, decision = report["confusion_tone"]["all"], report["confusion_decision"]["all"]
+    assert sum(tone["end"].values()) == sum(decision["end"].values()) == sum(table["end"].values())
+    assert report["prosody_cpu_ms"]["median"] is not None and report["sweep_best"]
