@@ -16,11 +16,21 @@ from __future__ import annotations
 
 import concurrent.futures
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from botson.ears.prosody import LEVEL_LOW_ST, MIN_PITCHED_MS, RISEN_ST, Contour, Tone, contour, tone
+from botson.ears.prosody import (
+    LEVEL_LOW_ST,
+    MIN_PITCHED_MS,
+    MIN_SNR_DB,
+    RISEN_ST,
+    Contour,
+    Tone,
+    contour,
+    snr_db,
+    tone,
+)
 from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
 JUDGE_AT_MS = 200
@@ -32,6 +42,9 @@ FINISHED_P = 1.01
 UNFINISHED_P = 0.0
 """Below this the model overrules finished-looking words (wait the unsure silence): off. On the turn set the
 model's veto (0.5) cost more finished turns than the splits it saved; the level tone vetoes instead."""
+NOISY_UNFINISHED_P = 0.5
+"""Where the noise hides the pitch (speech under prosody.MIN_SNR_DB over the noise), the model's veto below
+this probability comes back (last session's rule): at 10 dB the level tone alone made most finished turns wait."""
 LOOPED_P = 0.9
 """Finished words whose transcript ended in Whisper's loop end the turn quickly only at or above this
 probability (else the unsure silence): chosen by `botson eval ears --turns` (docs/latency.md)."""
@@ -68,10 +81,17 @@ class TurnPolicy:
     level_low_st: float = LEVEL_LOW_ST
     risen_st: float = RISEN_ST
     min_pitched_ms: float = MIN_PITCHED_MS
+    min_snr_db: float = MIN_SNR_DB
+    noisy_unfinished_p: float = NOISY_UNFINISHED_P
 
     def tone(self, pitch: Contour | None) -> Tone | None:
         """The contour read with this policy's thresholds."""
-        return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms)
+        return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms,
+                                               self.min_snr_db)
+
+    def _veto_p(self, pitch: Contour | None) -> float:
+        """The model's veto on finished words: NOISY_UNFINISHED_P where the noise hides the pitch."""
+        return self.noisy_unfinished_p if pitch is not None and pitch.snr_db < self.min_snr_db else self.unfinished_p
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
                           looped: bool = False, pitch: Contour | None = None) -> int:
@@ -92,19 +112,22 @@ class TurnPolicy:
         if not words_known:
             return self.max_silence_ms if self.wait_for_words else self.end_silence_ms
         if words is Verdict.COMPLETE:
-            if self.unfinished_p <= 0.0:
+            veto_p = self._veto_p(pitch)
+            if veto_p <= 0.0:
                 return self.min_silence_ms
             if probability is None:
                 return self.max_silence_ms  # the model's veto is on: wait for it
-            return self.min_silence_ms if probability >= self.unfinished_p else self.end_silence_ms
+            return self.min_silence_ms if probability >= veto_p else self.end_silence_ms
         if probability is not None and probability >= self.finished_p:
             return self.min_silence_ms
         return self.end_silence_ms
 
 
 def pause_contour(audio: np.ndarray) -> Contour:
-    """The pitch contour at the end of the speech in 16 kHz audio that ends in JUDGE_AT_MS of silence."""
-    return contour(audio[: max(0, len(audio) - JUDGE_AT_MS * 16)])
+    """The pitch contour at the end of the speech in 16 kHz audio that ends in JUDGE_AT_MS of silence,
+    with the speech's level over that silence's."""
+    speech, quiet = audio[: max(0, len(audio) - JUDGE_AT_MS * 16)], audio[max(0, len(audio) - JUDGE_AT_MS * 16):]
+    return replace(contour(speech), snr_db=snr_db(speech, quiet))
 
 
 class EndOfTurn:

@@ -233,10 +233,12 @@ def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, 
     rows = []
     tones = [(True, low, pitched, risen) for low in (-1.0, -0.75, -0.5, -0.25) for pitched in (300, 400, 500)
              for risen in (3.0, 4.0, 99.0)] + [(False, 0.0, 0, 0.0)]
-    for unfinished_p, unsure_ms, looped_p, (vetoes, low, pitched, risen) in itertools.product(
-            (0.0, 0.05, 0.5), (1000, 1200), (0.8, 0.9), tones):
-        policy = replace(base, unfinished_p=unfinished_p, end_silence_ms=unsure_ms, looped_p=looped_p,
-                         level_vetoes=vetoes, level_low_st=low, min_pitched_ms=pitched, risen_st=risen)
+    noise = ((0.0, 0.0), (15.0, 0.0), (15.0, 0.5))
+    """(speech-to-noise ratio under which the pitch is not read, the model's veto there)"""
+    for unfinished_p, looped_p, (vetoes, low, pitched, risen), (snr_db, noisy_p) in itertools.product(
+            (0.0, 0.05, 0.5), (0.8, 0.9), tones, noise):
+        policy = replace(base, unfinished_p=unfinished_p, looped_p=looped_p, level_vetoes=vetoes, level_low_st=low,
+                         min_pitched_ms=pitched, risen_st=risen, min_snr_db=snr_db, noisy_unfinished_p=noisy_p)
         real, ideal = score(policy, tuning), score(policy, tuning, real=False)
         waiting = sum((replay(policy, o, real=False).delay_ms or 0) >= policy.end_silence_ms
                       for o in tuning if not o.paused)
@@ -255,6 +257,7 @@ POLICIES = {
     "model": TurnPolicy(sure_p=2.0, finished_p=0.5, unfinished_p=0.0, level_vetoes=False),
     "model + words (s4)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, unfinished_p=0.5, level_vetoes=False),
     "words + tone (default)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS),
+    "words + tone, 15 dB gate": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, min_snr_db=15.0),
 }
 """What is compared (the 'model' row reads the probability alone: the words are ignored by a policy that
 treats them as unknown, see _model_only). 's4' is last session's default: the model vetoes below 0.5."""

@@ -46,6 +46,8 @@ class Contour:
     """Slope of the pitch over that stretch, semitones a second (negative: falling)."""
     pitched_ms: float
     """Pitched audio found in the context (little: the contour says nothing)."""
+    snr_db: float = float("inf")
+    """Speech level over the noise after it (low: the pitch track is unreliable); inf when not measured."""
 
 
 _HALF_BAND = (np.sinc(np.arange(-15, 16) / 2) * np.hamming(31) / 2).astype(np.float32)
@@ -103,6 +105,16 @@ def _refined(autocorr: np.ndarray, lag: np.ndarray) -> np.ndarray:
     return lag + np.clip(shift, -0.5, 0.5)
 
 
+def snr_db(speech: np.ndarray, quiet: np.ndarray) -> float:
+    """The loud part of the speech (90th percentile of 20 ms levels) over the mean level of the quiet after it."""
+    frames = speech[-CONTEXT_MS * INPUT_RATE_HZ // 1000:]
+    frames = frames[: len(frames) // 320 * 320].astype(np.float64).reshape(-1, 320)
+    if not len(frames) or not len(quiet):
+        return float("inf")
+    loud = float(np.percentile(np.mean(frames**2, axis=1), 90))
+    return 10 * float(np.log10(max(loud, 1e-12) / max(float(np.mean(quiet.astype(np.float64) ** 2)), 1e-12)))
+
+
 def contour(samples: np.ndarray) -> Contour:
     """The contour at the end of the speech in samples (16 kHz; the trailing silence is ignored)."""
     context = np.asarray(samples[-CONTEXT_MS * INPUT_RATE_HZ // 1000:], dtype=np.float32)
@@ -135,12 +147,15 @@ RISEN_ST = 4.0
 """An end pitch this far above the median is a rise (a yes/no question), not a held level."""
 MIN_PITCHED_MS = 300
 """Less pitched audio than this before the pause (a one-word answer): the median is the tail itself."""
+MIN_SNR_DB = float("-inf")
+"""Below this speech-to-noise ratio the pitch is not read: off. At 15 dB (pink noise at 10 dB falls under it)
+the delay at 10 dB drops back to 200 ms but the held-out splits there go from 3 to 8 of 24 (docs/latency.md)."""
 
 
 def tone(found: Contour, level_low_st: float = LEVEL_LOW_ST, risen_st: float = RISEN_ST,
-         min_pitched_ms: float = MIN_PITCHED_MS) -> Tone | None:
-    """The contour read as fallen, level or risen; None when too little was pitched to say."""
-    if found.pitched_ms < min_pitched_ms:
+         min_pitched_ms: float = MIN_PITCHED_MS, min_snr_db: float = MIN_SNR_DB) -> Tone | None:
+    """The contour read as fallen, level or risen; None when too little was pitched, or too noisy, to say."""
+    if found.pitched_ms < min_pitched_ms or found.snr_db < min_snr_db:
         return None
     if found.end_st <= level_low_st:
         return Tone.FALLEN

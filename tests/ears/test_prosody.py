@@ -3,6 +3,8 @@ and the end-of-turn policy reading it."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -56,7 +58,7 @@ def test_too_little_pitched_audio_says_nothing() -> None:
 def test_pause_contour_ignores_the_silence_before_the_judgement() -> None:
     speech = _speech(110.0)
     with_tail = np.concatenate([speech, np.zeros(int(0.2 * RATE), dtype=np.float32)])
-    assert pause_contour(with_tail) == contour(speech)
+    assert replace(pause_contour(with_tail), snr_db=float("inf")) == contour(speech)
 
 
 @pytest.mark.parametrize(("voice", "rate", "pitch"), [("en-us", 165, 50), ("en-gb", 150, 40)])
@@ -103,3 +105,22 @@ def test_the_tone_never_ends_words_that_promise_more() -> None:
 ])
 def test_a_short_answer_is_a_finished_turn(text: str, verdict: Verdict | None) -> None:
     assert words_verdict(text) is verdict
+
+
+def test_the_speech_level_over_the_noise_after_it() -> None:
+    rng = np.random.default_rng(3)
+    speech = _speech(110.0)
+    noise = rng.normal(0, 0.01, int(0.2 * RATE)).astype(np.float32)
+    measured = pause_contour(np.concatenate([speech, noise])).snr_db
+    expected = 10 * np.log10(np.mean(speech.astype(np.float64) ** 2) / 0.01**2)
+    assert abs(measured - expected) < 3.0
+    assert pause_contour(np.concatenate([speech, np.zeros_like(noise)])).snr_db > 60
+
+
+def test_with_a_noise_gate_a_noisy_pitch_is_not_read_and_the_model_vetoes_again() -> None:
+    noisy = Contour(end_st=0.2, slope_st_per_s=0.0, pitched_ms=600.0, snr_db=8.0)
+    assert tone(noisy) is Tone.LEVEL and tone(noisy, min_snr_db=15.0) is None
+    gated = TurnPolicy(end_silence_ms=1200, min_snr_db=15.0)
+    assert gated.silence_needed_ms(0.3, Verdict.COMPLETE, True, False, noisy) == 1200  # the model's veto
+    assert gated.silence_needed_ms(0.7, Verdict.COMPLETE, True, False, noisy) == 200
+    assert gated.silence_needed_ms(0.3, Verdict.COMPLETE, True, False, LEVEL) == 1200  # quiet: the tone
