@@ -114,6 +114,7 @@ async def _one_utterance(hearing: Any) -> dict[str, Any] | None:
         "speech_end_ms": round(utterance.end_audio_ms),
         "end_detected_ms": round(utterance.end_detected_audio_ms),
         "turn_probability": None if utterance.turn_probability is None else round(utterance.turn_probability, 3),
+        "end_tone": utterance.end_tone,
         "recognition_ms": round(ready - started, 1),
         "ready_after_speech_end_ms": round(ready - utterance.speech_end_at_ms, 1),
         "stt": hearing.stt.name,

@@ -50,6 +50,8 @@ class Utterance:
     """Where in the source's audio the endpointer decided the turn was over, milliseconds."""
     turn_probability: float | None = None
     """The turn model's P(turn complete) at the last pause (None: no model, or not asked)."""
+    end_tone: str | None = None
+    """How the pitch ended before the last pause: 'fallen', 'level', 'risen' (None: not read)."""
 
 
 class SpeechToText(Protocol):

@@ -43,8 +43,8 @@ UNFINISHED_P = 0.0
 """Below this the model overrules finished-looking words (wait the unsure silence): off. On the turn set the
 model's veto (0.5) cost more finished turns than the splits it saved; the level tone vetoes instead."""
 NOISY_UNFINISHED_P = 0.5
-"""Where the noise hides the pitch (speech under prosody.MIN_SNR_DB over the noise), the model's veto below
-this probability comes back (last session's rule): at 10 dB the level tone alone made most finished turns wait."""
+"""With a noise gate (TurnPolicy.min_snr_db, off by default): where the noise hides the pitch, the model's veto
+below this probability comes back (last session's rule)."""
 LOOPED_P = 0.9
 """Finished words whose transcript ended in Whisper's loop end the turn quickly only at or above this
 probability (else the unsure silence): chosen by `botson eval ears --turns` (docs/latency.md)."""
@@ -52,12 +52,13 @@ MIN_SILENCE_MS = 200
 UNSURE_SILENCE_MS = 1200
 """Silence that ends a turn neither the words nor the model call finished: longer than the pauses of the set."""
 MAX_SILENCE_MS = 2000
-# Chosen by `botson eval ears --turns` (72 paused and 72 finished turns, clean, 20 and 10 dB; the sweep of
-# sure/finished/unfinished/unsure): the fewest splits at mid-sentence pauses with no finished turn cut, then
-# the lowest median delay. Clean: 3/24 split (silence 800 ms: 12/24), median 334 ms; see docs/latency.md.
-# Letting a confident model end a turn on its own (sure 0.95, finished 0.9) was 13 ms faster with one more
-# split, and it ended 'Hello robot, | please tell me the time.' at the comma: on synthetic voices Smart Turn
-# is near chance (its confusion table), so here it only vetoes finished-looking words.
+# Chosen by `botson eval ears --turns` on the tuning part of the turn set (turns-v2: 72 paused and 96 finished
+# turns, clean, 20 and 10 dB; a held-out part of 72 and 72 is reported apart): the level tone's veto took the
+# splits at mid-sentence pauses from 11 to 5 of 72 (held out: 24 to 5) with no finished turn cut and the median
+# delay on finished turns at 200 ms with instant engines. The model's veto (UNFINISHED_P 0.5, session 4) is off:
+# Smart Turn is near chance on these synthetic voices, and without it no finished-looking turn waits for the model.
+# Letting a confident model end a turn on its own (SURE_P, FINISHED_P) stays off (it ended 'Hello robot, | please
+# tell me the time.' at the comma). See docs/latency.md, "Session 5".
 
 
 @dataclass(frozen=True)

@@ -98,6 +98,7 @@ async def test_a_finished_question_ends_sooner_than_the_end_silence(tmp_path: Pa
     utterance = await _listen(hearing)
     assert 200 <= utterance.end_detected_audio_ms - utterance.end_audio_ms < 1200
     assert hearing.endpointer.ended_early
+    assert utterance.end_tone == "fallen"  # a statement's final lowering
 
 
 @pytest.mark.slow
@@ -107,6 +108,7 @@ def test_listen_json_reports_the_end_decision(tmp_path: Path, capsys: pytest.Cap
     assert main(["listen", "--wav", str(path), "--json"]) == 0
     row = json.loads(capsys.readouterr().out)
     assert row["end_detected_ms"] - row["speech_end_ms"] < 1200 and 0 <= row["turn_probability"] <= 1
+    assert row["end_tone"] == "fallen"
 
 
 def test_paper_profile_keeps_its_one_second_of_silence() -> None:
