@@ -175,6 +175,10 @@ class EndOfTurn:
             return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
         return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch)
 
+    def tone(self) -> Tone | None:
+        """How the pitch ended before the newest pause, read with the policy's thresholds."""
+        return self.policy.tone(self.pitch)
+
     def close(self) -> None:
         """Stop the worker thread."""
         self._pool.shutdown(wait=False, cancel_futures=True)

@@ -241,7 +241,7 @@ class Endpointer:
         audio = self._audio_so_far(kept, t.silent_run_ms) if kept else Audio.silence(0)
         emit(SpeechEnded(turn=turn, audio_ms=t.last_voiced_end_ms, speech_end_at_ms=t.last_voiced_at_ms))
         probability = self.end_of_turn.probability if self.end_of_turn is not None and t.judged else None
-        tone = self.end_of_turn.policy.tone(self.end_of_turn.pitch) if self.end_of_turn is not None and t.judged else None
+        tone = self.end_of_turn.tone() if self.end_of_turn is not None and t.judged else None
         return Utterance(
             audio=audio,
             start_audio_ms=t.start_ms,

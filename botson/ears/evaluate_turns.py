@@ -99,6 +99,10 @@ class _Observer:
         """Never end: every pause gets observed."""
         return NEVER_MS
 
+    def tone(self) -> None:
+        """Not read here: the replay reads each pause's contour."""
+        return None
+
 
 async def observe(folder: Path, item: Item, condition: str, model: Any, stt: Any) -> Observed:
     """Run one file through the endpointer and collect its pauses."""
