@@ -40,8 +40,9 @@ SURE_P = 1.01
 FINISHED_P = 1.01
 """With words that say neither finished nor unfinished: the model's probability that ends the turn (never)."""
 UNFINISHED_P = 0.0
-"""Below this the model overrules finished-looking words (wait the unsure silence): off. On the turn set the
-model's veto (0.5) cost more finished turns than the splits it saved; the level tone vetoes instead."""
+"""Below this the model overrules finished-looking words (wait the unsure silence): off; the level tone vetoes
+instead. Beside the tone, the model's veto at 0.05 saved 1 split of 72 on the tuning part but made every
+finished-looking turn wait for the model (real median +115 ms under load)."""
 NOISY_UNFINISHED_P = 0.5
 """With a noise gate (TurnPolicy.min_snr_db, off by default): where the noise hides the pitch, the model's veto
 below this probability comes back (last session's rule)."""

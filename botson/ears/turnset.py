@@ -150,7 +150,7 @@ def _placed(speech: Audio, bounds: list) -> tuple[Audio, list[tuple[float, float
 
 
 def default_dir() -> Path:
-    """Where the set is cached: $BOTSON_HOME/testsets/turns-v1."""
+    """Where the set is cached: $BOTSON_HOME/testsets/turns-v2."""
     return data_dir() / "testsets" / VERSION
 
 
