@@ -5,7 +5,10 @@ which runs the turn model on it in a worker thread. From then on, each silent
 frame asks silence_needed_ms(): the TurnPolicy maps (probability, words) to how
 much silence ends this turn: min_silence_ms when the turn is clearly finished,
 end_silence_ms when unsure, max_silence_ms when it is clearly not (an open last
-word, '...', or a low probability). A voiced frame starts a new pause.
+word, '...'). The pitch at the end of the speech (prosody.tone, measured at once,
+a few ms) vetoes finished-looking words whose pitch stayed level: Whisper punctuates
+a held first half ('Could you please?'), the voice does not fall. A voiced frame
+starts a new pause.
 Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 """
 
@@ -13,10 +16,21 @@ from __future__ import annotations
 
 import concurrent.futures
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from botson.ears.prosody import (
+    LEVEL_LOW_ST,
+    MIN_PITCHED_MS,
+    MIN_SNR_DB,
+    RISEN_ST,
+    Contour,
+    Tone,
+    contour,
+    snr_db,
+    tone,
+)
 from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
 JUDGE_AT_MS = 200
@@ -25,8 +39,13 @@ SURE_P = 1.01
 """Model probability at or above which the turn ends without waiting for the words (above 1: never)."""
 FINISHED_P = 1.01
 """With words that say neither finished nor unfinished: the model's probability that ends the turn (never)."""
-UNFINISHED_P = 0.5
-"""Below this the model overrules finished-looking words: wait the unsure end silence, not the short one."""
+UNFINISHED_P = 0.0
+"""Below this the model overrules finished-looking words (wait the unsure silence): off; the level tone vetoes
+instead. Beside the tone, the model's veto at 0.05 saved 1 split of 72 on the tuning part but made every
+finished-looking turn wait for the model (real median +115 ms under load)."""
+NOISY_UNFINISHED_P = 0.5
+"""With a noise gate (TurnPolicy.min_snr_db, off by default): where the noise hides the pitch, the model's veto
+below this probability comes back (last session's rule)."""
 LOOPED_P = 0.9
 """Finished words whose transcript ended in Whisper's loop end the turn quickly only at or above this
 probability (else the unsure silence): chosen by `botson eval ears --turns` (docs/latency.md)."""
@@ -34,12 +53,13 @@ MIN_SILENCE_MS = 200
 UNSURE_SILENCE_MS = 1200
 """Silence that ends a turn neither the words nor the model call finished: longer than the pauses of the set."""
 MAX_SILENCE_MS = 2000
-# Chosen by `botson eval ears --turns` (72 paused and 72 finished turns, clean, 20 and 10 dB; the sweep of
-# sure/finished/unfinished/unsure): the fewest splits at mid-sentence pauses with no finished turn cut, then
-# the lowest median delay. Clean: 3/24 split (silence 800 ms: 12/24), median 334 ms; see docs/latency.md.
-# Letting a confident model end a turn on its own (sure 0.95, finished 0.9) was 13 ms faster with one more
-# split, and it ended 'Hello robot, | please tell me the time.' at the comma: on synthetic voices Smart Turn
-# is near chance (its confusion table), so here it only vetoes finished-looking words.
+# Chosen by `botson eval ears --turns` on the tuning part of the turn set (turns-v2: 72 paused and 96 finished
+# turns, clean, 20 and 10 dB; a held-out part of 72 and 72 is reported apart): the level tone's veto took the
+# splits at mid-sentence pauses from 11 to 5 of 72 (held out: 24 to 5) with no finished turn cut and the median
+# delay on finished turns at 200 ms with instant engines. The model's veto (UNFINISHED_P 0.5, session 4) is off:
+# Smart Turn is near chance on these synthetic voices, and without it no finished-looking turn waits for the model.
+# Letting a confident model end a turn on its own (SURE_P, FINISHED_P) stays off (it ended 'Hello robot, | please
+# tell me the time.' at the comma). See docs/latency.md, "Session 5".
 
 
 @dataclass(frozen=True)
@@ -58,12 +78,31 @@ class TurnPolicy:
     looped_p: float = LOOPED_P
     wait_for_words: bool = True
     """Until the transcript is known (and the model is not sure), hold the turn open up to max_silence_ms."""
+    level_vetoes: bool = True
+    """Finished-looking words whose pitch ended level (prosody.Tone.LEVEL) wait the unsure silence."""
+    level_low_st: float = LEVEL_LOW_ST
+    risen_st: float = RISEN_ST
+    min_pitched_ms: float = MIN_PITCHED_MS
+    min_snr_db: float = MIN_SNR_DB
+    noisy_unfinished_p: float = NOISY_UNFINISHED_P
+
+    def tone(self, pitch: Contour | None) -> Tone | None:
+        """The contour read with this policy's thresholds."""
+        return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms,
+                                               self.min_snr_db)
+
+    def _veto_p(self, pitch: Contour | None) -> float:
+        """The model's veto on finished words: NOISY_UNFINISHED_P where the noise hides the pitch."""
+        return self.noisy_unfinished_p if pitch is not None and pitch.snr_db < self.min_snr_db else self.unfinished_p
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
-                          looped: bool = False) -> int:
+                          looped: bool = False, pitch: Contour | None = None) -> int:
         """The silence that ends the turn (probability None: the model has not answered yet).
 
-        looped: the transcript ended in Whisper's looped tail (cut before words were judged)."""
+        looped: the transcript ended in Whisper's looped tail (cut before words were judged).
+        pitch: how the speech before the pause ended (None: not measured or too little pitched)."""
+        if words is Verdict.COMPLETE and self.level_vetoes and self.tone(pitch) is Tone.LEVEL:
+            return self.end_silence_ms
         if looped and words is Verdict.COMPLETE:
             if probability is None:
                 return self.max_silence_ms  # the model must agree: wait for it
@@ -75,11 +114,22 @@ class TurnPolicy:
         if not words_known:
             return self.max_silence_ms if self.wait_for_words else self.end_silence_ms
         if words is Verdict.COMPLETE:
-            finished = probability is None or probability >= self.unfinished_p
-            return self.min_silence_ms if finished else self.end_silence_ms
+            veto_p = self._veto_p(pitch)
+            if veto_p <= 0.0:
+                return self.min_silence_ms
+            if probability is None:
+                return self.max_silence_ms  # the model's veto is on: wait for it
+            return self.min_silence_ms if probability >= veto_p else self.end_silence_ms
         if probability is not None and probability >= self.finished_p:
             return self.min_silence_ms
         return self.end_silence_ms
+
+
+def pause_contour(audio: np.ndarray) -> Contour:
+    """The pitch contour at the end of the speech in 16 kHz audio that ends in JUDGE_AT_MS of silence,
+    with the speech's level over that silence's."""
+    speech, quiet = audio[: max(0, len(audio) - JUDGE_AT_MS * 16)], audio[max(0, len(audio) - JUDGE_AT_MS * 16):]
+    return replace(contour(speech), snr_db=snr_db(speech, quiet))
 
 
 class EndOfTurn:
@@ -96,10 +146,13 @@ class EndOfTurn:
         self._pending: concurrent.futures.Future[float] | None = None
         self.probability: float | None = None
         """The model's answer on the newest pause (None before it)."""
+        self.pitch: Contour | None = None
+        """How the pitch ended before the newest pause (None before it)."""
 
     def pause(self, samples: np.ndarray) -> None:
         """A pause reached JUDGE_AT_MS: judge the audio so far (int16 or float, 16 kHz)."""
         audio = samples.astype(np.float32) / 32768.0 if samples.dtype == np.int16 else samples
+        self.pitch = pause_contour(audio)
         self.probability = None
         self._pending = self._pool.submit(lambda: self.engine.judge(audio, "").probability)
         if self.wait:
@@ -109,7 +162,7 @@ class EndOfTurn:
         """The person spoke again: the pause's judgement no longer applies."""
         if self._pending is not None:
             self._pending.cancel()
-        self._pending, self.probability = None, None
+        self._pending, self.probability, self.pitch = None, None, None
 
     def silence_needed_ms(self) -> int:
         """The silence that ends the turn as things stand."""
@@ -117,11 +170,15 @@ class EndOfTurn:
         if pending is not None and pending.done() and not pending.cancelled() and self.probability is None:
             self.probability = pending.result()
         if self.words is None:
-            return self.policy.silence_needed_ms(self.probability, None, True)
+            return self.policy.silence_needed_ms(self.probability, None, True, pitch=self.pitch)
         text = self.words()
         if text is None:
-            return self.policy.silence_needed_ms(self.probability, None, False)
-        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text))
+            return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
+        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch)
+
+    def tone(self) -> Tone | None:
+        """How the pitch ended before the newest pause, read with the policy's thresholds."""
+        return self.policy.tone(self.pitch)
 
     def close(self) -> None:
         """Stop the worker thread."""
