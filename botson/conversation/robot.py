@@ -43,6 +43,7 @@ from botson.events import (
 
 if TYPE_CHECKING:
     from botson.body.check import Verdict
+from botson.process_memory import TrimAfterTurn
 from botson.profile import Profile
 from botson.record.sqlite import Recorder
 from botson.voice.base import Speaker, TextToSpeech
@@ -114,7 +115,10 @@ class Robot:
 
             turn_taking = HalfDuplex
         self.turn_taking: TurnTaking = turn_taking(self)
+        self.malloc_trim = TrimAfterTurn()
+        """Gives the engines' freed memory back to the OS after each turn (else the process grows)."""
         bus.listen(self._see)
+        bus.listen(self.malloc_trim.see)
 
     @property
     def speculative(self) -> bool:

@@ -30,6 +30,7 @@ from botson.ears.fake_sounddevice import FakeSoundDevice
 from botson.ears.room import Room, RoomAcoustics
 from botson.ears.sources import SoundDeviceMic
 from botson.ears.testset import pink_noise
+from botson.process_memory import memory_snapshot, where_memory_went
 from botson.reliability.rig import Rig, start_rig
 from botson.reliability.soak import process_stats, spread_ms
 from botson.trigger.triggers import HandsFreeTrigger
@@ -106,24 +107,26 @@ async def run_noise_soak(minutes: float, snr_db: float = 10.0, gap_s: float = 15
     noisy = NoisyRoom(room, utterances, noise_rms, gap_s * 1000, np.random.default_rng(seed),
                       1000 * (now_s - fake.room_index(now_s) / SPEECH_RATE_HZ))
     stats = {"start": process_stats()}
+    memory: dict[str, dict[str, Any]] = {}
     started_s = time.monotonic()
     rss_mb: list[float] = []
     try:
-        rss_mb = await _listen_for(rig, noisy, minutes * 60, quiet_s, stats)
+        rss_mb = await _listen_for(rig, noisy, minutes * 60, quiet_s, stats, memory)
     finally:
-        stats["end"] = process_stats()
+        stats["end"], memory["end"] = process_stats(), memory_snapshot()
         await rig.close()
     report = judge(rig.recorder.path, noisy.said, [texts[i % len(texts)] for i in range(len(noisy.said))])
     return {"minutes": minutes, "snr_db": snr_db, "noise_dbfs": round(20 * np.log10(noise_rms / 32768), 1),
             **report, **_stats_fields(stats), "rss_mb_each_tenth": rss_mb,
+            "memory": where_memory_went(memory.get("after_warmup", {}), memory["end"], rig.robot.malloc_trim),
             "seconds": round(time.monotonic() - started_s, 1), "record": str(rig.recorder.path)}
 
 
 async def _listen_for(rig: Rig, noisy: NoisyRoom, seconds: float, quiet_s: float,
-                      stats: dict[str, dict[str, float]]) -> list[float]:
+                      stats: dict[str, dict[str, float]], memory: dict[str, dict[str, Any]]) -> list[float]:
     """The hands-free loop for `seconds` while the room is kept ahead; resident MB at the start of each tenth.
 
-    The warm-up stats are the second sample's (after the first tenth)."""
+    The warm-up stats (and memory snapshot) are the second sample's (after the first tenth)."""
     trigger = HandsFreeTrigger(quiet_s)
     loop = asyncio.get_running_loop()
     noisy.keep_ahead(seconds * 1000)
@@ -140,7 +143,7 @@ async def _listen_for(rig: Rig, noisy: NoisyRoom, seconds: float, quiet_s: float
                 sample = process_stats()
                 rss_mb.append(sample["rss_mb"])
                 if len(rss_mb) == 2:
-                    stats["after_warmup"] = sample
+                    stats["after_warmup"], memory["after_warmup"] = sample, memory_snapshot()
             await asyncio.sleep(WATCH_S)
     finally:
         trigger.close()

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from botson.bench.utterances import BENCH_UTTERANCES, ensure_bench_utterances, load_utterance
+from botson.process_memory import memory_snapshot, where_memory_went
 from botson.reliability.faults import FaultServer, FlakyVoice, server_info
 from botson.reliability.rig import Rig, start_rig
 
@@ -51,6 +52,8 @@ class SoakLog:
     first_audio_ms: list[float | None] = field(default_factory=list)
     failed: list[int] = field(default_factory=list)
     stats: dict[str, dict[str, float]] = field(default_factory=dict)
+    memory: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """memory_snapshot() after the warm-up and at the end."""
 
     def tenth(self, last: bool) -> dict[str, float | None]:
         """First-audio median and p95 over the first (or last) tenth of the turns."""
@@ -76,9 +79,11 @@ async def run_soak(turns: int, audio: bool = False, fault_rate: float = 0.0, see
     try:
         await _turns(rig, turns, audio, log)
     finally:
-        log.stats["end"] = process_stats()
+        log.stats["end"], log.memory["end"] = process_stats(), memory_snapshot()
         await rig.close()
-    return _report(turns, fault_rate, log, server, flaky, time.monotonic() - started_s, work)
+    report = _report(turns, fault_rate, log, server, flaky, time.monotonic() - started_s, work)
+    return {**report, "memory": where_memory_went(log.memory.get("after_warmup", {}), log.memory["end"],
+                                                  rig.robot.malloc_trim)}
 
 
 async def _turns(rig: Rig, turns: int, audio: bool, log: SoakLog) -> None:
@@ -100,7 +105,7 @@ async def _turns(rig: Rig, turns: int, audio: bool, log: SoakLog) -> None:
             log.failed.append(index + 1)
         log.first_audio_ms.append(result.timings_ms.get("first_audio") if result and heard else None)
         if index + 1 == warm_up:
-            log.stats["after_warmup"] = process_stats()
+            log.stats["after_warmup"], log.memory["after_warmup"] = process_stats(), memory_snapshot()
 
 
 def _report(turns: int, fault_rate: float, log: SoakLog, server: FaultServer, flaky: FlakyVoice,

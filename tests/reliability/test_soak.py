@@ -22,6 +22,10 @@ async def test_a_short_soak_with_faults_answers_every_turn(tmp_path: Path) -> No
     for tenth in ("first_audio_ms_first_tenth", "first_audio_ms_last_tenth"):
         assert report[tenth]["median"] is not None and report[tenth]["p95"] >= report[tenth]["median"]
     assert report["open_fds_end"] > 0 and report["threads_end"] > 0
+    memory = report["memory"]  # where the memory is, for a lab whose soak grows
+    assert memory["malloc_trims"] >= 1 and memory["malloc_trim_ms_max"] >= memory["malloc_trim_ms_median"]
+    for moment in ("after_warmup", "end"):
+        assert memory[moment]["malloc_mb"]["in_use_mb"] > 0 and {"heap", "anon"} & set(memory[moment]["rss_by_mapping_mb"])
 
 
 def test_soak_refuses_a_rate_outside_0_to_1() -> None:
