@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import asyncio
 import json
 from typing import Any
 
@@ -14,6 +13,7 @@ from botson.cli.common import (
     output_folder,
     timing_table,
 )
+from botson.cli.stop import run_stoppable
 
 
 def register(subparsers: Any) -> None:
@@ -26,7 +26,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo conversation and print (or --json) each turn."""
-    turns = asyncio.run(_demo(args))
+    turns = run_stoppable(_demo(args))  # SIGTERM: the record closes, the process exits 0
     if args.json:
         print(json.dumps({"turns": turns}, indent=2))
     return 0 if turns and all(t["reply"] for t in turns) else 1
