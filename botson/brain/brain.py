@@ -212,6 +212,7 @@ class Brain:
             async for delta in deltas:
                 if not reply.first_token:
                     reply.first_token = True
+                    reply.notes += [redact(line) for line in getattr(backend, "retried", ())]  # a 429 or 500 waited out
                     yield FirstToken(turn=turn)
                 for item in reader.feed(delta):
                     for event in self.events.emit(item, reply, turn):

@@ -114,6 +114,8 @@ class RemoteBackend:
         self._down_until_s = 0.0
         """Monotonic time until which this model counts as down (one attempt, no retries)."""
         self._client_factory = client_factory or self._make_client
+        self.retried: list[str] = []
+        """The retries of the latest stream, one line each (the brain puts them in the turn's `repaired`)."""
 
     def missing_key(self) -> str | None:
         """One line naming the unset variable, or None when the key is there (or not needed)."""
@@ -142,6 +144,7 @@ class RemoteBackend:
             raise BackendError(problem)
         loop = asyncio.get_running_loop()
         retries = self.settings.max_retries if loop.time() >= self._down_until_s else 0
+        self.retried = []
         for attempt in range(retries + 1):
             started = False
             try:
@@ -156,6 +159,7 @@ class RemoteBackend:
                     if exc.transient and not started:
                         self._down_until_s = loop.time() + DOWN_COOLDOWN_S
                     raise
+                self.retried.append(f"{self.name}: retried after {exc} (waited {wait_s:.1f} s)")
             await asyncio.sleep(wait_s)
 
     async def _once(self, messages: list[Message], schema: dict[str, Any] | None,

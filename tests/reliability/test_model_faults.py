@@ -54,6 +54,7 @@ async def test_429_with_retry_after_is_waited_for_then_the_model_answers(rig: Ri
     assert " ".join(rig.heard(1)).startswith(BACKUP_REPLY)
     assert last_turn(rig)["model"].startswith("openai:botson-reference")
     assert rig.server.met == ["http429"] and len(rig.server.requests) == 1  # the retry was served
+    assert any("retried after 429 rate limited" in note for note in last_turn(rig)["repaired"])  # and recorded
 
 
 async def test_429_asking_for_a_long_wait_goes_to_the_fallback_at_once(tmp_path: Path) -> None:
@@ -71,6 +72,7 @@ async def test_one_500_is_retried_and_a_lasting_one_goes_to_the_fallback(rig: Ri
     rig.server.fail_next("http500")
     await rig.say("Hello, how are you?")
     assert last_turn(rig)["model"].startswith("openai:botson-reference")
+    assert any("retried after 500 server error" in note for note in last_turn(rig)["repaired"])
     rig.server.fail_next("http500", times=10)
     await rig.say("Hello again!")
     assert answered_by_backup(rig, 2)
