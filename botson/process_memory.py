@@ -128,6 +128,11 @@ class TrimAfterTurn:
             return
         self._running = loop.run_in_executor(None, self._timed_trim)
 
+    async def settled(self) -> None:
+        """Wait for the trim in progress, if any (a soak samples memory between turns, trimmed)."""
+        if self._running is not None:
+            await asyncio.shield(self._running)
+
     def _timed_trim(self) -> float:
         """One trim; its duration in ms, kept."""
         start_s = time.perf_counter()
@@ -140,7 +145,7 @@ class TrimAfterTurn:
 
 def memory_snapshot() -> dict[str, dict[str, float]]:
     """Resident MB by mapping and malloc's MB in use / kept free: what a soak reports after warm-up and at the end."""
-    return {"rss_by_mapping_mb": rss_by_mapping_mb(), "malloc_mb": malloc_mb()}
+    return {"rss_by_mapping_mb": rss_by_mapping_mb(top=12), "malloc_mb": malloc_mb()}
 
 
 def where_memory_went(after_warmup: dict[str, Any], end: dict[str, Any], trimmer: TrimAfterTurn) -> dict[str, Any]:

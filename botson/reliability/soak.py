@@ -79,6 +79,7 @@ async def run_soak(turns: int, audio: bool = False, fault_rate: float = 0.0, see
     try:
         await _turns(rig, turns, audio, log)
     finally:
+        await rig.robot.malloc_trim.settled()
         log.stats["end"], log.memory["end"] = process_stats(), memory_snapshot()
         await rig.close()
     report = _report(turns, fault_rate, log, server, flaky, time.monotonic() - started_s, work)
@@ -105,6 +106,7 @@ async def _turns(rig: Rig, turns: int, audio: bool, log: SoakLog) -> None:
             log.failed.append(index + 1)
         log.first_audio_ms.append(result.timings_ms.get("first_audio") if result and heard else None)
         if index + 1 == warm_up:
+            await rig.robot.malloc_trim.settled()
             log.stats["after_warmup"], log.memory["after_warmup"] = process_stats(), memory_snapshot()
 
 
