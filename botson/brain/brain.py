@@ -24,12 +24,13 @@ from collections.abc import AsyncGenerator, AsyncIterator, Callable
 from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
-from botson.brain.budget import WordBudget, asks_for_more, normalised, word_count
+from botson.brain.budget import WordBudget, asks_for_more, word_count
 from botson.brain.history import History, approx_tokens
 from botson.brain.memory import Memory, with_note
 from botson.brain.pending import PendingReply
 from botson.brain.prompt import prompt_messages
 from botson.brain.redact import redact
+from botson.brain.repeats import RecentSentences, sentence_key
 from botson.brain.reply_events import APOLOGY_TEXT, FOREIGN_NOTE, ReplyEvents
 from botson.brain.reply_schema import reply_chars_max, reply_schema, reply_tokens
 from botson.brain.reply_state import HeldText, ReplyState
@@ -60,10 +61,10 @@ class Brain:
         """The eyes' (JPEG at the end of the turn, one line about it), when there is a camera."""
         self.vision = False
         """brain.vision: remote models get the image; the embedded model gets the line."""
-        self._said: set[str] = set()
-        """Sentences (normalised) the robot said earlier in this conversation."""
+        self._said = RecentSentences()
+        """The sentences the robot said in its recent replies (not said again, repeats.py)."""
         self._asked: set[str] = set()
-        """What the person said (normalised) earlier in this conversation."""
+        """What the person said (as sentence keys) earlier in this conversation."""
         self.memory_mode = memory if profile.memory else "off"
         """'conversation', 'participant' or 'off' (always off for a profile with memory = false)."""
         self.memory = Memory()
@@ -82,7 +83,7 @@ class Brain:
         self.summariser.cancel()
         self.history.clear()
         self._held = None
-        self._said = set()
+        self._said.clear()
         self._asked = set()
         participant = self.memory_mode == "participant"
         self.memory = Memory(facts or ()) if participant else Memory()
@@ -108,7 +109,7 @@ class Brain:
 
     def new_budget(self) -> WordBudget:
         """The word budget of one reply: the profile's limit, and the conversation's sentences not to repeat."""
-        return WordBudget(self.profile.word_budget, self.profile.word_budget_slack, frozenset(self._said))
+        return WordBudget(self.profile.word_budget, self.profile.word_budget_slack, self._said.keys())
 
     def speculate(self, text: str, turn: int = 0) -> PendingReply:
         """A reply that changes nothing in the brain until its commit() (a speculative reply)."""
@@ -117,8 +118,8 @@ class Brain:
     def _apply(self, reply: ReplyState) -> None:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
-        self._said.update(normalised(s) for s in reply.budget.spoken)
-        self._asked.add(normalised(reply.heard))
+        self._said.add_reply([*reply.budget.spoken, reply.offer])
+        self._asked.add(sentence_key(reply.heard))
         if self.memory_mode != "off" and reply.heard:  # even when every backend failed: the person still said it
             self.memory.hear(reply.heard)
             self.memory.note_from_model(reply.noted)
@@ -143,7 +144,7 @@ class Brain:
         """The events of one reply; what it would change in the brain is written into reply only."""
         self.summariser.cancel()  # the model is needed now; the summary is tried again after this reply
         reply.heard = text
-        reply.asked_again = normalised(text) in self._asked
+        reply.asked_again = sentence_key(text) in self._asked
         held = self._held
         if held and asks_for_more(text):
             for event in self.events.continued(text, held, reply, turn):

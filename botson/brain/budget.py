@@ -12,10 +12,14 @@ from __future__ import annotations
 
 import re
 
+from botson.brain.repeats import heard_sentences, sentence_key
+
 BUDGET_SLACK = 1.2
 """'About 30 words': a sentence that ends within 20% over the budget is still spoken."""
 OFFER_MORE = "Shall I go on?"
 """Said after the spoken part when text is held, so the person knows there is more."""
+OFFERS_MORE = (OFFER_MORE, "Shall I tell you more?", "Would you like to hear more?", "Shall I carry on?")
+"""The offer in words the recent replies did not say (the first one unless it was said)."""
 _CUES = {"yes", "yeah", "yep", "yes please", "sure", "ok", "okay", "go on", "go ahead", "continue",
          "please continue", "keep going", "tell me more", "more", "and", "and then", "what else",
          "then what", "uh huh", "mhm", "please", "please do", "do go on", "yes go on", "sure go on"}
@@ -34,29 +38,29 @@ class WordBudget:
         self.slack = slack
         """1.0: never more than budget_words (a first sentence over it is cut); more: 'about' the budget."""
         self.said_before = said_before
-        """Sentences (normalised) said in earlier replies of the conversation: not said again."""
+        """Sentence keys (repeats.sentence_key) said in the recent replies: not said again."""
         self.spoken: list[str] = []
         self.held: list[str] = []
         self.repeats = 0
-        """Sentences dropped because the reply had already said them."""
+        """Sentences dropped because this reply or a recent one had already said them."""
         self.repeated_clauses = 0
         """Clauses dropped because their sentence had already said them."""
+        self._keys: set[str] = set()
+        """The keys of the sentences this reply spoke or held."""
 
     def take(self, sentence: str, force: bool = False) -> str | None:
-        """The text to speak now for this sentence, or None when it is held for later.
+        """The text to speak now for this piece of the reply, or None when it is held (or all said before).
 
-        A first sentence far over the budget (a model stuck in a loop) is cut at
-        the last comma within the budget, or at the budget itself; the rest is held.
+        The piece is judged sentence by sentence as the person hears them
+        (repeats.py): a sentence this reply or a recent one already said is
+        dropped, and so is a clause its own sentence already said. A first
+        sentence far over the budget (a model stuck in a loop) is cut at the
+        last comma within the budget, or at the budget itself; the rest is held.
         `force` says a sentence of an earlier reply again (when nothing else is left to say).
         """
-        unlooped, looped = without_repeated_clauses(sentence)
-        said = {normalised(s) for s in self.spoken + self.held}
-        keys = {normalised(sentence), normalised(unlooped)}  # "I'm sorry. I'm sorry." is "I'm sorry." again
-        if keys & said or (keys & self.said_before and not force):
-            self.repeats += 1  # small models loop: say a sentence once
+        sentence = self._fresh_part(sentence, force)
+        if not sentence:
             return None
-        sentence = unlooped
-        self.repeated_clauses += looped
         spoken_words = sum(word_count(s) for s in self.spoken)
         limit = self.budget_words * self.slack
         if self.held or (self.spoken and spoken_words + word_count(sentence) > limit):
@@ -69,6 +73,24 @@ class WordBudget:
             return head
         self.spoken.append(sentence)
         return sentence
+
+    def _fresh_part(self, piece: str, force: bool) -> str:
+        """The piece's sentences that neither this reply nor (unless forced) a recent one said, loops unlooped."""
+        kept: list[str] = []
+        for sentence in heard_sentences(piece):
+            unlooped, looped = without_repeated_clauses(sentence)
+            keys = {sentence_key(sentence), sentence_key(unlooped)}
+            if keys & self._keys or (keys & self.said_before and not force):
+                self.repeats += 1  # small models loop: say a sentence once
+                continue
+            self._keys |= keys
+            self.repeated_clauses += looped
+            kept.append(unlooped)
+        return " ".join(kept)
+
+    def offer(self) -> str:
+        """The offer to go on, in words the recent replies did not say."""
+        return next((o for o in OFFERS_MORE if sentence_key(o) not in self.said_before), OFFER_MORE)
 
     @property
     def held_text(self) -> str:
@@ -98,7 +120,7 @@ def without_repeated_clauses(sentence: str) -> tuple[str, int]:
     seen: set[str] = set()
     dropping = False
     for clause in clauses:
-        key = normalised(clause)
+        key = sentence_key(clause)
         cut_short = dropping and any(seen_key.startswith(key) for seen_key in seen)  # the loop cut mid-clause
         dropping = cut_short or (key in seen and (dropping or len(key.split()) >= 2))
         if dropping:
@@ -136,11 +158,6 @@ STUTTER = re.compile(r"\b(\w+)(?:[- ]\1\b){3,}", re.IGNORECASE)
 def _without_stutter(text: str) -> str:
     """A word looped 4+ times in a row, said once."""
     return STUTTER.sub(r"\1", text)
-
-
-def normalised(sentence: str) -> str:
-    """A sentence compared without case, punctuation or spacing."""
-    return " ".join(re.sub(r"[^\w ]", " ", sentence.lower()).split())
 
 
 def _cut(sentence: str, budget_words: int) -> tuple[str, str]:

@@ -12,10 +12,11 @@ import json
 import unicodedata
 from typing import Any
 
-from botson.brain.budget import OFFER_MORE, normalised, word_count
+from botson.brain.budget import word_count
 from botson.brain.gesture_field import read_gesture
 from botson.brain.memory import noted_field
 from botson.brain.parse import parse_reply
+from botson.brain.repeats import said_afresh, sentence_key
 from botson.brain.reply_state import HeldText, ReplyState
 from botson.brain.sentences import split_sentences
 from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment
@@ -85,20 +86,28 @@ class ReplyEvents:
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self.emit_sentence(sentence, reply, turn)
-        if not reply.started and not reply.foreign:  # all said in an earlier reply: something fresh, else the first
-            fresh = "" if reply.asked_again else self._fresh(reply)  # asked twice, answered twice
-            spoken = reply.budget.take(fresh or (split_sentences(parsed.response) or [parsed.response])[0],
-                                       force=not fresh)
-            out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
-            reply.notes += ["said a fresh acknowledgement instead of a repeat"] if fresh and spoken else []
+        if not reply.started and not reply.foreign:  # all said in a recent reply: something fresh
+            out += self._said_anew(split_sentences(parsed.response) or [parsed.response], reply, turn)
         return [*out, *self.close(text, reply, [*parsed.repaired, *dropped, *self._repairs(reply)], reader.raw,
                                   model, turn)]
+
+    def _said_anew(self, sentences: list[str], reply: ReplyState, turn: int) -> list[Event]:
+        """Every sentence was said recently: a fresh acknowledgement, or (a question asked twice) the first said
+        again in new words ("As I said, ..."); the very same sentence only when all of those were said too."""
+        first = sentences[0]
+        answer_again = reply.asked_again and reply.sentiment != "greeting"  # asked twice, answered twice
+        fresh = "" if answer_again else self._fresh(reply)
+        again = fresh or said_afresh(first, reply.budget.said_before)
+        spoken = reply.budget.take(again or first, force=not again)
+        reply.notes += ["said a fresh acknowledgement instead of a repeat"] if fresh and spoken else []
+        reply.notes += ["said a sentence again in new words"] if spoken and not fresh and again != first else []
+        return [ReplySentence(turn=turn, text=spoken)] if spoken else []
 
     def _fresh(self, reply: ReplyState) -> str:
         """A short acknowledgement fitting the sentiment that the conversation has not said yet ('' if none is left)."""
         sentiment = reply.sentiment or self.profile.fallback_sentiment
         for line in FRESH_LINES.get(sentiment, FRESH_LINES["serious"]):
-            if normalised(line) not in reply.budget.said_before:
+            if sentence_key(line) not in reply.budget.said_before:
                 return line
         return ""
 
@@ -127,8 +136,9 @@ class ReplyEvents:
         out: list[Event] = []
         said = spoken
         if reply.held_next:
-            out.append(ReplySentence(turn=turn, text=OFFER_MORE))
-            said = f"{spoken} {OFFER_MORE}"
+            reply.offer = reply.budget.offer()
+            out.append(ReplySentence(turn=turn, text=reply.offer))
+            said = f"{spoken} {reply.offer}"
         out.append(ReplyDone(turn=turn, text=said, sentiment=sentiment, repaired=repaired, raw=raw, model=model))
         return out
 
@@ -145,7 +155,8 @@ class ReplyEvents:
         """The person asked back for a fact memory holds: memory answers, with no model call."""
         out: list[Event] = [FirstToken(turn=turn)]
         out += self.emit(StreamedSentiment(self.profile.fallback_sentiment), reply, turn)
-        spoken = reply.budget.take(answer, force=True)  # asked twice, it is answered twice
+        again = said_afresh(answer, reply.budget.said_before)  # asked twice, answered twice in new words
+        spoken = reply.budget.take(again or answer, force=not again)
         out += [ReplySentence(turn=turn, text=spoken)] if spoken else []
         return out + self.close(text, reply, ["answered from memory"], answer, "memory", turn)
 

@@ -38,6 +38,8 @@ class ReplyState:
     """The person said these words before in this conversation (the same answer may be said again)."""
     heard: str = ""
     """The person's words this reply answers (memory takes their facts when the reply is used)."""
+    offer: str = ""
+    """The offer to go on said after the spoken part ('' when nothing is held)."""
     noted: Any = None
     """The model's memory field (raw), taken into memory with the reply."""
 

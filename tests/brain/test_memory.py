@@ -152,7 +152,7 @@ async def test_asking_back_for_a_fact_is_answered_from_memory():
     done = events[-1]
     assert done.text == "Your name is Oliver." and done.model == "memory" and done.repaired == ["answered from memory"]
     again = [e async for e in brain.respond("Do you remember my name?", 3)][-1]
-    assert again.text == "Your name is Oliver."  # asked twice, answered twice
+    assert again.text == "As I said, your name is Oliver."  # asked twice, answered twice in new words
     assert Memory(brain.memory.items()).answer("What's the name of my dog?") == "Your dog is called Rex."
     await _say(brain, "Where am I from?")  # not known: the model answers
     assert len(backend.requests) == 2
@@ -210,12 +210,12 @@ async def test_the_small_model_profile_sends_no_note_but_answers_from_memory():
 
 
 def test_short_sentences_glued_in_pairs_are_still_said_once():
-    """'I'm sorry. I'm sorry. ...' arrives as pairs of short sentences: each pair after the first is a repeat."""
+    """'I'm sorry. I'm sorry. ...' arrives as pairs of short sentences: each sentence after the first is a repeat."""
     from botson.brain.budget import WordBudget
     from botson.brain.sentences import split_sentences
 
     budget = WordBudget(30, 1.0)
     spoken = [budget.take(s) for s in split_sentences("I'm sorry. " * 12)]
-    assert [s for s in spoken if s] == ["I'm sorry."] and budget.repeats == 5
+    assert [s for s in spoken if s] == ["I'm sorry."] and budget.repeats == 11
     later = WordBudget(30, 1.0, frozenset({"i m sorry"}))  # said in an earlier reply
     assert later.take("I'm sorry. I'm sorry.") is None
