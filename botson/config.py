@@ -97,6 +97,10 @@ class BrainConfig:
     """Facts a person gives about themselves, put back in every prompt: kept for the conversation,
     across a participant's conversations (stored in the SQLite record), or not at all. Always off
     with the paper profile."""
+    memory_answers: Literal["auto", "rules", "model"] = "auto"
+    """Who answers a short ask-back ("What's my name?"): 'rules' answer from the kept fact with no model
+    call; 'model': the model does, with the facts in a system note; 'auto': the rules for a small model
+    (under 2B parameters by name, e.g. the embedded SmolLM2), the model for a capable one (docs/brain.md)."""
 
 
 @dataclass(frozen=True)

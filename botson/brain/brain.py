@@ -25,6 +25,7 @@ from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
 from botson.brain.budget import WordBudget, asks_for_more, word_count
+from botson.brain.discover import is_small_model
 from botson.brain.history import History, approx_tokens
 from botson.brain.memory import Memory, with_note
 from botson.brain.pending import PendingReply
@@ -49,8 +50,8 @@ REPLY_TIMEOUT_S = 30.0
 class Brain:
     """Holds the conversation and asks the backends, in order, for each reply."""
 
-    def __init__(self, profile: Profile, backends: list[ChatBackend],
-                 reply_timeout_s: float = REPLY_TIMEOUT_S, memory: str = "conversation") -> None:
+    def __init__(self, profile: Profile, backends: list[ChatBackend], reply_timeout_s: float = REPLY_TIMEOUT_S,
+                 memory: str = "conversation", memory_answers: str = "auto") -> None:
         self.profile = profile
         self.backends = backends
         self.reply_timeout_s = reply_timeout_s
@@ -68,6 +69,8 @@ class Brain:
         self.memory_mode = memory if profile.memory else "off"
         """'conversation', 'participant' or 'off' (always off for a profile with memory = false)."""
         self.memory = Memory()
+        self.memory_answers = memory_answers
+        """Who answers an ask-back: 'rules', 'model', or 'auto' (the rules for a small model; brain.memory_answers)."""
         self.schema = reply_schema(profile, remember=self.memory_mode != "off")
         self.events = ReplyEvents(profile, self.schema)
         """Makes the reply's events from what the model streams."""
@@ -89,10 +92,13 @@ class Brain:
         self.memory = Memory(facts or ()) if participant else Memory()
         self._keeper = keep if participant else None
 
-    def messages_for(self, text: str, context_tokens: int = 2048) -> list[Message]:
-        """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance."""
+    def messages_for(self, text: str, context_tokens: int = 2048, facts: bool = False) -> list[Message]:
+        """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance.
+
+        The note goes with the profile's memory_note, or with `facts` (a model that answers ask-backs itself)."""
         user: Message = {"role": "user", "content": text}
-        note = self.memory.note() if self.memory_mode != "off" and self.profile.memory_note else ""
+        noted = self.memory_mode != "off" and (self.profile.memory_note or facts)
+        note = self.memory.note() if noted else ""
         if self.history.summary:
             note = f"{note} Earlier in this conversation: {self.history.summary}".strip()
         room = context_tokens - (approx_tokens({"content": note}) if note else 0)
@@ -151,11 +157,9 @@ class Brain:
                 yield event
             return
         answer = self.memory.answer(text) if self.memory_mode != "off" else ""
-        if answer:
-            for event in self.events.from_memory(text, answer, reply, turn):
-                yield event
-            return
         for backend in self.backends:
+            if answer and self.rules_answer(backend):
+                break
             reader = ReplyStream(self.profile)
             try:
                 async for event in self._stream_one(backend, text, reader, reply, turn):
@@ -175,8 +179,15 @@ class Brain:
             for event in finished:
                 yield event
             return
-        for event in self.events.apology(reply, turn):
+        ending = self.events.from_memory(text, answer, reply, turn) if answer else self.events.apology(reply, turn)
+        for event in ending:  # a small model's ask-back, or every backend failed: memory still knows the answer
             yield event
+
+    def rules_answer(self, backend: ChatBackend) -> bool:
+        """True when memory's rules answer this backend's ask-backs (brain.memory_answers; 'auto': a small model)."""
+        if self.memory_answers == "auto":
+            return is_small_model(backend.name)
+        return self.memory_answers == "rules"
 
     def schema_for(self, text: str) -> dict[str, Any]:
         """This turn's reply schema: with the profile's sentiment_cues, only the sentiments the words leave open."""
@@ -208,7 +219,8 @@ class Brain:
     async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: ReplyState,
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
-        messages = self._with_sight(self.messages_for(text, backend.context_tokens), backend)
+        messages = self.messages_for(text, backend.context_tokens, facts=not self.rules_answer(backend))
+        messages = self._with_sight(messages, backend)
         async with contextlib.aclosing(self._deltas(backend, messages, self.schema_for(text))) as deltas:
             async for delta in deltas:
                 if not reply.first_token:

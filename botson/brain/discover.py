@@ -40,10 +40,31 @@ class Candidate:
         return f"{self.base_url}|{self.model}" if self.base_url else f"gguf:{self.model}"
 
 
-def size_billions(model: str) -> float:
-    """The parameter count a model's name gives ('llama3.1:8b' → 8, 'SmolLM2-135M' → 0.135); 1 if none."""
+def named_size_billions(model: str) -> float | None:
+    """The parameter count a model's name gives ('llama3.1:8b' → 8, 'SmolLM2-135M' → 0.135), or None."""
     sizes = [float(n) / (1000 if unit.lower() == "m" else 1) for n, unit in _SIZE.findall(model)]
-    return max(sizes) if sizes else 1.0
+    return max(sizes) if sizes else None
+
+
+def size_billions(model: str) -> float:
+    """The parameter count a model's name gives; 1 if none (for ranking)."""
+    named = named_size_billions(model)
+    return 1.0 if named is None else named
+
+
+SMALL_MODEL_BILLIONS = 2.0
+"""Below this many parameters (by name) a model counts as small: memory's rules answer its ask-backs."""
+
+
+def is_small_model(backend_name: str) -> bool:
+    """True for a backend whose model is small by its name ('embedded:SmolLM2-135M…', 'ollama:qwen2.5:0.5b').
+
+    An in-process model without a size in its name counts as small (this machine runs only small ones in
+    process); a server's model without one (gpt-4o, mistral) counts as capable."""
+    size = named_size_billions(backend_name)
+    if size is None:
+        return backend_name.startswith("embedded:")
+    return size < SMALL_MODEL_BILLIONS
 
 
 def rank_key(model: str) -> tuple[float, bool]:

@@ -18,6 +18,8 @@ def test_the_set_asks_back_for_facts_given_earlier():
     assert len(dialogues) >= 12 and sum(d.held_out for d in dialogues) >= 5
     assert all(not d.turns[0].recall for d in dialogues)
     assert sum(bool(t.recall) for d in dialogues for t in d.turns) >= 20
+    assert {d.written_in for d in dialogues if d.held_out} == {"", "s5"}  # s4's ten are unlabelled
+    assert sum(t.from_memory is False for d in dialogues for t in d.turns) >= 5  # questions memory must leave alone
     said = " ".join(t.say for d in dialogues for t in d.turns)
     assert not mentions(said, ("Sam",))  # the botson profile's example name
 

@@ -21,6 +21,8 @@ from botson.profile import load_profile
 from botson.study.store import withdraw
 
 BOTSON = load_profile("botson")
+SMALL = "embedded:SmolLM2-135M-Instruct.Q4_1"
+"""A small model's name: memory's rules answer its ask-backs (brain.memory_answers = "auto")."""
 
 
 def _reply(text: str, sentiment: str = "happy", **extra: object) -> str:
@@ -145,7 +147,7 @@ async def test_conversation_memory_starts_empty_and_participant_memory_carries_o
 
 async def test_asking_back_for_a_fact_is_answered_from_memory():
     """'What's my name?' after a name was given: memory answers, no model call; unknown facts go to the model."""
-    backend = ScriptedBackend().say(_reply("Hi Oliver!", "greeting")).say(_reply("I don't know yet.", "serious"))
+    backend = ScriptedBackend(SMALL).say(_reply("Hi Oliver!", "greeting")).say(_reply("I don't know yet.", "serious"))
     brain = Brain(BOTSON, [backend])
     await _say(brain, "My name is Oliver and my dog is called Rex.")
     events = [e async for e in brain.respond("What's my name?", 2)]
@@ -201,7 +203,7 @@ async def test_a_tagged_participant_is_remembered_in_the_record_file(tmp_path):
 
 async def test_the_small_model_profile_sends_no_note_but_answers_from_memory():
     """botson (memory_note = false): the prompt is unchanged; asking back is still answered from memory."""
-    backend = ScriptedBackend().say(_reply("Hello Priya!", "greeting")).say(_reply("Ha!"))
+    backend = ScriptedBackend(SMALL).say(_reply("Hello Priya!", "greeting")).say(_reply("Ha!"))
     brain = Brain(BOTSON, [backend])
     await _say(brain, "Hi Botson, I'm Priya.")
     await _say(brain, "Tell me a joke about robots.")

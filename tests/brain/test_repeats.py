@@ -66,7 +66,7 @@ async def test_a_looping_model_is_never_heard_twice_in_a_conversation():
             "Its laws spread across Europe and far beyond it, and judges still read them.",
             "The Colosseum held fifty thousand people who came to watch the games there.",
             "Its emperors built temples, baths and long aqueducts that carried water to the city."]
-    backend = (ScriptedBackend(chunk_chars=64)
+    backend = (ScriptedBackend("embedded:SmolLM2-135M-Instruct.Q4_1", chunk_chars=64)
                .say(_reply("I'm sorry. I'm sorry. I'm not sure.", "sad"))
                .say(_reply("I'm sorry. I'm not sure.", "sad"))
                .say(_reply(" ".join(rome[:3])))
