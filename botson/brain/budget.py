@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import re
 
-from botson.brain.repeats import heard_sentences, sentence_key
+from botson.brain.repeats import heard_sentences, said_keys, sentence_key
 
 BUDGET_SLACK = 1.2
 """'About 30 words': a sentence that ends within 20% over the budget is still spoken."""
@@ -83,7 +83,7 @@ class WordBudget:
             if keys & self._keys or (keys & self.said_before and not force):
                 self.repeats += 1  # small models loop: say a sentence once
                 continue
-            self._keys |= keys
+            self._keys |= keys | said_keys(unlooped)
             self.repeated_clauses += looped
             kept.append(unlooped)
         return " ".join(kept)

@@ -20,7 +20,7 @@ from typing import Any
 
 from botson.brain.brain import Brain
 from botson.brain.budget import OFFERS_MORE, word_count
-from botson.brain.repeats import RecentSentences, heard_sentences, sentence_key
+from botson.brain.repeats import RecentSentences, heard_sentences, said_keys, sentence_key
 from botson.events import ReplyDone
 
 LONG_REPLY_WORDS = 30
@@ -148,9 +148,13 @@ async def run_dialogue(brain: Brain, dialogue: Dialogue) -> list[TurnResult]:
 
 
 def repeated(said: str, said_before: frozenset[str]) -> int:
-    """How many sentences of a reply, as heard, the reply itself or the recent replies already said."""
-    keys = [sentence_key(s) for s in heard_sentences(said)]
-    return sum(1 for i, k in enumerate(keys) if k in said_before or k in keys[:i])
+    """How many sentences of a reply, as heard, the reply itself or the recent replies already made heard."""
+    heard = set(said_before)
+    count = 0
+    for sentence in heard_sentences(said):
+        count += sentence_key(sentence) in heard
+        heard |= said_keys(sentence)
+    return count
 
 
 def _recalled(turn: Turn, text: str) -> bool | None:

@@ -6,10 +6,12 @@ joined so the voice isn't choppy). The person hears sentences, not pieces, so a
 repeat is judged sentence by sentence (`heard_sentences`): every full stop,
 question or exclamation mark ends one, however short it is, except after an
 abbreviation ("Dr."). Two sentences are the same when their words are
-(`sentence_key`: case, punctuation and spacing aside). The word budget drops a
-sentence already said in this reply or in the robot's recent replies
-(`RecentSentences`), and the eval counts repeats with the same two functions,
-so the check and what is spoken agree.
+(`sentence_key`: case, punctuation and spacing aside), and a sentence was
+heard already when an earlier one held it as a clause ("Sorry, I'm sorry. I'm
+sorry." says "I'm sorry" twice). The word budget drops a sentence already
+heard in this reply or in the robot's recent replies (`RecentSentences`), and
+the eval counts repeats with the same functions, so the check and what is
+spoken agree.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ RECENT_REPLIES = 20
 """Replies whose sentences are not said again: a few minutes of conversation (and the memory it takes is bounded)."""
 _SENTENCE_END = re.compile(r"[.!?…]+[\"')\]]*(?:\s+|$)|(?<=[a-z])[.!?]+(?=[A-Z][a-z])")
 """End punctuation and closing quotes, then space or the end; or a full stop glued to the next sentence ('no.Yes')."""
+_CLAUSE_END = re.compile(r"[,;:.!?…]+")
+"""Where a clause ends inside a sentence."""
 _ABBREVIATIONS = frozenset({"mr", "mrs", "ms", "dr", "st", "prof", "mt", "vs", "etc", "e.g", "i.e", "jr", "sr"})
 """Words whose full stop does not end a sentence."""
 SAID_AGAIN = ("As I said, {}", "Like I said, {}", "Yes, {}", "I remember: {}")
@@ -52,9 +56,17 @@ def sentence_key(sentence: str) -> str:
     return " ".join(re.sub(r"[^\w ]", " ", sentence.lower()).split())
 
 
+def said_keys(sentence: str) -> set[str]:
+    """What a sentence makes heard: its own key and those of its clauses of two words or more.
+
+    "Sorry, I'm sorry." makes "I'm sorry" heard: a later "I'm sorry." is heard again."""
+    clauses = {sentence_key(c) for c in _CLAUSE_END.split(sentence)}
+    return {sentence_key(sentence), *(c for c in clauses if len(c.split()) >= 2)}
+
+
 def keys_of(texts: Iterable[str]) -> set[str]:
-    """The keys of every heard sentence of the texts."""
-    return {sentence_key(s) for text in texts for s in heard_sentences(text)}
+    """What every heard sentence of the texts made heard (sentences and their clauses)."""
+    return {key for text in texts for s in heard_sentences(text) for key in said_keys(s)}
 
 
 def said_afresh(sentence: str, said: set[str] | frozenset[str]) -> str:

@@ -43,6 +43,7 @@ def test_sentences_are_split_as_they_are_heard_however_short(text, heard):
     ("Sorry. Sorry. I hope it gets better.", "Sorry. I hope it gets better."),
     ("Oh no. Oh no! That is sad.", "Oh no. That is sad."),
     ("No, no, that is fine.", "No, no, that is fine."),
+    ("Sorry, I'm sorry. I'm sorry. What's your name?", "Sorry, I'm sorry. What's your name?"),
 ])
 def test_a_repeat_inside_one_streamed_piece_is_not_spoken(piece, spoken):
     assert WordBudget(30, 1.0).take(piece) == spoken
