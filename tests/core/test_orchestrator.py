@@ -57,10 +57,11 @@ async def test_history_carries_into_the_next_turn_and_resets_on_a_new_conversati
     await robot.reply_to_text("What do you think of that?")
     first, second = model.requests[0], model.requests[1]
     assert second[0]["role"] == "system"  # the pre-prompt (and any examples) come first
-    assert len(second) == len(first) + 2
-    assert [(m["role"], m["content"]) for m in second[-3:-1]] == [
-        ("user", "My name is Sam."), ("assistant", second[-2]["content"])]
-    assert "Nice to meet you, Sam." in second[-2]["content"]
+    assert len(second) == len(first) + 3  # the exchange, and memory's note (a model that answers ask-backs itself)
+    assert second[-2] == {"role": "system", "content": "You are talking with Sam."}
+    assert [(m["role"], m["content"]) for m in second[-4:-2]] == [
+        ("user", "My name is Sam."), ("assistant", second[-3]["content"])]
+    assert "Nice to meet you, Sam." in second[-3]["content"]
     assert second[-1] == {"role": "user", "content": "What do you think of that?"}
     await robot.new_conversation()
     await robot.reply_to_text("Hello")
