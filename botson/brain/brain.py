@@ -24,12 +24,14 @@ from collections.abc import AsyncGenerator, AsyncIterator, Callable
 from typing import Any
 
 from botson.brain.base import BackendError, ChatBackend, Message
-from botson.brain.budget import WordBudget, asks_for_more, normalised, word_count
+from botson.brain.budget import WordBudget, asks_for_more, word_count
+from botson.brain.discover import is_small_model
 from botson.brain.history import History, approx_tokens
 from botson.brain.memory import Memory, with_note
 from botson.brain.pending import PendingReply
 from botson.brain.prompt import prompt_messages
 from botson.brain.redact import redact
+from botson.brain.repeats import RecentSentences, sentence_key
 from botson.brain.reply_events import APOLOGY_TEXT, FOREIGN_NOTE, ReplyEvents
 from botson.brain.reply_schema import reply_chars_max, reply_schema, reply_tokens
 from botson.brain.reply_state import HeldText, ReplyState
@@ -48,8 +50,8 @@ REPLY_TIMEOUT_S = 30.0
 class Brain:
     """Holds the conversation and asks the backends, in order, for each reply."""
 
-    def __init__(self, profile: Profile, backends: list[ChatBackend],
-                 reply_timeout_s: float = REPLY_TIMEOUT_S, memory: str = "conversation") -> None:
+    def __init__(self, profile: Profile, backends: list[ChatBackend], reply_timeout_s: float = REPLY_TIMEOUT_S,
+                 memory: str = "conversation", memory_answers: str = "auto") -> None:
         self.profile = profile
         self.backends = backends
         self.reply_timeout_s = reply_timeout_s
@@ -60,13 +62,15 @@ class Brain:
         """The eyes' (JPEG at the end of the turn, one line about it), when there is a camera."""
         self.vision = False
         """brain.vision: remote models get the image; the embedded model gets the line."""
-        self._said: set[str] = set()
-        """Sentences (normalised) the robot said earlier in this conversation."""
+        self._said = RecentSentences()
+        """The sentences the robot said in its recent replies (not said again, repeats.py)."""
         self._asked: set[str] = set()
-        """What the person said (normalised) earlier in this conversation."""
+        """What the person said (as sentence keys) earlier in this conversation."""
         self.memory_mode = memory if profile.memory else "off"
         """'conversation', 'participant' or 'off' (always off for a profile with memory = false)."""
         self.memory = Memory()
+        self.memory_answers = memory_answers
+        """Who answers an ask-back: 'rules', 'model', or 'auto' (the rules for a small model; brain.memory_answers)."""
         self.schema = reply_schema(profile, remember=self.memory_mode != "off")
         self.events = ReplyEvents(profile, self.schema)
         """Makes the reply's events from what the model streams."""
@@ -82,16 +86,19 @@ class Brain:
         self.summariser.cancel()
         self.history.clear()
         self._held = None
-        self._said = set()
+        self._said.clear()
         self._asked = set()
         participant = self.memory_mode == "participant"
         self.memory = Memory(facts or ()) if participant else Memory()
         self._keeper = keep if participant else None
 
-    def messages_for(self, text: str, context_tokens: int = 2048) -> list[Message]:
-        """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance."""
+    def messages_for(self, text: str, context_tokens: int = 2048, facts: bool = False) -> list[Message]:
+        """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance.
+
+        The note goes with the profile's memory_note, or with `facts` (a model that answers ask-backs itself)."""
         user: Message = {"role": "user", "content": text}
-        note = self.memory.note() if self.memory_mode != "off" and self.profile.memory_note else ""
+        noted = self.memory_mode != "off" and (self.profile.memory_note or facts)
+        note = self.memory.note() if noted else ""
         if self.history.summary:
             note = f"{note} Earlier in this conversation: {self.history.summary}".strip()
         room = context_tokens - (approx_tokens({"content": note}) if note else 0)
@@ -108,7 +115,7 @@ class Brain:
 
     def new_budget(self) -> WordBudget:
         """The word budget of one reply: the profile's limit, and the conversation's sentences not to repeat."""
-        return WordBudget(self.profile.word_budget, self.profile.word_budget_slack, frozenset(self._said))
+        return WordBudget(self.profile.word_budget, self.profile.word_budget_slack, self._said.keys())
 
     def speculate(self, text: str, turn: int = 0) -> PendingReply:
         """A reply that changes nothing in the brain until its commit() (a speculative reply)."""
@@ -117,8 +124,8 @@ class Brain:
     def _apply(self, reply: ReplyState) -> None:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
-        self._said.update(normalised(s) for s in reply.budget.spoken)
-        self._asked.add(normalised(reply.heard))
+        self._said.add_reply([*reply.budget.spoken, reply.offer])
+        self._asked.add(sentence_key(reply.heard))
         if self.memory_mode != "off" and reply.heard:  # even when every backend failed: the person still said it
             self.memory.hear(reply.heard)
             self.memory.note_from_model(reply.noted)
@@ -143,18 +150,16 @@ class Brain:
         """The events of one reply; what it would change in the brain is written into reply only."""
         self.summariser.cancel()  # the model is needed now; the summary is tried again after this reply
         reply.heard = text
-        reply.asked_again = normalised(text) in self._asked
+        reply.asked_again = sentence_key(text) in self._asked
         held = self._held
         if held and asks_for_more(text):
             for event in self.events.continued(text, held, reply, turn):
                 yield event
             return
         answer = self.memory.answer(text) if self.memory_mode != "off" else ""
-        if answer:
-            for event in self.events.from_memory(text, answer, reply, turn):
-                yield event
-            return
         for backend in self.backends:
+            if answer and self.rules_answer(backend):
+                break
             reader = ReplyStream(self.profile)
             try:
                 async for event in self._stream_one(backend, text, reader, reply, turn):
@@ -174,8 +179,15 @@ class Brain:
             for event in finished:
                 yield event
             return
-        for event in self.events.apology(reply, turn):
+        ending = self.events.from_memory(text, answer, reply, turn) if answer else self.events.apology(reply, turn)
+        for event in ending:  # a small model's ask-back, or every backend failed: memory still knows the answer
             yield event
+
+    def rules_answer(self, backend: ChatBackend) -> bool:
+        """True when memory's rules answer this backend's ask-backs (brain.memory_answers; 'auto': a small model)."""
+        if self.memory_answers == "auto":
+            return is_small_model(backend.name)
+        return self.memory_answers == "rules"
 
     def schema_for(self, text: str) -> dict[str, Any]:
         """This turn's reply schema: with the profile's sentiment_cues, only the sentiments the words leave open."""
@@ -207,7 +219,8 @@ class Brain:
     async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: ReplyState,
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
-        messages = self._with_sight(self.messages_for(text, backend.context_tokens), backend)
+        messages = self.messages_for(text, backend.context_tokens, facts=not self.rules_answer(backend))
+        messages = self._with_sight(messages, backend)
         async with contextlib.aclosing(self._deltas(backend, messages, self.schema_for(text))) as deltas:
             async for delta in deltas:
                 if not reply.first_token:
