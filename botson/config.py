@@ -155,6 +155,10 @@ class EarsConfig:
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""
+    pause_snapshot_ms: int = 100
+    """Silence after which the eager pause snapshot is taken when the speculative reply or the end-of-turn
+    decision needs its words early (20 to 200, whole 20 ms frames): the reply starts this much sooner
+    than at the endpointer's 200 ms tail (docs/latency.md, "Session 5")."""
     duplex: Literal["auto", "half", "full"] = "half"
     """'half': the mic is muted while the robot speaks (the paper's; the default until full duplex has been
     tried on a Pi). 'full': it keeps listening and the person can interrupt (barge-in); needs an echo-free
@@ -325,6 +329,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.vad_noise_gate_db": (0, None, "0 (off) or more"),
     "ears.short_end_silence_ms": (0, None, "0 (the profile's) or more"),
     "ears.max_end_silence_ms": (1, None, "more than 0"),
+    "ears.pause_snapshot_ms": (20, 200, "20 to 200"),
     "ears.barge_in_min_speech_ms": (20, 2000, "20 to 2000"),
     "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
     "voice.threads": (0, 64, "0 (onnxruntime's default) to 64"),

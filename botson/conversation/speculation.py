@@ -3,7 +3,7 @@
 When the eager pause transcript is ready during the end silence, the brain starts
 replying to it at once and the first sentences are synthesised, but nothing
 reaches the bus, the body or the speaker. When the end of speech is confirmed on
-the same audio with the same text, what was held is released (gesture, then
+the same audio (the snapshot, plus only silence when it was taken early) with the same text, what was held is released (gesture, then
 voice) and the reply goes on live; if the person spoke again, it is dropped and
 leaves the brain unchanged.
 """
@@ -21,6 +21,7 @@ from botson.audio import Audio
 from botson.brain.brain import PendingReply
 from botson.conversation.reply import ReplyOutput
 from botson.conversation.result import TurnResult
+from botson.ears.eager import silent_tail_samples
 from botson.events import StageError, now_ms
 
 if TYPE_CHECKING:
@@ -49,10 +50,16 @@ class Speculation:
             self.out.take(event)
 
     def fits(self, audio: Audio, text: str) -> bool:
-        """True when the utterance is exactly the snapshot's audio, with the same transcript, and nothing failed."""
+        """True when the utterance is the snapshot's audio (plus, for a snapshot taken before the endpointer's
+        whole silent tail, the rest of that tail), with the same transcript, and nothing failed.
+
+        A voiced frame after the snapshot drops this speculation (Speculator.speech_resumed), so
+        what may follow the snapshot here is silence only."""
+        mine, final = self.audio.samples, audio.samples
+        extra = len(final) - len(mine)
         return (not self.failed and bool(text) and text == self.text
-                and len(audio.samples) == len(self.audio.samples)
-                and bool(np.array_equal(audio.samples, self.audio.samples)))
+                and 0 <= extra <= silent_tail_samples()
+                and bool(np.array_equal(final[: len(mine)], mine)))
 
     async def use(self) -> TurnResult:
         """Release what was held, finish the reply live, commit it to the brain, end the turn."""

@@ -44,7 +44,7 @@ def make_endpointer(config: EarsConfig, end_silence_ms: int, short_end_silence_m
     )
     if endpointer.short_end_silence_ms and config.turn_engine == "model":
         endpointer.end_of_turn = make_end_of_turn(config, endpointer)
-        endpointer.hook_pauses_early()
+        endpointer.hook_pauses_early(config.pause_snapshot_ms)
     return endpointer
 
 

@@ -5,7 +5,8 @@ end silence); that audio is exactly the utterance it will return if the person
 stops there. A worker thread transcribes it at once; a newer pause gets its own
 worker rather than queueing behind a snapshot the person has already spoken past. When the end of speech is confirmed (end_silence_ms
 later) transcribe() finds the same audio and returns the result that was
-computed (or is finishing) during the silence. If the person spoke again, the
+computed (or is finishing) during the silence; a snapshot taken before the endpointer's
+TAIL_MS of silence counts as the same audio while nothing but silence followed it. If the person spoke again, the
 snapshot is a prefix of the final audio: with reuse_prefix only the rest is
 transcribed and the texts joined; otherwise the whole utterance is.
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
-from botson.ears.endpoint import Endpointer
+from botson.ears.endpoint import TAIL_MS, Endpointer
 from botson.ears.transcript import without_looped_tail
 from botson.ears.turn import Verdict, words_verdict
 
@@ -59,6 +60,8 @@ class _Snapshot:
 
     samples: np.ndarray
     future: concurrent.futures.Future[str]
+    spoken_after: bool = False
+    """The person spoke again after this snapshot (it is a prefix of the utterance, not the utterance)."""
 
 
 class EagerTranscriber:
@@ -129,6 +132,9 @@ class EagerTranscriber:
 
     def on_resume(self) -> None:
         """The person spoke again after a pause: tell the watcher (the snapshots stay, as prefixes)."""
+        with self._lock:
+            for snapshot in self._snapshots:
+                snapshot.spoken_after = True
         if self.watcher is not None:
             self.watcher.speech_resumed()
 
@@ -137,7 +143,7 @@ class EagerTranscriber:
         samples = audio.resampled(SPEECH_RATE_HZ).samples
         snapshot = self._best_snapshot(samples)
         self.last_reuse = "none"
-        if snapshot is not None and len(snapshot.samples) == len(samples):
+        if snapshot is not None and (len(snapshot.samples) == len(samples) or _only_silence_after(snapshot, samples)):
             self.last_reuse = "exact"
             return without_looped_tail(snapshot.future.result())
         if snapshot is not None and self.reuse_prefix:
@@ -179,6 +185,18 @@ def _persons_words(raw: concurrent.futures.Future[str]) -> concurrent.futures.Fu
 
     raw.add_done_callback(done)
     return words
+
+
+def _only_silence_after(snapshot: _Snapshot, samples: np.ndarray) -> bool:
+    """True when the utterance is the snapshot plus the rest of its silent tail: an early pause snapshot
+    (before TAIL_MS of silence) after which nobody spoke. Its transcript is the utterance's."""
+    extra = len(samples) - len(snapshot.samples)
+    return not snapshot.spoken_after and 0 <= extra <= silent_tail_samples()
+
+
+def silent_tail_samples() -> int:
+    """The most audio an early snapshot may lack of the utterance: the endpointer's TAIL_MS of silence."""
+    return TAIL_MS * SPEECH_RATE_HZ // 1000
 
 
 def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:

@@ -110,12 +110,14 @@ class Endpointer:
         self.end_of_turn: EndOfTurn | None = None
         """The end-of-turn decision (turn model, words, silence); None: the fixed or words-only end above."""
 
-    def hook_pauses_early(self) -> None:
-        """Fire on_pause at TAIL_MS of silence, the earliest its audio equals the utterance listen() returns.
+    def hook_pauses_early(self, at_ms: int = TAIL_MS) -> None:
+        """Fire on_pause at at_ms of silence (whole frames, FRAME_MS to TAIL_MS), not half the end silence.
 
-        For the speculative reply: the pause transcript is then ready during the end
-        silence, not at its end. It costs a recogniser run on more in-sentence pauses."""
-        self.pause_hook_ms = TAIL_MS
+        For the speculative reply and the end-of-turn words: the pause transcript is then ready
+        during the end silence, not at its end. Below TAIL_MS the snapshot is the utterance
+        listen() returns minus the rest of its silent tail (eager.py reuses it while only silence
+        follows). It costs a recogniser run on more in-sentence pauses."""
+        self.pause_hook_ms = min(TAIL_MS, max(FRAME_MS, at_ms // FRAME_MS * FRAME_MS))
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""

@@ -201,6 +201,26 @@ async def test_speaking_again_after_a_pause_drops_the_speculative_reply(espeak: 
     await robot.close()
 
 
+async def test_going_on_after_a_gap_shorter_than_the_tail_drops_the_early_speculation(espeak: Any) -> None:
+    first, second = _speech(FIRST), _speech("Please play some music.")
+    backend = ByTextBackend(delay_s=0.15)
+    robot, mic, events = _robot([backend], espeak, split_ms=300 + first.duration_ms + 400)
+    assert robot.ears is not None and robot.ears.endpointer.pause_hook_ms == 100
+    mic.silence(300)
+    mic.play(first)
+    mic.silence(260)  # webrtc hears ~100 ms of it as speech: the 100 ms snapshot fires, the 200 ms tail never ends
+    mic.play(second)
+    result = await robot.hear_and_reply()
+    assert result is not None and result.transcript == WHOLE
+    assert result.reply == FINAL["Response"] and result.gesture == "sad"
+    early = [r for r in backend.requests if r[-1]["content"] == FIRST]
+    assert backend.closed_early == len(early), "every reply started on the first phrase was stopped"
+    assert [u["content"] for u, _a in robot.brain.history.exchanges] == [WHOLE]
+    assert [e.gesture for e in events if e.kind == "gesture_started"] == ["sad"]
+    assert all(text in FINAL["Response"] for text in (e.text for e in events if e.kind == "audio_started"))
+    await robot.close()
+
+
 async def test_a_backend_failing_during_speculation_does_not_break_the_turn(espeak: Any) -> None:
     first = _speech(FIRST)
     backend = ScriptedBackend().fail("connection reset", transient=True).say(json.dumps(FINAL))
