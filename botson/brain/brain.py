@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import json
 from collections.abc import AsyncGenerator, AsyncIterator, Callable
 from typing import Any
 
@@ -33,7 +32,7 @@ from botson.brain.prompt import prompt_messages
 from botson.brain.redact import redact
 from botson.brain.repeats import RecentSentences, sentence_key
 from botson.brain.reply_events import APOLOGY_TEXT, FOREIGN_NOTE, ReplyEvents
-from botson.brain.reply_schema import reply_chars_max, reply_schema, reply_tokens
+from botson.brain.reply_schema import reply_chars_max, reply_json, reply_schema, reply_tokens
 from botson.brain.reply_state import HeldText, ReplyState
 from botson.brain.sentiment_cues import open_sentiments
 from botson.brain.stream import ReplyStream
@@ -144,7 +143,7 @@ class Brain:
         if not spoken:
             self.history.drop_turn(turn)
             return
-        self.history.amend_or_add(turn, text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
+        self.history.amend_or_add(turn, text, reply_json(sentiment, spoken))
 
     async def _respond(self, text: str, turn: int, reply: ReplyState) -> AsyncIterator[Event]:
         """The events of one reply; what it would change in the brain is written into reply only."""

@@ -8,7 +8,6 @@ answer from memory, the apology when every backend failed.
 
 from __future__ import annotations
 
-import json
 import unicodedata
 from typing import Any
 
@@ -17,6 +16,7 @@ from botson.brain.gesture_field import read_gesture
 from botson.brain.memory import noted_field
 from botson.brain.parse import parse_reply
 from botson.brain.repeats import said_afresh, sentence_key
+from botson.brain.reply_schema import reply_json
 from botson.brain.reply_state import HeldText, ReplyState
 from botson.brain.sentences import split_sentences
 from botson.brain.stream import ReplyStream, StreamedSentence, StreamedSentiment
@@ -132,7 +132,7 @@ class ReplyEvents:
         """The offer to go on (when text is held) and ReplyDone; the exchange is noted for the history."""
         spoken = " ".join(reply.budget.spoken)
         sentiment = reply.sentiment or self.profile.fallback_sentiment
-        reply.exchange = (text, json.dumps({"Sentiment": sentiment, "Response": spoken}))
+        reply.exchange = (text, reply_json(sentiment, spoken))
         out: list[Event] = []
         said = spoken
         if reply.held_next:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from botson.brain.gesture_field import gesture_schema, gesture_tokens
@@ -23,6 +24,19 @@ def reply_schema(profile: Profile, remember: bool = False) -> dict[str, Any]:
     if remember and profile.remember_field:
         properties[profile.remember_field] = REMEMBER_SCHEMA
     return {"type": "object", "properties": properties, "required": list(properties), "additionalProperties": False}
+
+
+def reply_json(sentiment: str, response: str) -> str:
+    """A reply as the model should write it: the paper's two fields, compact (no space after ',' or ':').
+
+    The model copies the examples and its history: with SmolLM2's tokenizer the prefix before the
+    first spoken word is 13 tokens spaced and 10 compact (docs/latency.md, "The output prefix")."""
+    return compact_json({"Sentiment": sentiment, "Response": response})
+
+
+def compact_json(value: Any) -> str:
+    """JSON without the optional spaces (non-ASCII kept as is)."""
+    return json.dumps(value, ensure_ascii=False, separators=(",", ":"))
 
 
 def reply_tokens(profile: Profile) -> int:
