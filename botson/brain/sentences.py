@@ -11,8 +11,10 @@ MIN_SENTENCE_CHARS = 12
 """Shorter pieces ('Oh.') are joined to the next sentence so the voice isn't choppy."""
 _CLAUSE_END = re.compile(r"(?<=[,;:])\s+(?=\S)|\s+(?=[—–-]\s)")
 """A comma, semicolon or colon then space, or the space before a dash: where a first clause may end."""
-MIN_CLAUSE_WORDS = 3
-"""A first clause is handed to the voice only with at least this many words."""
+MIN_CLAUSE_WORDS = 1
+"""A first clause is handed to the voice with at least this many words (and first_clause_chars). piper puts
+the same pause at the comma whether the clause is synthesised alone or inside its sentence (230 vs 290 ms
+after "Oh,", 270 vs 280 after a long clause; docs/latency.md, "Session 5"), so even "Oh," may go first."""
 
 
 class SentenceSplitter:

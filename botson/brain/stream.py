@@ -148,7 +148,7 @@ class ReplyStream:
                 letter = letter or self._lone_letter(sentence)
                 if letter:
                     self.sentiment = self.sentiment or letter
-            text, _ = speakable(sentence)
+            text = _with_clause_comma(speakable(sentence)[0], sentence)
             if has_words(text) and not self._lone_letter(text) and not is_placeholder(text):
                 out.append(text)
         return out
@@ -158,3 +158,11 @@ class ReplyStream:
         bare = text.strip(" .!()[]").lower()
         found = self.profile.sentiment(bare) if len(bare) == 1 else None
         return found.name if found else None
+
+
+def _with_clause_comma(text: str, piece: str) -> str:
+    """A first clause keeps a comma at its end: piper then gives it the rising, continuing tune and the pause
+    of a comma inside its sentence, not a sentence's final fall (docs/latency.md, "Session 5")."""
+    if text and piece.rstrip().endswith((",", ";", ":")) and text[-1] not in ".!?,;:":
+        return text + ","
+    return text

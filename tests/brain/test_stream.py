@@ -110,3 +110,20 @@ def test_a_word_ending_like_an_abbreviation_still_ends_its_sentence() -> None:
         "You came first.", "Well done! Ask Dr. Lee at St. Mary's.", "Bye."]
     assert split_sentences("That is the best. I like items. Thanks a lot.") == [
         "That is the best.", "I like items.", "Thanks a lot."]
+
+
+def test_the_botson_voice_starts_on_a_first_interjection() -> None:
+    """botson's first_clause_chars: "Oh," goes to piper while the rest of the sentence is still streaming."""
+    reader = ReplyStream(load_profile("botson"))
+    raw = '{"Sentiment":"dance","Response":"Oh, I love to dance! Watch my feet."}'
+    pieces = [(start, item.text) for start in range(0, len(raw), 4)
+              for item in reader.feed(raw[start:start + 4]) if isinstance(item, StreamedSentence)]
+    pieces += [(len(raw), item.text) for item in reader.finish() if isinstance(item, StreamedSentence)]
+    assert [text for _, text in pieces] == ["Oh,", "I love to dance!", "Watch my feet."]
+    assert pieces[0][0] < raw.index("love")
+    whole = [i.text for i in ReplyStream(PAPER).feed(raw) if isinstance(i, StreamedSentence)]
+    assert whole[0] == "Oh, I love to dance!", "the paper's profile waits for the whole sentence"
+    streamed = ReplyStream(load_profile("botson"))
+    said = [i.text for i in streamed.feed('{"Sentiment":"serious","Response":"Mount Everest is tall, the') +
+            streamed.feed(" highest. And") if isinstance(i, StreamedSentence)]
+    assert said == ["Mount Everest is tall,", "the highest."], "the clause keeps its comma: piper's continuing tune"
