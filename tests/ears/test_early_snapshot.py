@@ -94,3 +94,29 @@ def test_a_snapshot_time_outside_the_range_is_refused(tmp_path) -> None:  # type
         load_config(path)
     path.write_text("[ears]\npause_snapshot_ms = 120\n")
     assert load_config(path).ears.pause_snapshot_ms == 120
+
+
+class InstantSTT:
+    """A recogniser that answers at once (the decision's timing is under test, not whisper)."""
+
+    name = "instant"
+
+    def transcribe(self, audio: Audio) -> str:
+        """The same words every time."""
+        return "What time is it?"
+
+
+def test_the_decision_reads_an_early_snapshot_when_one_at_the_tail_would_have_been_ready() -> None:
+    endpointer = Endpointer(WebrtcVad(2), 800)
+    endpointer.hook_pauses_early(100)
+    eager = EagerTranscriber(InstantSTT()).attach(endpointer)
+    eager.on_pause(Audio.silence(500))
+    snapshot = eager._snapshots[-1]
+    snapshot.future.result(timeout=30)
+    assert snapshot.early_ms == TAIL_MS - 100
+    snapshot.early_ms = 60_000.0  # a wait no test machine reaches by itself
+    assert eager.pause_text() is None and not eager.turn_finished()
+    assert snapshot.ready_s is not None
+    snapshot.ready_s -= 61.0
+    assert eager.pause_text() == "What time is it?" and eager.turn_finished()
+    eager.close()
