@@ -50,15 +50,19 @@ class Speculation:
             self.out.take(event)
 
     def fits(self, audio: Audio, text: str) -> bool:
-        """True when the utterance is the snapshot's audio (plus, for a snapshot taken before the endpointer's
-        whole silent tail, the rest of that tail), with the same transcript, and nothing failed.
+        """True when the utterance is this reply's audio (see continued_by), with the same transcript, and
+        nothing failed."""
+        return not self.failed and self.continued_by(audio, text)
+
+    def continued_by(self, audio: Audio, text: str) -> bool:
+        """True when the audio is the snapshot's plus at most the rest of the endpointer's silent tail (an
+        early snapshot), and its transcript is the one this reply answers.
 
         A voiced frame after the snapshot drops this speculation (Speculator.speech_resumed), so
         what may follow the snapshot here is silence only."""
         mine, final = self.audio.samples, audio.samples
         extra = len(final) - len(mine)
-        return (not self.failed and bool(text) and text == self.text
-                and 0 <= extra <= silent_tail_samples()
+        return (bool(text) and text == self.text and 0 <= extra <= silent_tail_samples()
                 and bool(np.array_equal(final[: len(mine)], mine)))
 
     async def use(self) -> TurnResult:
@@ -91,6 +95,8 @@ class Speculator:
         self._generation = 0
         """Bumped by every pause, resumption and the end: a transcript of an older one is stale."""
         self._listening = True
+        self._in_pause = False
+        """A snapshot of the current pause was taken (no speech since)."""
         self._waiters: set[asyncio.Task[None]] = set()
         """Tasks waiting for a pause transcript."""
         self._drops: set[asyncio.Task[None]] = set()
@@ -99,12 +105,18 @@ class Speculator:
         """Speculations started this turn and thrown away."""
 
     def pause_transcribing(self, audio: Audio, text: concurrent.futures.Future[str]) -> None:
-        """A pause snapshot is being transcribed: speculate on it when its text is ready, if still current."""
-        self._generation += 1
+        """A pause snapshot is being transcribed: speculate on it when its text is ready, if still current.
+
+        A pause's second snapshot (at the endpointer's tail, after an early one) is the same pause: the
+        early one's transcript stays current."""
+        if not self._in_pause:
+            self._generation += 1
+        self._in_pause = True
         keep(self._waiters, asyncio.create_task(self._when_ready(audio, text, self._generation)))
 
     def speech_resumed(self) -> None:
         """The person spoke again: the pending transcripts and the current speculation are stale."""
+        self._in_pause = False
         self._generation += 1
         self._drop_current()
 
@@ -120,6 +132,12 @@ class Speculator:
         except (Exception, asyncio.CancelledError):  # noqa: BLE001 - no speculation; the turn goes on as usual
             return
         if generation != self._generation or not self._listening or not text:
+            return
+        current = self.current
+        if current is not None and len(audio.samples) <= len(current.audio.samples):
+            return  # this pause's earlier snapshot, ready after the later one
+        if current is not None and current.continued_by(audio, text):
+            current.audio = audio  # the same words with the rest of the silent tail: keep the reply going
             return
         self._drop_current()
         self.current = Speculation(self.robot, audio, text, self.turn)

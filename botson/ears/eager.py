@@ -15,9 +15,8 @@ pause_transcribing(audio, future) as each starts, speech_resumed() when the pers
 speaks again after a pause. Both are called on the endpointer's (event loop's) thread.
 
 End of turn: attached to an endpointer with an end_of_turn decision, pause_text()
-gives it the newest pause transcript to read the last words of, at the moment a snapshot taken at
-TAIL_MS would have been ready (an earlier snapshot serves the speculative reply; the decision's
-thresholds were measured with the words at TAIL_MS plus whisper's time).
+gives it the newest pause transcript to read the last words of: with an early pause hook, the
+snapshot at TAIL_MS (taken as the decision starts), so its words come when they always did.
 Adaptive end (words only): attached to an endpointer with a short end silence, turn_finished()
 tells it whether the newest pause transcript reads as a finished turn
 (looks_finished), so the turn can end before the full end silence.
@@ -27,7 +26,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import threading
-import time
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -65,20 +63,6 @@ class _Snapshot:
     future: concurrent.futures.Future[str]
     spoken_after: bool = False
     """The person spoke again after this snapshot (it is a prefix of the utterance, not the utterance)."""
-    early_ms: float = 0.0
-    """How much sooner than at TAIL_MS of silence it was taken (an early pause hook)."""
-    ready_s: float | None = None
-    """When its transcript was ready (monotonic seconds)."""
-
-    def stamp_ready(self, _future: object) -> None:
-        """The transcript is ready: note when."""
-        self.ready_s = time.monotonic()
-
-    def judgeable(self) -> bool:
-        """True once the end-of-turn decision may read this transcript: when a snapshot taken at TAIL_MS
-        would have been ready (an early snapshot is for the speculative reply; the decision's thresholds
-        were measured with the words at TAIL_MS + whisper, docs/latency.md)."""
-        return self.ready_s is not None and time.monotonic() >= self.ready_s + self.early_ms / 1000
 
 
 class EagerTranscriber:
@@ -97,13 +81,11 @@ class EagerTranscriber:
         """How the last transcribe() was served: 'exact', 'prefix' or 'none' (for measurement)."""
         self.watcher: PauseWatcher | None = None
         """Told about each pause transcript and each resumption (None: nobody watches)."""
-        self._endpointer: Endpointer | None = None
 
     def attach(self, endpointer: Endpointer) -> EagerTranscriber:
         """Have the endpointer report pauses to this transcriber (and ask it whether a turn is finished)."""
         endpointer.on_pause = self.on_pause
         endpointer.on_resume = self.on_resume
-        self._endpointer = endpointer
         if endpointer.end_of_turn is not None:
             endpointer.end_of_turn.words = self.pause_text
         elif endpointer.short_end_silence_ms:
@@ -117,8 +99,6 @@ class EagerTranscriber:
             newest = self._snapshots[-1] if self._snapshots else None
         if newest is None or newest.future.cancelled() or not (newest.future.done() or self.wait_for_text):
             return None
-        if not (self.wait_for_text or newest.judgeable()):
-            return None
         try:
             return newest.future.result()
         except Exception:  # noqa: BLE001 - a failed pause transcript just means: no words to judge by
@@ -130,7 +110,7 @@ class EagerTranscriber:
             newest = self._snapshots[-1] if self._snapshots else None
         if newest is None or newest.future.cancelled():
             return False
-        if not (self.wait_for_text or (newest.future.done() and newest.judgeable())):
+        if not (newest.future.done() or self.wait_for_text):
             return False
         try:
             return looks_finished(newest.future.result())
@@ -147,10 +127,7 @@ class EagerTranscriber:
                 old.future.cancel()
             self._snapshots = [s for s in self._snapshots if not s.future.cancelled()]
             future = self._pool.submit(getattr(self.stt, "transcribe_raw", self.stt.transcribe), audio)
-            hook_ms = self._endpointer.pause_hook_ms if self._endpointer is not None else TAIL_MS
-            snapshot = _Snapshot(samples, future, early_ms=max(0.0, float(TAIL_MS - hook_ms)))
-            future.add_done_callback(snapshot.stamp_ready)
-            self._snapshots.append(snapshot)
+            self._snapshots.append(_Snapshot(samples, future))
         if self.watcher is not None:
             self.watcher.pause_transcribing(audio, _persons_words(future))
 

@@ -114,9 +114,10 @@ class Endpointer:
         """Fire on_pause at at_ms of silence (whole frames, FRAME_MS to TAIL_MS), not half the end silence.
 
         For the speculative reply and the end-of-turn words: the pause transcript is then ready
-        during the end silence, not at its end. Below TAIL_MS the snapshot is the utterance
-        listen() returns minus the rest of its silent tail (eager.py reuses it while only silence
-        follows). It costs a recogniser run on more in-sentence pauses."""
+        during the end silence, not at its end. Below TAIL_MS a second snapshot follows at TAIL_MS:
+        the early one starts the speculative reply, the one at TAIL_MS is the utterance's own audio
+        (the final transcript and the end-of-turn words, timed as before). It costs a recogniser run
+        on more in-sentence pauses, and one more at each pause that lasts."""
         self.pause_hook_ms = min(TAIL_MS, max(FRAME_MS, at_ms // FRAME_MS * FRAME_MS))
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
@@ -201,8 +202,10 @@ class Endpointer:
         return False
 
     def _hook_pause(self, t: _Turn, kept: list[np.ndarray]) -> None:
-        """Hand the utterance so far to on_pause when the pause reaches pause_hook_ms."""
-        if self.on_pause and t.silent_run_ms == self.pause_hook_ms:
+        """Hand the utterance so far to on_pause when the pause reaches pause_hook_ms, and again at TAIL_MS
+        after an early hook (the utterance's own audio: its transcript is the final one, as before)."""
+        early_then_tail = self.pause_hook_ms < TAIL_MS and t.silent_run_ms == TAIL_MS
+        if self.on_pause and (t.silent_run_ms == self.pause_hook_ms or early_then_tail):
             t.paused = True
             self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
 

@@ -1,5 +1,6 @@
-"""The early pause snapshot (ears.pause_snapshot_ms): taken before the endpointer's silent tail is complete,
-reused as the utterance while only silence follows it, never once the person spoke again."""
+"""The early pause snapshot (ears.pause_snapshot_ms): taken before the endpointer's silent tail is complete (a
+second one follows at the tail), reused as the utterance while only silence follows it, never once the person
+spoke again."""
 
 from __future__ import annotations
 
@@ -56,8 +57,9 @@ async def test_a_snapshot_followed_by_silence_is_the_utterance(whisper: WhisperS
                                                                tmp_path) -> None:  # type: ignore[no-untyped-def]
     stt = CountingSTT(whisper)
     eager, snapshots, audio = await _listen(_said(tmp_path, Audio.silence(300), speech, Audio.silence(1500)), stt, 100)
-    last = snapshots[-1]
-    assert len(audio.samples) - len(last.samples) == (TAIL_MS - 100) * 16  # the rest of the silent tail
+    early, tail = snapshots[-2], snapshots[-1]  # one pause, two snapshots: at 100 ms and at the 200 ms tail
+    assert len(tail.samples) - len(early.samples) == (TAIL_MS - 100) * 16
+    assert len(audio.samples) == len(tail.samples), "the tail's snapshot is the utterance: its transcript is final"
     text = eager.transcribe(audio)
     assert eager.last_reuse == "exact" and "robot" in text.lower()
     assert len(stt.heard_ms) == len(snapshots), "the end transcribed nothing again"
@@ -94,29 +96,3 @@ def test_a_snapshot_time_outside_the_range_is_refused(tmp_path) -> None:  # type
         load_config(path)
     path.write_text("[ears]\npause_snapshot_ms = 120\n")
     assert load_config(path).ears.pause_snapshot_ms == 120
-
-
-class InstantSTT:
-    """A recogniser that answers at once (the decision's timing is under test, not whisper)."""
-
-    name = "instant"
-
-    def transcribe(self, audio: Audio) -> str:
-        """The same words every time."""
-        return "What time is it?"
-
-
-def test_the_decision_reads_an_early_snapshot_when_one_at_the_tail_would_have_been_ready() -> None:
-    endpointer = Endpointer(WebrtcVad(2), 800)
-    endpointer.hook_pauses_early(100)
-    eager = EagerTranscriber(InstantSTT()).attach(endpointer)
-    eager.on_pause(Audio.silence(500))
-    snapshot = eager._snapshots[-1]
-    snapshot.future.result(timeout=30)
-    assert snapshot.early_ms == TAIL_MS - 100
-    snapshot.early_ms = 60_000.0  # a wait no test machine reaches by itself
-    assert eager.pause_text() is None and not eager.turn_finished()
-    assert snapshot.ready_s is not None
-    snapshot.ready_s -= 61.0
-    assert eager.pause_text() == "What time is it?" and eager.turn_finished()
-    eager.close()
