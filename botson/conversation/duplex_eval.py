@@ -252,7 +252,7 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
     }
 
 
-def median_rows(runs: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
+def median_rows(runs: list[list[dict[str, Any]]], heard_key: str = "heard") -> list[dict[str, Any]]:
     """Per condition, the median of every number over the runs (counts too), with the runs kept."""
     rows = []
     for per_run in zip(*runs, strict=True):
@@ -261,7 +261,7 @@ def median_rows(runs: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
             values = [r[key] for r in per_run if isinstance(r[key], int | float)]
             row[key] = statistics.median(values) if len(values) == len(per_run) and values else value
         row["runs"] = len(per_run)
-        row["heard"] = [h for r in per_run for h in r["heard"]]
+        row[heard_key] = [h for r in per_run for h in r[heard_key]]
         rows.append(row)
     return rows
 

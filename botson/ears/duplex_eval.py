@@ -25,19 +25,19 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig, VoiceConfig
-from botson.ears.bargein import BARGE_IN, BargeInDetector
+from botson.ears.bargein import BARGE_IN, PAUSE, RESUME, BargeInDetector
 from botson.ears.base import FRAME_MS, SpeechToText
-from botson.ears.duplex_script import Turn, scripted_turn
+from botson.ears.duplex_script import NOISES, Turn, scripted_turn
 from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
 from botson.ears.echo_reference import EchoReference
 from botson.ears.metrics import percentile, wer
 from botson.ears.room import SAMPLES_PER_MS, Room, RoomAcoustics
+from botson.ears.scripted_voice import ScriptedVoice
 from botson.ears.sources import FakeMic
 from botson.ears.vad import make_vad
 
 FRAME_SAMPLES = SPEECH_RATE_HZ * FRAME_MS // 1000
-FADE_MS = 40.0
-"""With --robot-stops, the voice fades out over this once the barge-in is detected, milliseconds."""
+KINDS = ("quiet", "barge_in", "noise")
 MARGIN_MS = 300.0
 """Audio kept on either side of the person's phrase for the recogniser, milliseconds."""
 
@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--ears-only", action="store_true",
                         help="frame-level sweep of room -> canceller -> detector, faster than real time (no turn loop)")
-    parser.add_argument("--runs", type=int, default=3, help="turn-loop runs per condition (medians are reported)")
+    parser.add_argument("--runs", type=int, default=3, help="runs per condition, seeds --seed, --seed+1, ... (medians are reported)")
     parser.add_argument("--barge-ins", type=int, default=5, help="turn loop: turns where the person cuts in, per run")
     parser.add_argument("--quiet", type=int, default=3, help="turn loop: turns where the person only listens, per run")
     parser.add_argument("--noises", type=int, default=3, help="turn loop: turns with a cough, a door or a short word")
@@ -70,13 +70,16 @@ def run(args: argparse.Namespace) -> int:
     if not args.ears_only:
         return run_loop(args, make_stt(EarsConfig()))
 
+    from botson.conversation.duplex_eval import median_rows
+
     stt = make_stt(EarsConfig()) if args.wer_turns > 0 else None
-    rows = []
-    for gain in _floats(args.gains):
-        for delay_ms in _floats(args.delays_ms):
-            rows.append(asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt,
-                                                       args.min_speech_ms, args.seed, args.robot_stops)))
-    print(json.dumps(rows, indent=1) if args.json else table(rows))
+    runs = []
+    for run_index in range(args.runs):
+        runs.append([asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt, args.min_speech_ms,
+                                                    args.seed + run_index, args.robot_stops))
+                     for gain in _floats(args.gains) for delay_ms in _floats(args.delays_ms)])
+    medians = median_rows(runs, heard_key="heard_while_talking")
+    print(json.dumps({"medians": medians, "runs": runs}, indent=1) if args.json else table(medians))
     return 0
 
 
@@ -133,58 +136,94 @@ class Session:
 
 @dataclass
 class TurnOutcome:
-    """What the detector did in one turn (milliseconds from the turn's start)."""
+    """What the detector and the voice did in one turn (milliseconds from the turn's start)."""
 
-    barge_in: bool
+    kind: str
+    """quiet, barge_in or noise (the person is silent, cuts in, or a cough, door or short word sounds)."""
     detected_ms: float | None
     onset_ms: float
     heard: Audio
+    detector_onset_ms: float | None = None
+    """Where the detector put the onset of the burst it called a barge-in (after what the canceller ate)."""
+    pause_ms: float | None = None
+    """When the detector said PAUSE in that burst (or BARGE_IN, if it never paused)."""
+    silent_ms: float | None = None
+    """When the robot's audio stopped at the speaker (the fade's end), with robot_stops."""
+    pauses: int = 0
+    """PAUSE verdicts in the turn (in a quiet or noise turn: a false fade)."""
 
 
-async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, robot_stops: bool = False) -> TurnOutcome:
-    """Play the turn frame by frame through the room and the ears; with robot_stops the reply fades out
-    over FADE_MS once the person is detected (as the turn loop does on a barge-in)."""
+async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, robot_stops: bool = False,
+                    kind: str = "") -> TurnOutcome:
+    """Play the turn frame by frame through the room and the ears; with robot_stops the reply pauses at
+    PAUSE, resumes at RESUME and stops at BARGE_IN, as the turn loop's voice does."""
     start_ms = session.clock_ms
     if turn.person is not None:
         session.room.say(turn.person, start_ms + turn.person_at_ms)
-    count = int(turn.duration_ms // FRAME_MS)
+    voice = ScriptedVoice(turn.reply.samples, turn.reply_at_ms, SAMPLES_PER_MS)
+    outcome = TurnOutcome(kind or ("barge_in" if turn.person is not None else "quiet"), None, turn.person_at_ms,
+                          Audio.silence(0))
     detector.reset(0.0)
-    detected: float | None = None
     cleaned = []
-    for index in range(count):
-        stop_ms = detected if robot_stops else None
-        _speak(session, turn, index * FRAME_MS, stop_ms)
+    for index in range(int(turn.duration_ms // FRAME_MS)):
+        _speak(session, voice, index * FRAME_MS)
         at = int((start_ms + index * FRAME_MS) * SAMPLES_PER_MS)
         session.mic.play(Audio(session.room.hear(at, FRAME_SAMPLES), SPEECH_RATE_HZ))
         started = time.process_time()
         frame = await session.frame()
         verdict = detector.push(frame, raw=session.stage.last_input if session.stage else None)
         session.cpu_s += time.process_time() - started
-        if verdict == BARGE_IN and detector.detected is not None:
-            detected = detector.detected.detected_audio_ms
+        _follow(verdict, detector, voice, outcome, robot_stops)
         cleaned.append(frame)
         if turn.person is None:
             _count_echo(session)
     session.reference.end_run()
-    session.clock_ms += count * FRAME_MS
-    heard = Audio(np.concatenate(cleaned), SPEECH_RATE_HZ)
-    return TurnOutcome(turn.person is not None, detected, turn.person_at_ms, heard)
+    session.clock_ms += index * FRAME_MS + FRAME_MS
+    outcome.silent_ms = voice.silent_at_ms if robot_stops else None
+    outcome.heard = _heard(detector, cleaned, turn)
+    return outcome
 
 
-def _speak(session: Session, turn: Turn, at_ms: float, stop_ms: float | None) -> None:
-    """The speaker's frame at turn time at_ms: into the room and the reference (faded out after stop_ms)."""
-    offset = int((at_ms - turn.reply_at_ms) * SAMPLES_PER_MS)
-    if offset >= len(turn.reply.samples):
-        session.reference.end_run()  # the playback is over (as the speaker says when its stream ends)
-    if offset < 0 or offset >= len(turn.reply.samples):
+def _follow(verdict: str | None, detector: BargeInDetector, voice: ScriptedVoice, outcome: TurnOutcome,
+            robot_stops: bool) -> None:
+    """Note the verdict in the outcome and, with robot_stops, do to the voice what the turn loop does."""
+    if verdict == PAUSE:
+        outcome.pauses += 1
+        outcome.pause_ms = detector.position_ms
+        if robot_stops:
+            voice.pause()
+    elif verdict == RESUME:
+        outcome.pause_ms = None
+        if robot_stops:
+            voice.resume()
+    elif verdict == BARGE_IN and detector.detected is not None:
+        outcome.detected_ms = detector.detected.detected_audio_ms
+        outcome.detector_onset_ms = detector.detected.audio_ms
+        outcome.pause_ms = outcome.pause_ms if outcome.pause_ms is not None else outcome.detected_ms
+        if robot_stops:
+            voice.stop()
+
+
+def _heard(detector: BargeInDetector, cleaned: list[np.ndarray], turn: Turn) -> Audio:
+    """What the next listen transcribes of the person: after a barge-in, the detector's replay (pre-roll, burst
+    and every frame after it) up to the phrase's end; else the cleaned mic around the phrase."""
+    if turn.person is None:
+        return Audio.silence(0)
+    end_ms = turn.person_at_ms + turn.person.duration_ms + MARGIN_MS
+    if detector.detected is None:
+        return _phrase(Audio(np.concatenate(cleaned), SPEECH_RATE_HZ), turn.person_at_ms, turn.person.duration_ms)
+    replay = np.concatenate(detector.heard_frames())
+    replay_start_ms = len(cleaned) * FRAME_MS - len(replay) / SAMPLES_PER_MS
+    keep = int(max(0.0, end_ms - replay_start_ms) * SAMPLES_PER_MS)
+    return Audio(replay[:keep], SPEECH_RATE_HZ)
+
+
+def _speak(session: Session, voice: ScriptedVoice, at_ms: float) -> None:
+    """The speaker's frame at turn time at_ms: into the room and the reference (nothing while silent)."""
+    block = voice.block(at_ms, FRAME_SAMPLES)
+    if not block.any():
+        session.reference.end_run()  # the playback is over or paused (as the speaker says when its stream ends)
         return
-    block = turn.reply.samples[offset : offset + FRAME_SAMPLES].astype(np.float64)
-    if stop_ms is not None:
-        times_ms = at_ms + np.arange(len(block)) / SAMPLES_PER_MS
-        block *= np.clip(1.0 - (times_ms - stop_ms) / FADE_MS, 0.0, 1.0)
-        if not block.any():
-            session.reference.end_run()
-            return
     samples = block.astype(np.int16)
     where_ms = session.clock_ms + at_ms
     session.room.play(samples, int(where_ms * SAMPLES_PER_MS))
@@ -217,42 +256,52 @@ def _alone(turn: Turn, acoustics: RoomAcoustics) -> Audio:
 async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns: int,
                              stt: SpeechToText | None, min_speech_ms: int, seed: int,
                              robot_stops: bool = False) -> dict[str, Any]:
-    """One session of `turns` quiet and `turns` barge-in turns; the row of the table."""
+    """One session of `turns` quiet, `turns` barge-in and `turns` noise turns; the row of the table."""
     acoustics = RoomAcoustics(delay_ms=delay_ms, gain=gain, seed=seed)
     session = Session(Room(acoustics))
     detector = BargeInDetector(make_vad(EarsConfig()), min_speech_ms)
     rng = np.random.default_rng(seed)
-    self_interruptions, missed = 0, 0
-    reactions: list[float] = []
+    outcomes: list[TurnOutcome] = []
     talking: list[tuple[str, str]] = []
     alone: list[tuple[str, str]] = []
     for index in range(turns):
-        for barge_in in (False, True):
-            turn = scripted_turn(index, barge_in, rng)
-            outcome = await play_turn(session, turn, detector, robot_stops)
-            if outcome.detected_ms is not None and (not barge_in or outcome.detected_ms < outcome.onset_ms):
-                self_interruptions += 1
-            elif barge_in and outcome.detected_ms is None:
-                missed += 1
-            elif barge_in and outcome.detected_ms is not None:
-                reactions.append(outcome.detected_ms - outcome.onset_ms)
-            if barge_in and stt is not None and len(talking) < wer_turns and turn.person is not None:
-                heard = _phrase(outcome.heard, turn.person_at_ms, turn.person.duration_ms)
-                talking.append((turn.person_text, await asyncio.to_thread(stt.transcribe, heard)))
+        for kind in KINDS:
+            turn = scripted_turn(index, kind == "barge_in", rng) if kind != "noise" else noise_turn(index, rng)
+            outcome = await play_turn(session, turn, detector, robot_stops, kind)
+            outcomes.append(outcome)
+            hit = outcome.detected_ms is not None and outcome.detected_ms >= outcome.onset_ms
+            if kind == "barge_in" and hit and stt is not None and len(talking) < wer_turns:
+                talking.append((turn.person_text, await asyncio.to_thread(stt.transcribe, outcome.heard)))
                 alone.append((turn.person_text, await asyncio.to_thread(stt.transcribe, _alone(turn, acoustics))))
     audio_s = session.clock_ms / 1000.0
-    row = _row(gain, delay_ms, turns, self_interruptions, missed, reactions, talking, alone, session, audio_s)
+    row = _row(gain, delay_ms, turns, outcomes, talking, alone, session, audio_s)
     return {**row, "robot_stops": robot_stops}
 
 
-def _row(gain: float, delay_ms: float, turns: int, self_interruptions: int, missed: int, reactions: list[float],
-         talking: list[tuple[str, str]], alone: list[tuple[str, str]], session: Session, audio_s: float) -> dict[str, Any]:
+def noise_turn(index: int, rng: np.random.Generator) -> Turn:
+    """A quiet turn with a cough, a door or 200 ms of a word over the reply, 0.8 s to 2.5 s into it."""
+    quiet = scripted_turn(index, False, rng)
+    name, make = list(NOISES.items())[index % len(NOISES)]
+    latest_ms = max(900.0, min(2500.0, quiet.reply.duration_ms - 800.0))
+    return Turn(quiet.reply, quiet.reply_at_ms, make(), name, quiet.reply_at_ms + float(rng.uniform(800.0, latest_ms)))
+
+
+def _row(gain: float, delay_ms: float, turns: int, outcomes: list[TurnOutcome], talking: list[tuple[str, str]],
+         alone: list[tuple[str, str]], session: Session, audio_s: float) -> dict[str, Any]:
     """The numbers of one condition."""
     removed = 10 * np.log10(session.raw_energy / max(session.cancelled_energy, 1e-9)) if session.raw_energy else None
+    barge = [o for o in outcomes if o.kind == "barge_in"]
+    hits = [o for o in barge if o.detected_ms is not None and o.detected_ms >= o.onset_ms]
+    others = [o for o in outcomes if o.kind != "barge_in"]
     return {
         "gain": gain, "delay_ms": delay_ms, "turns": turns,
-        "self_interruptions": self_interruptions, "missed_barge_ins": missed,
-        "reaction_median_ms": percentile(reactions, 50), "reaction_p95_ms": percentile(reactions, 95),
+        "self_interruptions": sum(o.detected_ms is not None for o in outcomes if o.kind == "quiet")
+        + len([o for o in barge if o.detected_ms is not None]) - len(hits),
+        "missed_barge_ins": sum(o.detected_ms is None for o in barge),
+        **_reaction(hits),
+        "false_fades": sum(o.pauses for o in others),
+        "false_fades_on_noise": sum(o.pauses for o in others if o.kind == "noise"),
+        "false_stops": sum(o.detected_ms is not None for o in outcomes if o.kind == "noise"),
         "wer_while_robot_talks": round(wer(talking), 3) if talking else None,
         "wer_without_echo": round(wer(alone), 3) if alone else None,
         "echo_removed_db": round(float(removed), 1) if removed is not None else None,
@@ -261,17 +310,47 @@ def _row(gain: float, delay_ms: float, turns: int, self_interruptions: int, miss
     }
 
 
+def _reaction(hits: list[TurnOutcome]) -> dict[str, float | None]:
+    """Reaction (onset -> audio stopped at the speaker; without robot_stops, -> the BARGE_IN verdict) and its parts:
+    onset -> the detector's onset (the canceller's bite), -> PAUSE (the detector's wait), -> silent (the fade)."""
+    def ends(o: TurnOutcome) -> float:
+        return o.silent_ms if o.silent_ms is not None else o.detected_ms  # type: ignore[return-value]
+
+    parts = {
+        "reaction": [ends(o) - o.onset_ms for o in hits],
+        "onset_lost": [o.detector_onset_ms - o.onset_ms for o in hits if o.detector_onset_ms is not None],
+        "onset_to_pause": [o.pause_ms - o.detector_onset_ms for o in hits
+                           if o.pause_ms is not None and o.detector_onset_ms is not None],
+        "pause_to_silent": [o.silent_ms - o.pause_ms for o in hits if o.silent_ms is not None and o.pause_ms is not None],
+    }
+    row: dict[str, float | None] = {"reaction_median_ms": percentile(parts["reaction"], 50),
+                                    "reaction_p95_ms": percentile(parts["reaction"], 95)}
+    for name in ("onset_lost", "onset_to_pause", "pause_to_silent"):
+        row[f"{name}_median_ms"] = percentile(parts[name], 50)
+    return row
+
+
+TABLE_COLUMNS = (("robot stops", "robot_stops"), ("gain", "gain"), ("delay ms", "delay_ms"), ("turns", "turns"),
+                 ("runs", "runs"), ("self-interruptions", "self_interruptions"), ("missed barge-ins", "missed_barge_ins"),
+                 ("reaction median ms", "reaction_median_ms"), ("reaction p95 ms", "reaction_p95_ms"),
+                 ("onset lost ms", "onset_lost_median_ms"), ("onset to pause ms", "onset_to_pause_median_ms"),
+                 ("pause to silent ms", "pause_to_silent_median_ms"), ("false fades (noise)", "false_fades"),
+                 ("false stops", "false_stops"), ("WER robot talking", "wer_while_robot_talks"),
+                 ("WER no echo", "wer_without_echo"), ("echo removed dB", "echo_removed_db"),
+                 ("CPU % of a core", "cpu_percent_of_core"))
+"""The table's columns: heading, row key."""
+
+
 def table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table."""
-    def show(value: Any) -> str:
+    def show(row: dict[str, Any], key: str) -> str:
+        value = row.get(key)
+        if key == "robot_stops":
+            return "yes" if value else "no"
+        if key == "false_fades":
+            return f"{value} ({row.get('false_fades_on_noise')})"
         return "-" if value is None else f"{value:.0f}" if isinstance(value, float) and abs(value) >= 10 else str(value)
 
-    lines = ["| robot stops | gain | delay ms | turns | self-interruptions | missed barge-ins | reaction median ms | "
-             "reaction p95 ms | WER robot talking | WER no echo | echo removed dB | CPU % of a core |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        cells = ["yes" if r.get("robot_stops") else "no", r["gain"], r["delay_ms"], r["turns"], r["self_interruptions"], r["missed_barge_ins"],
-                 r["reaction_median_ms"], r["reaction_p95_ms"], r["wer_while_robot_talks"], r["wer_without_echo"],
-                 r["echo_removed_db"], r["cpu_percent_of_core"]]
-        lines.append("| " + " | ".join(show(c) for c in cells) + " |")
+    lines = ["| " + " | ".join(h for h, _ in TABLE_COLUMNS) + " |", "|" + "---|" * len(TABLE_COLUMNS)]
+    lines += ["| " + " | ".join(show(r, k) for _, k in TABLE_COLUMNS) + " |" for r in rows]
     return "\n".join(lines)
