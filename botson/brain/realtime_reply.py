@@ -3,8 +3,10 @@
 The events are the cascaded pipeline's (FirstToken, SentimentKnown,
 AudioStarted, AudioEnded, ReplyDone) plus ReplyAudioArrived at the first
 audio delta, so the record, the web page and the bench read both the same
-way. barge_in() stops the speaker, cancels the response and truncates the
-assistant's item at what was played, so the model remembers what the person heard.
+way. pause() fades the voice out and holds its place (the barge-in detector heard
+pitched speech starting), resume() goes on from there (it was a noise), barge_in() stops
+the speaker, cancels the response and truncates the assistant's item at what was played,
+so the model remembers what the person heard.
 """
 
 from __future__ import annotations
@@ -60,6 +62,11 @@ class RealtimeReply:
         self._playing_ms = 0.0
         """Length of the stretch being played now (0 between stretches)."""
         self._cut = False
+        self._go = asyncio.Event()
+        """Clear while paused: playback waits."""
+        self._go.set()
+        self._paused_at_ms = 0.0
+        """When the voice was last paused (monotonic), milliseconds."""
 
     async def run(self) -> RealtimeOutcome:
         """The whole reply; a BackendError (closed, timed out, refused) propagates after the speaker stops."""
@@ -120,23 +127,47 @@ class RealtimeReply:
                 self.outcome.started_audio = True
                 self.emit(AudioStarted(turn=self.turn, text=self.outcome.said))
 
-        if self._cut:  # cut between two stretches: this one was taken off the queue, but is never heard
-            return
-        self._playing_ms = audio.duration_ms
-        completed = await self.speaker.play(audio, on_start=started)
         self.outcome.audio.append(audio)
-        self._playing_ms = 0.0
-        if completed and not self._cut:
-            self.outcome.played_ms += audio.duration_ms
+        while len(audio.samples):
+            await self._go.wait()
+            if self._cut:  # cut between two stretches (or while paused): the rest is never heard
+                return
+            self._playing_ms = audio.duration_ms
+            completed = await self.speaker.play(audio, on_start=started)
+            self._playing_ms = 0.0
+            if self._cut:
+                return
+            played = len(audio.samples) if completed else self._played_samples(audio)
+            self.outcome.played_ms += 1000.0 * played / audio.sample_rate_hz
+            if completed or self._go.is_set():  # ended, or stopped by something else than a pause
+                return
+            audio = Audio(audio.samples[played:], audio.sample_rate_hz)
+
+    def _played_samples(self, audio: Audio) -> int:
+        """Samples of the audio the speaker sent out before it was stopped."""
+        return min(len(audio.samples), round(getattr(self.speaker, "played_s", 0.0) * audio.sample_rate_hz))
+
+    def pause(self) -> None:
+        """Fade the voice out now and hold its place (someone may be talking over it)."""
+        if not self._cut and self._go.is_set():
+            self._go.clear()
+            self._paused_at_ms = now_ms()
+            self.speaker.stop()
+
+    def resume(self) -> None:
+        """Go on where pause() stopped."""
+        self._go.set()
 
     async def barge_in(self) -> None:
         """The person talked over the reply: stop the speaker, cancel, cut the item at what was played."""
         if self._cut:
             return
         self._cut = True
+        heard_until_ms = now_ms() if self._go.is_set() else self._paused_at_ms  # a paused voice was silent since
+        self._go.set()
         self.outcome.status = "cancelled"  # audio comes faster than real time: the response is often done already
         if self._playing_ms:
-            self.outcome.played_ms += min(self._playing_ms, now_ms() - self._playing_since_ms)
+            self.outcome.played_ms += max(0.0, min(self._playing_ms, heard_until_ms - self._playing_since_ms))
         while not self._chunks.empty():  # what arrived but was not played yet is never played
             self._chunks.get_nowait()
         self.speaker.stop()

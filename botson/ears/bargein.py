@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 from collections import deque
 from collections.abc import AsyncIterator, Callable
+from typing import Any
 
 import numpy as np
 
@@ -51,6 +52,9 @@ ECHO_CUT_DB = 24.0
 """A frame the canceller made this much quieter was (mostly) the robot's echo, dB (echo.RESIDUE_CUT_DB's reason)."""
 MIN_LEVEL_DB = -50.0
 """Quieter frames are never the person talking to the robot, dBFS."""
+REPLAY_UNGATED = True
+"""replay() gives the canceller's output before its residue gate (ducked, not zeroed, where WebRTC ducked the
+person's onset), so the recogniser gets the first syllable: measured with `botson eval duplex --ears-only`."""
 
 PAUSE, RESUME, BARGE_IN = "pause", "resume", "barge_in"
 """What push() tells the turn loop: fade the voice out, go on where it stopped, the reply is cut."""
@@ -79,6 +83,7 @@ class BargeInDetector:
         self.min_speech_ms = min_speech_ms
         self.pause_after_ms = min(pause_after_ms, min_speech_ms)
         self.pre_roll_frames = max(1, pre_roll_ms // FRAME_MS)
+        self.replay_ungated = REPLAY_UNGATED
         self._stopped = False
         self.reset()
 
@@ -88,8 +93,8 @@ class BargeInDetector:
         self._previous = np.zeros(0, np.int16)
         self._kept: deque[np.ndarray] = deque(maxlen=self.pre_roll_frames)
         self._burst: list[np.ndarray] = []
-        self._held: tuple[float, float, float, float] | None = None
-        """A short pitched burst that may go on: (onset_ms, onset_at_ms, speech_ms, pitched_ms)."""
+        self._held: tuple[float, float, float, float, float] | None = None
+        """A short pitched burst that may go on: (onset_ms, onset_at_ms, speech_ms, pitched_ms, paused_at_ms)."""
         self._held_until_ms = 0.0
         self._close_burst()
         self.detected: BargeIn | None = None
@@ -115,13 +120,15 @@ class BargeInDetector:
             return False, False
         return voiced, voiced and pitch_strength(window) >= PITCH_MIN_CORRELATION
 
-    def push(self, frame: np.ndarray, turn: int = 0, raw: np.ndarray | None = None) -> str | None:
-        """One FRAME_MS frame of the echo-cancelled mic (raw: the same frame before the canceller):
-        PAUSE, RESUME, BARGE_IN (self.detected holds the event) or None."""
+    def push(self, frame: np.ndarray, turn: int = 0, raw: np.ndarray | None = None,
+             kept: np.ndarray | None = None) -> str | None:
+        """One FRAME_MS frame of the echo-cancelled mic (raw: the same frame before the canceller; kept: the frame
+        to keep for replay(), if not this one): PAUSE, RESUME, BARGE_IN (self.detected holds the event) or None."""
         start_ms = self.position_ms
         self.position_ms += FRAME_MS
+        keep = frame if kept is None else kept
         if self.detected is not None:
-            self._burst.append(frame)
+            self._burst.append(keep)
             return None
         voiced, pitched = self.classify(frame, raw)
         if voiced:
@@ -129,20 +136,23 @@ class BargeInDetector:
         elif self._onset_ms is not None:
             self._gap_ms += FRAME_MS
             if self._gap_ms > MAX_GAP_MS:
-                return self._noise(frame)
+                return self._noise(keep)
         if self._onset_ms is None:
-            self._wait(frame)
-            return None
-        self._burst.append(frame)
+            return self._wait(keep)
+        self._burst.append(keep)
         return self._verdict(turn)
 
-    def _wait(self, frame: np.ndarray) -> None:
-        """A frame outside any burst: kept with a held burst (until it is too old to rejoin), else pre-roll."""
+    def _wait(self, frame: np.ndarray) -> str | None:
+        """A frame outside any burst: kept with a held burst, else pre-roll. A held burst too old to rejoin is
+        dropped: RESUME if it had paused the voice (the voice stays paused while the words may go on)."""
+        verdict = None
         if self._held is not None and self.position_ms > self._held_until_ms:
+            verdict = RESUME if self._held[4] else None
             self._held = None
             self._kept.extend(self._burst)
             self._burst.clear()
         (self._burst if self._held is not None else self._kept).append(frame)
+        return verdict
 
     def _verdict(self, turn: int) -> str | None:
         """PAUSE or BARGE_IN once the open burst holds enough pitched speech."""
@@ -162,7 +172,8 @@ class BargeInDetector:
     def _count_speech(self, start_ms: float, pitched: bool) -> None:
         """A voiced frame: it opens a burst or adds to the open one."""
         if self._onset_ms is None and self._held is not None:
-            (self._onset_ms, self.onset_at_ms, self._speech_ms, self._pitched_ms), self._held = self._held, None
+            (self._onset_ms, self.onset_at_ms, self._speech_ms, self._pitched_ms, self.paused_at_ms), self._held = \
+                self._held, None
         elif self._onset_ms is None:
             self._onset_ms, self.onset_at_ms = start_ms, now_ms() - FRAME_MS
         self._speech_ms += FRAME_MS
@@ -170,12 +181,14 @@ class BargeInDetector:
         self._gap_ms = 0.0
 
     def _noise(self, frame: np.ndarray) -> str | None:
-        """The burst was too short: back to waiting, RESUME if paused. A pitched one is held for REJOIN_MS
-        (its frames with it); an unpitched one was a noise (its last frames become the pre-roll)."""
+        """The burst was too short: back to waiting. A pitched one is held for REJOIN_MS (its frames with it; a
+        paused voice stays paused: "Wait, ..." goes on); an unpitched one was a noise (RESUME if it had paused;
+        its last frames become the pre-roll)."""
         paused = bool(self.paused_at_ms)
         assert self._onset_ms is not None
-        if self._pitched_ms and self._pitched_ms >= PITCHED_SHARE * self._speech_ms:
-            self._held = (self._onset_ms, self.onset_at_ms, self._speech_ms, self._pitched_ms)
+        held = bool(self._pitched_ms and self._pitched_ms >= PITCHED_SHARE * self._speech_ms)
+        if held:
+            self._held = (self._onset_ms, self.onset_at_ms, self._speech_ms, self._pitched_ms, self.paused_at_ms)
             self._held_until_ms = self.position_ms + REJOIN_MS
             self._burst.append(frame)
         else:
@@ -183,7 +196,7 @@ class BargeInDetector:
             self._burst.clear()
         self._close_burst()
         self.noises += 1
-        return RESUME if paused else None
+        return RESUME if paused and not held else None
 
     async def watch(self, source: AudioSource, pause: Callable[[], None] = lambda: None,
                     resume: Callable[[], None] = lambda: None, turn: int = 0) -> BargeIn | None:
@@ -195,7 +208,7 @@ class BargeInDetector:
             async for frame in frames:
                 if self._stopped:
                     return None
-                verdict = self.push(frame, turn, getattr(source, "last_input", None))
+                verdict = self.push(frame, turn, getattr(source, "last_input", None), self.for_replay(source, frame))
                 if verdict == PAUSE:
                     pause()
                 elif verdict == RESUME:
@@ -203,6 +216,12 @@ class BargeInDetector:
                 elif verdict == BARGE_IN:
                     return self.detected
         return None
+
+    def for_replay(self, source: Any, frame: np.ndarray) -> np.ndarray:
+        """What replay() keeps of a frame: the canceller's output before its residue gate when the source has one
+        (the gate zeroes the person's onset where WebRTC ducked it; see REPLAY_UNGATED), else the frame."""
+        ungated = getattr(source, "last_cancelled", None) if self.replay_ungated else None
+        return ungated if ungated is not None and len(ungated) == len(frame) else frame
 
     def stop(self) -> None:
         """The reply ended: watch() returns None at the next frame."""

@@ -25,7 +25,7 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig, VoiceConfig
-from botson.ears.bargein import BARGE_IN, PAUSE, RESUME, BargeInDetector
+from botson.ears.bargein import BARGE_IN, PAUSE, PAUSE_AFTER_MS, RESUME, BargeInDetector
 from botson.ears.base import FRAME_MS, SpeechToText
 from botson.ears.duplex_script import NOISES, Turn, scripted_turn
 from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
@@ -51,6 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--wer-turns", type=int, default=5, help="barge-in turns per condition whose words are recognised")
     parser.add_argument("--min-speech-ms", type=int, default=EarsConfig().barge_in_min_speech_ms,
                         help="speech that counts as a barge-in (ears.barge_in_min_speech_ms)")
+    parser.add_argument("--pause-after-ms", type=int, default=PAUSE_AFTER_MS,
+                        help="ears-only: pitched speech that pauses the voice (the detector's PAUSE)")
     parser.add_argument("--robot-stops", action="store_true",
                         help="fade the reply out at the detection, as the turn loop does (else it talks on)")
     parser.add_argument("--seed", type=int, default=1)
@@ -76,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     runs = []
     for run_index in range(args.runs):
         runs.append([asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt, args.min_speech_ms,
-                                                    args.seed + run_index, args.robot_stops))
+                                                    args.seed + run_index, args.robot_stops, args.pause_after_ms))
                      for gain in _floats(args.gains) for delay_ms in _floats(args.delays_ms)])
     medians = median_rows(runs, heard_key="heard_while_talking")
     print(json.dumps({"medians": medians, "runs": runs}, indent=1) if args.json else table(medians))
@@ -171,7 +173,9 @@ async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, rob
         session.mic.play(Audio(session.room.hear(at, FRAME_SAMPLES), SPEECH_RATE_HZ))
         started = time.process_time()
         frame = await session.frame()
-        verdict = detector.push(frame, raw=session.stage.last_input if session.stage else None)
+        stage = session.stage
+        assert stage is not None
+        verdict = detector.push(frame, raw=stage.last_input, kept=detector.for_replay(stage, frame))
         session.cpu_s += time.process_time() - started
         _follow(verdict, detector, voice, outcome, robot_stops)
         cleaned.append(frame)
@@ -255,11 +259,11 @@ def _alone(turn: Turn, acoustics: RoomAcoustics) -> Audio:
 
 async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns: int,
                              stt: SpeechToText | None, min_speech_ms: int, seed: int,
-                             robot_stops: bool = False) -> dict[str, Any]:
+                             robot_stops: bool = False, pause_after_ms: int = PAUSE_AFTER_MS) -> dict[str, Any]:
     """One session of `turns` quiet, `turns` barge-in and `turns` noise turns; the row of the table."""
     acoustics = RoomAcoustics(delay_ms=delay_ms, gain=gain, seed=seed)
     session = Session(Room(acoustics))
-    detector = BargeInDetector(make_vad(EarsConfig()), min_speech_ms)
+    detector = BargeInDetector(make_vad(EarsConfig()), min_speech_ms, pause_after_ms)
     rng = np.random.default_rng(seed)
     outcomes: list[TurnOutcome] = []
     talking: list[tuple[str, str]] = []
@@ -275,7 +279,7 @@ async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns
                 alone.append((turn.person_text, await asyncio.to_thread(stt.transcribe, _alone(turn, acoustics))))
     audio_s = session.clock_ms / 1000.0
     row = _row(gain, delay_ms, turns, outcomes, talking, alone, session, audio_s)
-    return {**row, "robot_stops": robot_stops}
+    return {**row, "robot_stops": robot_stops, "pause_after_ms": pause_after_ms}
 
 
 def noise_turn(index: int, rng: np.random.Generator) -> Turn:
@@ -330,7 +334,7 @@ def _reaction(hits: list[TurnOutcome]) -> dict[str, float | None]:
     return row
 
 
-TABLE_COLUMNS = (("robot stops", "robot_stops"), ("gain", "gain"), ("delay ms", "delay_ms"), ("turns", "turns"),
+TABLE_COLUMNS = (("robot stops", "robot_stops"), ("pause after ms", "pause_after_ms"), ("gain", "gain"), ("delay ms", "delay_ms"), ("turns", "turns"),
                  ("runs", "runs"), ("self-interruptions", "self_interruptions"), ("missed barge-ins", "missed_barge_ins"),
                  ("reaction median ms", "reaction_median_ms"), ("reaction p95 ms", "reaction_p95_ms"),
                  ("onset lost ms", "onset_lost_median_ms"), ("onset to pause ms", "onset_to_pause_median_ms"),

@@ -6,6 +6,7 @@ import asyncio
 import json
 import logging
 
+import numpy as np
 import pytest
 from openai.types.realtime import RealtimeServerEvent
 from pydantic import TypeAdapter
@@ -23,7 +24,7 @@ from botson.ears.sources import FakeMic
 from botson.events import EventBus
 from botson.profile import load_profile
 from botson.record.sqlite import Recorder
-from botson.voice.speakers import RecordingSpeaker
+from botson.voice.speakers import FADE_MS, RecordingSpeaker, fade_out
 
 PROFILE = load_profile("botson")
 KEY_ENV = "BOTSON_REALTIME_TEST_KEY"
@@ -215,7 +216,9 @@ async def test_full_duplex_talking_over_the_reply_cancels_truncates_and_is_heard
     cut = await rig.turn(0)
     assert cut is not None and cut.interrupted and cut.repaired[0].startswith("cut by the person")
     kinds = [e.kind for e in rig.events]
-    assert kinds.index("barge_in") < kinds.index("reply_interrupted")
+    # the voice fades out at the first pitched speech, before the cut (not an abrupt stop at the barge-in)
+    assert kinds.index("voice_paused") < kinds.index("barge_in") < kinds.index("reply_interrupted")
+    assert "voice_resumed" not in kinds
     truncate = [e for e in server.received if e["type"] == "conversation.item.truncate"][-1]  # (this test's)
     played_ms = sum(a.duration_ms for a in rig.speaker.played())
     assert abs(truncate["audio_end_ms"] - played_ms) < 150
@@ -288,3 +291,31 @@ def test_realtime_config_errors_name_the_key():
         make_brain(load_config(None, {"brain.fallback": ["realtime:gpt-realtime"]}), PROFILE)
     with pytest.raises(ConfigError, match="brain.realtime_turn_detection.*semantic_vad"):
         load_config(None, {"brain.realtime_turn_detection": "vad"})
+
+
+async def test_full_duplex_a_short_word_over_the_reply_pauses_it_and_it_goes_on_where_it_paused(server, tmp_path):
+    """200 ms of a word fades the realtime reply out; it is no barge-in, so the reply resumes and is heard whole."""
+    from botson.ears.duplex_script import short_word
+
+    rig = Rig(server, tmp_path, speaker_realtime=True, duplex="full")
+    await rig.robot.start()
+    loop, sounded = asyncio.get_running_loop(), []
+
+    def noise_over(event) -> None:
+        if event.kind == "audio_started" and not sounded:
+            sounded.append(loop.call_later(0.8, rig.mic.play, short_word()))
+
+    rig.bus.listen(noise_over)
+    before = len(server.received)  # (the module's server has this file's earlier tests' events)
+    result = await rig.turn(0)
+    await rig.robot.close()
+    assert result is not None and not result.interrupted
+    kinds = [e.kind for e in rig.events]
+    assert "barge_in" not in kinds and not any(e["type"] == "response.cancel" for e in server.received[before:])
+    assert kinds.index("voice_paused") < kinds.index("voice_resumed")
+    played = rig.speaker.played()
+    # the stretch stopped at the pause ends with a fade of the very samples the next playback starts with
+    fade = played[0].sample_rate_hz * FADE_MS // 1000
+    assert any(len(after.samples) > fade and len(cut.samples) > fade
+               and np.array_equal(cut.samples[-fade:], fade_out(after.samples[:fade]))
+               for cut, after in zip(played, played[1:], strict=False))

@@ -33,7 +33,7 @@ def _push_all(detector: BargeInDetector, audio: Audio) -> BargeIn | None:
 
 
 def _pad(audio: Audio) -> Audio:
-    return Audio.concat([Audio.silence(400), audio, Audio.silence(600)])
+    return Audio.concat([Audio.silence(400), audio, Audio.silence(1000)])  # longer than a gap and a rejoin
 
 
 def test_speech_is_pitched_and_noise_is_not() -> None:
@@ -77,7 +77,7 @@ def test_a_first_word_and_a_comma_are_one_barge_in_from_the_first_word() -> None
     """"Wait, stop for a second": "Wait" alone is too short, but the words after the comma carry on from it."""
     detector = _detector()
     verdicts = _verdicts(detector, _pad(person_phrase(0)))
-    assert verdicts[-1] == BARGE_IN
+    assert verdicts == [PAUSE, BARGE_IN]  # the voice stays paused between "Wait," and "stop"
     assert detector.detected is not None and 380 <= detector.detected.audio_ms <= 480  # "Wait" starts at 400 ms
 
 

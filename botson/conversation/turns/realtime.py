@@ -38,6 +38,8 @@ from botson.events import (
     StageError,
     Transcript,
     TurnDone,
+    VoicePaused,
+    VoiceResumed,
     now_ms,
 )
 
@@ -218,7 +220,8 @@ class Realtime:
         detector = BargeInDetector(ears.endpointer.vad, self.robot.config.ears.barge_in_min_speech_ms,
                                    pre_roll_ms=getattr(ears.endpointer, "pre_roll_ms", 300))
         try:
-            barged = await detector.watch(ears.source, turn=turn)
+            barged = await detector.watch(ears.source, lambda: self._pause(reply, turn), lambda: self._resume(reply, turn),
+                                          turn=turn)
         finally:
             self.carried = detector.heard_frames()
         if barged is None:
@@ -227,6 +230,16 @@ class Realtime:
         await reply.barge_in()
         self.robot.bus.emit(ReplyInterrupted(turn=turn, spoken=reply.outcome.said,  # the heard part, once cut
                                              reaction_ms=round(now_ms() - detector.onset_at_ms, 1)))
+
+    def _pause(self, reply: RealtimeReply, turn: int) -> None:
+        """Someone may be talking over the reply: fade it out and hold its place (the cut may follow)."""
+        reply.pause()
+        self.robot.bus.emit(VoicePaused(turn=turn, onset_at_ms=now_ms()))
+
+    def _resume(self, reply: RealtimeReply, turn: int) -> None:
+        """It was a noise: the reply goes on where it paused."""
+        reply.resume()
+        self.robot.bus.emit(VoiceResumed(turn=turn))
 
     async def _failed(self, outcome: RealtimeOutcome, exc: Exception, turn: int) -> None:
         """Say in the record what the person heard before the failure; close the broken session."""
