@@ -74,6 +74,8 @@ class LoopTurn:
     """The detector's speech needed: its onset to its verdict, in the mic's audio."""
     onset_lost_ms: float | None = None
     """The person's true onset to the detector's onset (what the canceller ate), milliseconds."""
+    paused_ms: float | None = None
+    """When the voice was told to pause in the burst that was the barge-in (room clock), milliseconds."""
     said: str = ""
     heard: str = ""
     alone: str = ""
@@ -188,6 +190,9 @@ def _outcome(lr: LoopRoom, kind: str, result: Any, onset_ms: float | None, event
     if barged is not None:
         turn.detection_ms = barged.detected_audio_ms - barged.audio_ms
         turn.onset_lost_ms = _onset_lost_ms(lr, barged, onset_ms)
+        pauses = [e for e in events[: events.index(barged)] if e.kind == "voice_paused"]
+        told_ms = pauses[-1].at_ms if pauses else barged.at_ms
+        turn.paused_ms = told_ms - 1000.0 * lr.fake._room_start_s
     return turn
 
 
@@ -239,6 +244,10 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
         "barge_ins": len(barge), "missed_barge_ins": len(barge) - len(hits),
         "reaction_median_ms": percentile(reactions, 50), "reaction_p95_ms": percentile(reactions, 95),
         "onset_lost_median_ms": percentile(lost, 50),
+        "onset_to_pause_median_ms": percentile([t.paused_ms - t.onset_ms - t.onset_lost_ms for t in hits  # type: ignore[operator]
+                                                if t.paused_ms is not None and t.onset_lost_ms is not None], 50),
+        "pause_to_silent_median_ms": percentile([t.stopped_ms - t.paused_ms for t in hits  # type: ignore[operator]
+                                                 if t.paused_ms is not None], 50),
         "detection_median_ms": percentile([t.detection_ms for t in hits if t.detection_ms is not None], 50),
         "quiet_turns": sum(t.kind == "quiet" for t in turns),
         "self_interruptions": sum(t.interrupted for t in turns if t.kind == "quiet")
@@ -276,7 +285,8 @@ def plan_turns(barge_ins: int, quiet: int, noises: int) -> list[str]:
 def loop_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table."""
     keys = ["gain", "delay_ms", "speaker_rate_hz", "runs", "barge_ins", "missed_barge_ins", "reaction_median_ms",
-            "reaction_p95_ms", "onset_lost_median_ms", "detection_median_ms", "self_interruptions", "false_stops",
+            "reaction_p95_ms", "onset_lost_median_ms", "onset_to_pause_median_ms", "pause_to_silent_median_ms",
+            "detection_median_ms", "self_interruptions", "false_stops",
             "falters", "wer_while_robot_talks"]
     lines = ["| " + " | ".join(k.replace("_", " ") for k in keys) + " |", "|" + "---|" * len(keys)]
     for row in rows:

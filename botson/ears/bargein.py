@@ -39,7 +39,7 @@ MAX_GAP_MS = 200
 """Unvoiced time inside one burst of speech (between syllables); a longer gap ends it, milliseconds."""
 REJOIN_MS = 500
 """A pitched burst that ended too short ("Wait,") joins the next one if it starts within this, milliseconds."""
-PAUSE_AFTER_MS = 100
+PAUSE_AFTER_MS = 60
 """Voiced, pitched audio over the robot's voice that fades the voice out, milliseconds."""
 PITCHED_SHARE = 0.4
 """Part of the voiced time that must be pitched before a burst counts as speech."""

@@ -157,3 +157,42 @@ async def test_the_person_over_the_robot_barges_in_and_is_heard_from_the_first_s
     assert utterance is not None
     assert utterance.start_audio_ms <= event.audio_ms
     assert utterance.audio.duration_ms >= person_phrase(4).duration_ms * 0.8
+
+
+class _GatedStage:
+    """A stage whose residue gate zeroed the first 100 ms of the person's words; last_cancelled has them (ducked)."""
+
+    name = "gated"
+
+    def __init__(self, audio: Audio) -> None:
+        self.audio, self.position_ms = audio, 0.0
+        self.last_cancelled: np.ndarray | None = None
+
+    async def frames(self):  # type: ignore[no-untyped-def]
+        samples = self.audio.samples
+        for at in range(0, len(samples) - 319, 320):
+            frame = samples[at : at + 320]
+            self.last_cancelled, self.position_ms = frame // 8, self.position_ms + 20  # ducked 18 dB
+            yield np.zeros_like(frame) if 400 <= self.position_ms - 20 < 500 else frame
+
+    def mute(self, muted: bool) -> None:
+        """Nothing to mute."""
+
+    def close(self) -> None:
+        """Nothing to close."""
+
+
+async def test_replay_gives_the_cancellers_output_before_its_gate_so_the_first_syllable_is_heard() -> None:
+    audio = _pad(person_phrase(1))
+    detector = _detector()
+    event = await detector.watch(_GatedStage(audio))  # type: ignore[arg-type]
+    assert event is not None
+    replayed = np.concatenate(detector.heard_frames())
+    onset = 400 * 16  # the phrase starts at 400 ms: its first 100 ms are zeros after the gate, ducked before it
+    first = np.flatnonzero(audio.samples[onset:])[0] + onset
+    kept_from = int(event.detected_audio_ms * 16) - len(replayed)  # the replay ends at the detection
+    assert 0 <= kept_from <= first
+    assert replayed[first - kept_from] == audio.samples[first] // 8  # the gated frame, ungated: not silence
+    detector.replay_ungated = False
+    assert await detector.watch(_GatedStage(audio)) is not None  # type: ignore[arg-type]
+    assert not np.concatenate(detector.heard_frames())[first - kept_from :][:320].any()

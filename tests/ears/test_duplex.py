@@ -59,12 +59,19 @@ def test_reference_without_wav_is_refused(capsys: pytest.CaptureFixture[str]) ->
 
 
 async def test_eval_duplex_counts_self_interruptions_barge_ins_and_echo_removed(whisper) -> None:  # type: ignore[no-untyped-def]
-    row = await evaluate_condition(gain=0.25, delay_ms=20, turns=3, wer_turns=1, stt=whisper, min_speech_ms=250, seed=1)
+    row = await evaluate_condition(gain=0.25, delay_ms=20, turns=3, wer_turns=1, stt=whisper, min_speech_ms=250, seed=1,
+                                   robot_stops=True)
     assert row["self_interruptions"] + row["missed_barge_ins"] <= 3
     assert row["echo_removed_db"] > 20
     assert row["wer_without_echo"] is not None and row["wer_while_robot_talks"] is not None
     assert row["cpu_percent_of_core"] > 0
-    assert "| no | 0.25 | 20 |" in table([row])
+    assert row["false_stops"] <= 3 and row["false_fades"] >= row["false_fades_on_noise"]
+    # the reaction (onset -> silent at the speaker) broken down: the last part is the speaker's fade
+    parts = [row[f"{p}_median_ms"] for p in ("onset_lost", "onset_to_pause", "pause_to_silent")]
+    if row["missed_barge_ins"] == 0 and all(p is not None for p in parts):
+        assert row["pause_to_silent_median_ms"] == 20.0  # the speaker's fade
+        assert row["reaction_median_ms"] is not None and row["reaction_median_ms"] > 0
+    assert "| yes | 60 | 0.25 | 20 |" in table([row])
 
 
 async def test_eval_duplex_through_the_turn_loop_times_the_cut_at_the_speaker_and_hears_the_person(whisper) -> None:  # type: ignore[no-untyped-def]
