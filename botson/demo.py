@@ -20,6 +20,14 @@ DEMO_UTTERANCES = (
 )
 """One conversation: later turns lean on earlier ones, so the history matters."""
 
+DEMO_INTERRUPTION = ("Please tell me a long story about a little robot who lives by the sea.",
+                     "Wait, stop. Tell me a joke instead.")
+"""A last exchange where the person cuts into the reply (full duplex: the profile allows it, the fake mic is
+echo-free), and what they say over it."""
+CUT_IN_AFTER_S = 0.3
+"""The person starts talking this long after the reply's first audio, seconds (the demo's small model can
+answer in one short sentence)."""
+
 LEAD_SILENCE_MS = 400
 
 
@@ -31,6 +39,11 @@ def utterance_dir() -> Path:
 def ensure_utterances(folder: Path | None = None) -> list[Path]:
     """The demo's WAV files, synthesised on first use."""
     return synthesize_person(DEMO_UTTERANCES, folder or utterance_dir(), "person")
+
+
+def ensure_interruption(folder: Path | None = None) -> list[Path]:
+    """The interruption exchange's WAV files (the request, the words said over the reply), made on first use."""
+    return synthesize_person(DEMO_INTERRUPTION, folder or utterance_dir(), "interrupt")
 
 
 def synthesize_person(texts: tuple[str, ...], folder: Path, stem: str) -> list[Path]:

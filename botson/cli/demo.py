@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from botson.cli.common import (
@@ -36,17 +38,20 @@ async def _demo(args: argparse.Namespace) -> list[dict[str, Any]]:
     """Play each utterance into a fake mic and let the robot answer."""
     from botson.config import data_dir
     from botson.conversation import build_robot
+    from botson.conversation.turns.full_duplex import FullDuplex
     from botson.demo import DEMO_UTTERANCES, ensure_utterances, utterance_audio
     from botson.ears.sources import FakeMic
     from botson.record.sqlite import Recorder
     from botson.voice.speakers import RecordingSpeaker
 
     config, profile = config_from_args(args)
+    if config.ears.duplex == "half":  # the fake mic is echo-free: full duplex where the profile allows it
+        config = replace(config, ears=replace(config.ears, duplex="auto"))
     out = output_folder(args.out or data_dir() / "demo" / "replies", "--out" if args.out else "reply folder")
     say = (lambda *_: None) if args.json else print
     say(f"Botson demo: profile {profile.name}, body {config.body.uri}; preparing the person's recordings...")
     wavs = ensure_utterances()
-    mic = FakeMic(realtime=True)
+    mic = FakeMic(realtime=True, echo_free=True)
     recorder = Recorder(config.record.sqlite_path())
     robot = build_robot(config, profile, source=mic, speaker=RecordingSpeaker(realtime=True),
                         recorder=recorder, out_dir=out)
@@ -64,10 +69,36 @@ async def _demo(args: argparse.Namespace) -> list[dict[str, Any]]:
                 continue
             turns.append(result.to_dict())
             say(_describe(result.to_dict()))
+        if isinstance(robot.turn_taking, FullDuplex):
+            turns += await _interruption(robot, mic, say)
     finally:
         await robot.close()
         recorder.close()
     say(f"Replies written to {out}/ ; turns logged in {config.record.sqlite_path()}")
+    return turns
+
+
+async def _interruption(robot: Any, mic: Any, say: Callable[[str], object]) -> list[dict[str, Any]]:
+    """The person asks for a story and cuts into the reply; the robot stops and answers what they said over it."""
+    from botson.demo import CUT_IN_AFTER_S, DEMO_INTERRUPTION, ensure_interruption, utterance_audio
+
+    ask, cut_in = ensure_interruption()
+    loop, scheduled = asyncio.get_running_loop(), []
+
+    def talk_over(event: Any) -> None:
+        if event.kind == "audio_started" and not scheduled:
+            scheduled.append(loop.call_later(CUT_IN_AFTER_S, mic.play, utterance_audio(cut_in)))
+
+    say(f"person (recorded): {DEMO_INTERRUPTION[0]}")
+    robot.bus.listen(talk_over)
+    mic.play(utterance_audio(ask))
+    results = [await robot.hear_and_reply()]
+    if scheduled:  # the words said over the reply (or just after it, if it was shorter) are the next turn
+        say(f"person (recorded, over the reply): {DEMO_INTERRUPTION[1]}")
+        results.append(await robot.hear_and_reply())
+    turns = [r.to_dict() for r in results if r is not None]
+    for turn in turns:
+        say(("  (interrupted: Botson stopped here)\n" if turn.get("interrupted") else "") + _describe(turn))
     return turns
 
 
