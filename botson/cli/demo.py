@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     turns = run_stoppable(_demo(args))  # SIGTERM: the record closes, the process exits 0
     if args.json:
         print(json.dumps({"turns": turns}, indent=2))
-    return 0 if turns and all(t["reply"] for t in turns) else 1
+    return 0 if turns and all(t["reply"] or t.get("interrupted") for t in turns) else 1  # a cut reply may be ""
 
 
 async def _demo(args: argparse.Namespace) -> list[dict[str, Any]]:
@@ -83,7 +83,7 @@ async def _interruption(robot: Any, mic: Any, say: Callable[[str], object]) -> l
     from botson.demo import CUT_IN_AFTER_S, DEMO_INTERRUPTION, ensure_interruption, utterance_audio
 
     ask, cut_in = ensure_interruption()
-    loop, scheduled = asyncio.get_running_loop(), []
+    loop, scheduled = asyncio.get_running_loop(), list[asyncio.TimerHandle]()
 
     def talk_over(event: Any) -> None:
         if event.kind == "audio_started" and not scheduled:
@@ -98,7 +98,8 @@ async def _interruption(robot: Any, mic: Any, say: Callable[[str], object]) -> l
         results.append(await robot.hear_and_reply())
     turns = [r.to_dict() for r in results if r is not None]
     for turn in turns:
-        say(("  (interrupted: Botson stopped here)\n" if turn.get("interrupted") else "") + _describe(turn))
+        cut = "  (the person talked over this reply: Botson stopped where it was)\n" if turn.get("interrupted") else ""
+        say(_describe(turn).replace("\n  sentiment:", f"\n{cut}  sentiment:", 1))
     return turns
 
 

@@ -86,9 +86,12 @@ def test_demo_json_has_every_turn(tmp_path):
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert len(report["turns"]) >= 3
+    # the last exchange: the person asks for a story and talks over the reply; what they said is answered
+    # (the small model's reply may be over before they start: then it is an ordinary next turn)
+    assert "joke" in report["turns"][-1]["transcript"].lower() and report["turns"][-1]["reply"]
     for turn in report["turns"]:
         assert set(turn) >= {"transcript", "reply", "sentiment", "gesture", "audio_path", "timings_ms"}
-        assert os.path.getsize(turn["audio_path"]) > 8000
+        assert turn["interrupted"] or os.path.getsize(turn["audio_path"]) > 8000
         assert set(turn["timings_ms"]) >= {"speech_end_detected", "transcript_ready", "first_token",
                                           "sentiment_known", "first_audio", "turn_done"}
 
