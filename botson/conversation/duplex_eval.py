@@ -20,6 +20,7 @@ from __future__ import annotations
 import asyncio
 import json
 import statistics
+import sys
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -227,9 +228,19 @@ async def evaluate_condition(gain: float, delay_ms: float, plan: list[str], stt:
                 turn.said = INTERRUPTIONS[index % len(INTERRUPTIONS)]
                 turn.alone = await asyncio.to_thread(stt.transcribe, _alone(person_phrase(index), lr.room))
             turns.append(turn)
+            print(f"botson eval duplex: turn {index + 1}/{len(plan)} {kind}: {_progress(turn)}", file=sys.stderr,
+                  flush=True)
     finally:
         await lr.robot.close()
     return summarise(gain, delay_ms, speaker_rate_hz, turns)
+
+
+def _progress(turn: LoopTurn) -> str:
+    """One turn's outcome in a few words (progress on stderr: a real-time run is long)."""
+    if not turn.interrupted:
+        return f"not cut, {turn.falters} falters"
+    reaction = "-" if turn.onset_ms is None or turn.stopped_ms is None else f"{turn.stopped_ms - turn.onset_ms:.0f}"
+    return f"cut, reaction {reaction} ms, heard {turn.heard!r}"
 
 
 def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[LoopTurn]) -> dict[str, Any]:
