@@ -129,7 +129,8 @@ class RealtimeReply:
 
         self.outcome.audio.append(audio)
         while len(audio.samples):
-            await self._go.wait()
+            while not self._go.is_set():  # a resume and a new pause before this task ran: still paused
+                await self._go.wait()
             if self._cut:  # cut between two stretches (or while paused): the rest is never heard
                 return
             self._playing_ms = audio.duration_ms

@@ -128,7 +128,8 @@ class VoicePipeline:
         """Audio queue → speaker (once released), muting the mic meanwhile."""
         await self._released.wait()
         while not self._interrupted and (item := await self._audio.get()) is not None:
-            await self._go.wait()
+            while not self._go.is_set():  # a resume and a new pause before this task ran: still paused
+                await self._go.wait()
             if self._interrupted:
                 break
             text, audio = item
@@ -155,7 +156,8 @@ class VoicePipeline:
             self._offset += min(len(piece.samples), played)
             if self._go.is_set() and not self._interrupted:
                 return True  # stopped by something else than a pause (a failing speaker)
-            await self._go.wait()
+            while not self._go.is_set():  # (as in _play)
+                await self._go.wait()
             if self._interrupted or self._offset >= len(audio.samples):
                 return True
 

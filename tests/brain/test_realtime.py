@@ -218,7 +218,6 @@ async def test_full_duplex_talking_over_the_reply_cancels_truncates_and_is_heard
     kinds = [e.kind for e in rig.events]
     # the voice fades out at the first pitched speech, before the cut (not an abrupt stop at the barge-in)
     assert kinds.index("voice_paused") < kinds.index("barge_in") < kinds.index("reply_interrupted")
-    assert "voice_resumed" not in kinds
     truncate = [e for e in server.received if e["type"] == "conversation.item.truncate"][-1]  # (this test's)
     played_ms = sum(a.duration_ms for a in rig.speaker.played())
     assert abs(truncate["audio_end_ms"] - played_ms) < 150
