@@ -20,6 +20,7 @@ from __future__ import annotations
 import asyncio
 import json
 import statistics
+import sys
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -74,6 +75,8 @@ class LoopTurn:
     """The detector's speech needed: its onset to its verdict, in the mic's audio."""
     onset_lost_ms: float | None = None
     """The person's true onset to the detector's onset (what the canceller ate), milliseconds."""
+    paused_ms: float | None = None
+    """When the voice was told to pause in the burst that was the barge-in (room clock), milliseconds."""
     said: str = ""
     heard: str = ""
     alone: str = ""
@@ -188,6 +191,9 @@ def _outcome(lr: LoopRoom, kind: str, result: Any, onset_ms: float | None, event
     if barged is not None:
         turn.detection_ms = barged.detected_audio_ms - barged.audio_ms
         turn.onset_lost_ms = _onset_lost_ms(lr, barged, onset_ms)
+        pauses = [e for e in events[: events.index(barged)] if e.kind == "voice_paused"]
+        told_ms = pauses[-1].at_ms if pauses else barged.at_ms
+        turn.paused_ms = told_ms - 1000.0 * lr.fake._room_start_s
     return turn
 
 
@@ -222,9 +228,19 @@ async def evaluate_condition(gain: float, delay_ms: float, plan: list[str], stt:
                 turn.said = INTERRUPTIONS[index % len(INTERRUPTIONS)]
                 turn.alone = await asyncio.to_thread(stt.transcribe, _alone(person_phrase(index), lr.room))
             turns.append(turn)
+            print(f"botson eval duplex: turn {index + 1}/{len(plan)} {kind}: {_progress(turn)}", file=sys.stderr,
+                  flush=True)
     finally:
         await lr.robot.close()
     return summarise(gain, delay_ms, speaker_rate_hz, turns)
+
+
+def _progress(turn: LoopTurn) -> str:
+    """One turn's outcome in a few words (progress on stderr: a real-time run is long)."""
+    if not turn.interrupted:
+        return f"not cut, {turn.falters} falters"
+    reaction = "-" if turn.onset_ms is None or turn.stopped_ms is None else f"{turn.stopped_ms - turn.onset_ms:.0f}"
+    return f"cut, reaction {reaction} ms, heard {turn.heard!r}"
 
 
 def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[LoopTurn]) -> dict[str, Any]:
@@ -239,6 +255,10 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
         "barge_ins": len(barge), "missed_barge_ins": len(barge) - len(hits),
         "reaction_median_ms": percentile(reactions, 50), "reaction_p95_ms": percentile(reactions, 95),
         "onset_lost_median_ms": percentile(lost, 50),
+        "onset_to_pause_median_ms": percentile([t.paused_ms - t.onset_ms - t.onset_lost_ms for t in hits  # type: ignore[operator]
+                                                if t.paused_ms is not None and t.onset_lost_ms is not None], 50),
+        "pause_to_silent_median_ms": percentile([t.stopped_ms - t.paused_ms for t in hits  # type: ignore[operator]
+                                                 if t.paused_ms is not None], 50),
         "detection_median_ms": percentile([t.detection_ms for t in hits if t.detection_ms is not None], 50),
         "quiet_turns": sum(t.kind == "quiet" for t in turns),
         "self_interruptions": sum(t.interrupted for t in turns if t.kind == "quiet")
@@ -252,7 +272,7 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
     }
 
 
-def median_rows(runs: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
+def median_rows(runs: list[list[dict[str, Any]]], heard_key: str = "heard") -> list[dict[str, Any]]:
     """Per condition, the median of every number over the runs (counts too), with the runs kept."""
     rows = []
     for per_run in zip(*runs, strict=True):
@@ -261,7 +281,7 @@ def median_rows(runs: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
             values = [r[key] for r in per_run if isinstance(r[key], int | float)]
             row[key] = statistics.median(values) if len(values) == len(per_run) and values else value
         row["runs"] = len(per_run)
-        row["heard"] = [h for r in per_run for h in r["heard"]]
+        row[heard_key] = [h for r in per_run for h in r[heard_key]]
         rows.append(row)
     return rows
 
@@ -276,7 +296,8 @@ def plan_turns(barge_ins: int, quiet: int, noises: int) -> list[str]:
 def loop_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table."""
     keys = ["gain", "delay_ms", "speaker_rate_hz", "runs", "barge_ins", "missed_barge_ins", "reaction_median_ms",
-            "reaction_p95_ms", "onset_lost_median_ms", "detection_median_ms", "self_interruptions", "false_stops",
+            "reaction_p95_ms", "onset_lost_median_ms", "onset_to_pause_median_ms", "pause_to_silent_median_ms",
+            "detection_median_ms", "self_interruptions", "false_stops",
             "falters", "wer_while_robot_talks"]
     lines = ["| " + " | ".join(k.replace("_", " ") for k in keys) + " |", "|" + "---|" * len(keys)]
     for row in rows:
