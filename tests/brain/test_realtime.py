@@ -112,6 +112,23 @@ async def test_a_realtime_turn_speaks_gestures_first_and_records_both_sides(serv
     _check_protocol(server)
 
 
+async def _next_received(server: RealtimeReferenceServer, kind: str, seen: int, timeout_s: float = 30.0) -> dict:
+    """The first event of this kind the server receives after the `seen` it had: the client's send
+    is done when the turn returns, but the server may not have read it yet."""
+    deadline = asyncio.get_running_loop().time() + timeout_s
+    while True:
+        found = [e for e in server.received if e["type"] == kind]
+        if len(found) > seen:
+            return found[seen]
+        assert asyncio.get_running_loop().time() < deadline, f"the server never received {kind}"
+        await asyncio.sleep(0.02)
+
+
+def _count_received(server: RealtimeReferenceServer, kind: str) -> int:
+    """How many events of this kind the server has received so far (it is shared by the tests)."""
+    return sum(e["type"] == kind for e in server.received)
+
+
 def _check_protocol(server: RealtimeReferenceServer) -> None:
     """The reference server cannot drift from the protocol: the SDK's own types validate all it sent."""
     adapter = TypeAdapter(RealtimeServerEvent)
@@ -185,11 +202,12 @@ async def test_barge_in_cancels_stops_and_truncates_at_what_was_played(server, t
         await asyncio.sleep(0.8)
         await strategy.barge_in()
 
+    truncates = _count_received(server, "conversation.item.truncate")
     cutter = asyncio.create_task(cut_after_first_audio())
     result = await rig.turn(0)
     await cutter
+    truncate = await _next_received(server, "conversation.item.truncate", truncates)
     await rig.robot.close()
-    truncate = next(e for e in server.received if e["type"] == "conversation.item.truncate")
     played_ms = sum(a.duration_ms for a in rig.speaker.played())
     assert abs(truncate["audio_end_ms"] - played_ms) < 150
     assert any(e["type"] == "response.cancel" for e in server.received)
@@ -213,12 +231,13 @@ async def test_full_duplex_talking_over_the_reply_cancels_truncates_and_is_heard
             cut_in.append(loop.call_later(0.8, rig.mic.play, _utterance(1)))
 
     rig.bus.listen(talk_over)
+    truncates = _count_received(server, "conversation.item.truncate")
     cut = await rig.turn(0)
     assert cut is not None and cut.interrupted and cut.repaired[0].startswith("cut by the person")
     kinds = [e.kind for e in rig.events]
     # the voice fades out at the first pitched speech, before the cut (not an abrupt stop at the barge-in)
     assert kinds.index("voice_paused") < kinds.index("barge_in") < kinds.index("reply_interrupted")
-    truncate = [e for e in server.received if e["type"] == "conversation.item.truncate"][-1]  # (this test's)
+    truncate = await _next_received(server, "conversation.item.truncate", truncates)
     played_ms = sum(a.duration_ms for a in rig.speaker.played())
     assert abs(truncate["audio_end_ms"] - played_ms) < 150
     assert any(e["type"] == "response.cancel" for e in server.received)
