@@ -307,8 +307,9 @@ class RealtimeSession:
 
     async def _get(self, timeout_s: float, doing: str) -> dict[str, Any]:
         """The next event, or a BackendError when the socket closed or nothing came in time."""
-        try:
-            event = await asyncio.wait_for(self._events.get(), max(timeout_s, 0.001))
+        try:  # asyncio.timeout, not wait_for: 3.11's wait_for swallows a cancel that lands as an event arrives
+            async with asyncio.timeout(max(timeout_s, 0.001)):
+                event = await self._events.get()
         except TimeoutError:
             raise BackendError(f"{self.name}: nothing from the server for {timeout_s:.1f} s ({doing})",
                                transient=True) from None

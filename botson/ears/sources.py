@@ -319,8 +319,9 @@ class SoundDeviceMic:
         queue = self._queue
         assert queue is not None
         while not self._closed:
-            try:
-                frame, self.frame_start_ms = await asyncio.wait_for(queue.get(), timeout=self.LOST_AFTER_S)
+            try:  # asyncio.timeout, not wait_for: 3.11's wait_for swallows a cancel that lands as a frame arrives
+                async with asyncio.timeout(self.LOST_AFTER_S):
+                    frame, self.frame_start_ms = await queue.get()
             except TimeoutError:
                 raise self._lost() from None
             self.position_ms += FRAME_MS

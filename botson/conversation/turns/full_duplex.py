@@ -73,6 +73,7 @@ class FullDuplex(HalfDuplex):
         await asyncio.wait({answering, watching}, return_when=asyncio.FIRST_COMPLETED)
         barged = watching.result() if watching.done() and watching.exception() is None else None
         if barged is None:
+            detector.stop()  # ends the watch at its next frame even if a cancel is lost on the way
             watching.cancel()
             await asyncio.gather(watching, return_exceptions=True)
             self.carried = detector.heard_frames()
