@@ -97,8 +97,14 @@ class Memory:
         asked = text.lower().replace("’", "'")
         if not is_ask_back(asked):
             return ""
-        found = find_fact(self.facts, wanted_keys(asked))
-        statement = find_statement(self.statements, asked)
+        facts = dict(self.facts)  # what the same words tell first: "My name is Dave now. What's my name?"
+        for key, phrase in facts_in(text):
+            facts.pop(key, None)
+            facts[key] = phrase
+        found = find_fact(facts, wanted_keys(asked))
+        if found and _denied(found[1], asked):
+            return ""  # "It's Dave, not Pete. What's my name?": a correction the rules can't read; the model answers
+        statement = find_statement([*self.statements, *statements_in(text)], asked)
         if found and found[0].startswith(("family:", "pet:")) and not NAME_CUE.search(asked) and statement:
             return _sentence(to_second_person(statement))  # 'What does my wife do?': what was said about her
         if found:
@@ -121,6 +127,13 @@ class Memory:
     def items(self) -> list[tuple[str, str]]:
         """(key, phrase) pairs, oldest first (for storing)."""
         return list(self.facts.items())
+
+
+def _denied(phrase: str, asked: str) -> bool:
+    """True when the same words deny the kept fact ('not Pete', 'isn't Pete'): it may be wrong now."""
+    value = phrase.replace("{who}", "").strip().lower()
+    last = value.split()[-1].strip(".,!?") if value.split() else ""
+    return bool(last) and re.search(rf"(?:\bnot|n't|\bno longer)\s+(?:\w+\s+)?{re.escape(last)}\b", asked) is not None
 
 
 def _you(key: str, phrase: str) -> str:

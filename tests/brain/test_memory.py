@@ -221,3 +221,14 @@ def test_short_sentences_glued_in_pairs_are_still_said_once():
     assert [s for s in spoken if s] == ["I'm sorry."] and budget.repeats == 11
     later = WordBudget(30, 1.0, frozenset({"i m sorry"}))  # said in an earlier reply
     assert later.take("I'm sorry. I'm sorry.") is None
+
+
+def test_an_ask_back_reads_the_same_words_first_and_a_denied_fact_is_left_to_the_model():
+    """'Actually my name is Dave. What's my name?' is Dave; 'It's Dave, not Pete. ...' is not answered 'Pete'."""
+    memory = Memory()
+    memory.hear("Hi, my name is Pete.")
+    assert memory.answer("What's my name?") == "Your name is Pete."
+    assert memory.answer("Actually my name is Dave. What's my name?") == "Your name is Dave."
+    assert memory.answer("It's Dave, not Pete. What's my name?") == ""
+    assert memory.answer("My name isn't Pete. What is my name?") == ""
+    assert memory.answer("Do you remember my name? I was not sure you would.") == "Your name is Pete."
