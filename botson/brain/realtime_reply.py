@@ -17,7 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from botson.audio import Audio
-from botson.brain.realtime import RealtimeSession, ReplyAudio, ReplyFinished, SaidWords, Sentiment
+from botson.brain.realtime import RealtimeSession
+from botson.brain.realtime_protocol import ReplyAudio, ReplyFinished, SaidWords, Sentiment
 from botson.events import (
     AudioEnded,
     AudioStarted,

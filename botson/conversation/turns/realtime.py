@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
-from botson.brain.realtime import RealtimeSession, RealtimeSettings, instructions_for
+from botson.brain.realtime import RealtimeSession, RealtimeSettings
+from botson.brain.realtime_protocol import instructions_for
 from botson.brain.realtime_reply import RealtimeOutcome, RealtimeReply
 from botson.brain.redact import redact
 from botson.conversation.result import TurnResult
