@@ -8,7 +8,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from botson.config import build
+from botson.config_check import build
 from botson.errors import ConfigError
 
 VOICES = ("piper", "espeak", "openai")
