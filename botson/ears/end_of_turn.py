@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from botson.ears.prosody import (
+    FINAL_RISE_ST,
     LEVEL_LOW_ST,
     MIN_PITCHED_MS,
     MIN_SNR_DB,
@@ -31,6 +32,7 @@ from botson.ears.prosody import (
     snr_db,
     tone,
 )
+from botson.ears.transcript import complete_question, only_opener, short_answer, without_looped_tail
 from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
 JUDGE_AT_MS = 200
@@ -82,6 +84,16 @@ class TurnPolicy:
     """Finished-looking words whose pitch ended level (prosody.Tone.LEVEL) wait the unsure silence."""
     level_low_st: float = LEVEL_LOW_ST
     risen_st: float = RISEN_ST
+    final_rise_st: float = FINAL_RISE_ST
+    question_ends: bool = True
+    """A whole question ('Why is the sky blue?', transcript.complete_question) ends at min_silence_ms even when
+    its pitch ended level: a wh-question often does, and the level veto made every question wait."""
+    answers_end: bool = True
+    """A short answer said alone ('No.', 'Yes, please.') ends at min_silence_ms even when its pitch read level:
+    on the tuning part that took the finished turns waiting 1.2 s from 46 to 40 of 144, no split added."""
+    opener_waits: bool = True
+    """A greeting, thanks or 'well' said alone ('Hello Botson.', 'Thank you.') waits the unsure silence: after its
+    comma the person often goes on."""
     min_pitched_ms: float = MIN_PITCHED_MS
     min_snr_db: float = MIN_SNR_DB
     noisy_unfinished_p: float = NOISY_UNFINISHED_P
@@ -89,19 +101,24 @@ class TurnPolicy:
     def tone(self, pitch: Contour | None) -> Tone | None:
         """The contour read with this policy's thresholds."""
         return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms,
-                                               self.min_snr_db)
+                                               self.min_snr_db, self.final_rise_st)
 
     def _veto_p(self, pitch: Contour | None) -> float:
         """The model's veto on finished words: NOISY_UNFINISHED_P where the noise hides the pitch."""
         return self.noisy_unfinished_p if pitch is not None and pitch.snr_db < self.min_snr_db else self.unfinished_p
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
-                          looped: bool = False, pitch: Contour | None = None) -> int:
+                          looped: bool = False, pitch: Contour | None = None, cues: frozenset[str] = frozenset()) -> int:
         """The silence that ends the turn (probability None: the model has not answered yet).
 
         looped: the transcript ended in Whisper's looped tail (cut before words were judged).
-        pitch: how the speech before the pause ended (None: not measured or too little pitched)."""
-        if words is Verdict.COMPLETE and self.level_vetoes and self.tone(pitch) is Tone.LEVEL:
+        pitch: how the speech before the pause ended (None: not measured or too little pitched).
+        cues: what else the words say (word_cues: 'question', 'answer', 'opener')."""
+        if words is Verdict.COMPLETE and self.opener_waits and OPENER in cues:
+            return self.end_silence_ms
+        vetoed = self.level_vetoes and self.tone(pitch) is Tone.LEVEL
+        spared = (self.question_ends and QUESTION in cues) or (self.answers_end and ANSWER in cues)
+        if words is Verdict.COMPLETE and vetoed and not spared:
             return self.end_silence_ms
         if looped and words is Verdict.COMPLETE:
             if probability is None:
@@ -123,6 +140,20 @@ class TurnPolicy:
         if probability is not None and probability >= self.finished_p:
             return self.min_silence_ms
         return self.end_silence_ms
+
+
+QUESTION, OPENER, ANSWER = "question", "opener", "answer"
+
+
+def word_cues(text: str) -> frozenset[str]:
+    """What the transcript says beside finished or not: a whole question, a short answer or an opener said alone.
+
+    A question Whisper then starts again ('Who is your best? Who is your') is not taken as a whole one: on the
+    tuning part that cue cut 2 finished turns at a pause inside them for 1 quick end."""
+    whole = without_looped_tail(text)
+    question = whole == text and complete_question(text)
+    found = ((QUESTION, question), (OPENER, only_opener(whole)), (ANSWER, short_answer(whole)))
+    return frozenset(name for name, yes in found if yes)
 
 
 def pause_contour(audio: np.ndarray) -> Contour:
@@ -174,7 +205,8 @@ class EndOfTurn:
         text = self.words()
         if text is None:
             return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
-        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch)
+        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch,
+                                             word_cues(text))
 
     def tone(self) -> Tone | None:
         """How the pitch ended before the newest pause, read with the policy's thresholds."""

@@ -25,12 +25,18 @@ from typing import Any
 import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
-from botson.ears.end_of_turn import JUDGE_AT_MS, UNSURE_SILENCE_MS, TurnPolicy, pause_contour
+from botson.ears.end_of_turn import (
+    JUDGE_AT_MS,
+    UNSURE_SILENCE_MS,
+    TurnPolicy,
+    pause_contour,
+    word_cues,
+)
 from botson.ears.metrics import percentile
 from botson.ears.prosody import Contour
 from botson.ears.testset import Item
 from botson.ears.turn import looped, words_verdict
-from botson.ears.turnset import held_out
+from botson.ears.turnset import HELD_PREFIX, held_out
 
 NEVER_MS = 10**9
 MAX_WAITING_SHARE = 0.4
@@ -144,13 +150,13 @@ def end_ms(policy: TurnPolicy, pause: Pause, real: bool) -> float:
     """Silence after which the policy ends the turn at this pause (model and words arrive when measured)."""
     model_at = JUDGE_AT_MS + (pause.model_ms if real else 0.0)
     words_at = JUDGE_AT_MS + (pause.stt_ms if real else 0.0)
-    verdict, loop = words_verdict(pause.text), looped(pause.text)
+    verdict, loop, cues = words_verdict(pause.text), looped(pause.text), word_cues(pause.text)
     moments = sorted({float(JUDGE_AT_MS), model_at, words_at}) + [float(NEVER_MS)]
     for begin, finish in zip(moments, moments[1:], strict=False):
         knows_words = begin >= words_at
         needed = policy.silence_needed_ms(pause.probability if begin >= model_at else None,
                                           verdict if knows_words else None, knows_words, loop and knows_words,
-                                          pause.pitch)
+                                          pause.pitch, cues if knows_words else frozenset())
         if max(begin, needed) < finish:
             return max(begin, float(needed))
     return float(NEVER_MS)
@@ -230,6 +236,26 @@ def decision_confusion(observed: list[Observed], policy: TurnPolicy) -> dict[str
     return table
 
 
+def item_group(item_id: str) -> str:
+    """The kind of item: 'pause', 'comma-pause', 'done', 'short' or 'ask' (v3's questions), held out or not."""
+    stem = item_id.removeprefix(HELD_PREFIX)
+    return "comma-pause" if stem.startswith("comma-") else stem.split("-")[0]
+
+
+def by_group(observed: list[Observed], policy: TurnPolicy) -> dict[str, dict[str, int]]:
+    """Per part and kind of item (instant engines): splits or cuts, and finished turns that waited the unsure
+    silence or longer."""
+    table: dict[str, dict[str, int]] = {}
+    for o in observed:
+        row = table.setdefault(("held " if held_out(o.item.id) else "tune ") + item_group(o.item.id),
+                               {"items": 0, "split": 0, "waited": 0})
+        outcome = replay(policy, o, real=False)
+        row["items"] += 1
+        row["split"] += outcome.split
+        row["waited"] += not o.paused and (outcome.delay_ms or 0) >= policy.end_silence_ms
+    return dict(sorted(table.items()))
+
+
 def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, dict[str, Any]]]:
     """Threshold combinations on the tuning part: at most MAX_WAITING_SHARE of finished turns waiting the unsure
     silence (instant engines) first, then the fewest splits and cut turns, then the lowest real median."""
@@ -239,10 +265,13 @@ def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, 
              for risen in (3.0, 4.0, 99.0)] + [(False, 0.0, 0, 0.0)]
     noise = ((0.0, 0.0), (15.0, 0.0), (15.0, 0.5))
     """(speech-to-noise ratio under which the pitch is not read, the model's veto there)"""
-    for unfinished_p, looped_p, (vetoes, low, pitched, risen), (snr_db, noisy_p) in itertools.product(
-            (0.0, 0.05, 0.5), (0.8, 0.9), tones, noise):
+    cues = [(q, o, rise) for q in (True, False) for o in (True, False) for rise in (4.5, float("inf"))]
+    """(a whole question ends quickly, an opener waits, the final rise that reads risen)"""
+    for unfinished_p, looped_p, (vetoes, low, pitched, risen), (snr_db, noisy_p), (question, opener, rise) in \
+            itertools.product((0.0, 0.5), (0.8, 0.9), tones, noise, cues):
         policy = replace(base, unfinished_p=unfinished_p, looped_p=looped_p, level_vetoes=vetoes, level_low_st=low,
-                         min_pitched_ms=pitched, risen_st=risen, min_snr_db=snr_db, noisy_unfinished_p=noisy_p)
+                         min_pitched_ms=pitched, risen_st=risen, min_snr_db=snr_db, noisy_unfinished_p=noisy_p,
+                         question_ends=question, opener_waits=opener, final_rise_st=rise)
         real, ideal = score(policy, tuning), score(policy, tuning, real=False)
         waiting = sum((replay(policy, o, real=False).delay_ms or 0) >= policy.end_silence_ms
                       for o in tuning if not o.paused)
@@ -260,12 +289,17 @@ POLICIES = {
                         level_vetoes=False),
     "model": TurnPolicy(sure_p=2.0, finished_p=0.5, unfinished_p=0.0, level_vetoes=False),
     "model + words (s4)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, unfinished_p=0.5, level_vetoes=False),
-    "words + tone (default)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS),
-    "words + tone, 15 dB gate": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, min_snr_db=15.0),
+    "words + tone (s5)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, question_ends=False, opener_waits=False,
+                                    answers_end=False),
+    "words + tone + questions, openers (default)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS),
+    "default + final rise 4.5 st": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, final_rise_st=4.5),
+    "default, 15 dB gate": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, min_snr_db=15.0),
 }
 """What is compared (the 'model' row reads the probability alone: the words are ignored by a policy that
-treats them as unknown, see _model_only). 's4' is last session's default: the model vetoes below 0.5."""
-DEFAULT_POLICY = "words + tone (default)"
+treats them as unknown, see _model_only). 's4' is session 4's default: the model vetoes below 0.5; 's5' session
+5's: the level pitch vetoes every finished-looking transcript, questions and openers ('Thank you.') alike."""
+DEFAULT_POLICY = "words + tone + questions, openers (default)"
+BEFORE_POLICY = "words + tone (s5)"
 PARTS = ("tune", "held", "all")
 """The tuning part, the held-out part (never used to choose a threshold), both."""
 
@@ -312,6 +346,9 @@ def report(observed: list[Observed]) -> dict[str, Any]:
     return {"rows": rows, "confusion_model_at_200ms": confusion(observed),
             "confusion_tone": {part: tone_confusion(_part(observed, part), default) for part in PARTS},
             "confusion_decision": {part: decision_confusion(_part(observed, part), default) for part in PARTS},
+            "confusion_decision_s5": {part: decision_confusion(_part(observed, part), POLICIES[BEFORE_POLICY])
+                                      for part in PARTS},
+            "by_group": {name: by_group(observed, POLICIES[name]) for name in (BEFORE_POLICY, DEFAULT_POLICY)},
             "sweep_best": best, "model_ms": _stats(timings[0]), "stt_ms": _stats(timings[1]),
             "prosody_cpu_ms": _stats(timings[2])}
 

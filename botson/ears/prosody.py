@@ -34,6 +34,12 @@ CONTEXT_MS = 2000
 """Audio before the pause read for the speaker's median pitch."""
 TAIL_WINDOW_MS = 300
 """The last pitched stretch whose contour is measured."""
+FINAL_MS = 100
+"""The very end of the speech, whose pitch against the tail's lowest gives the final rise."""
+OCTAVE_JUMP_ST = 7.0
+"""A frame this far from the last few pitched ones is an octave error (moved by 12 st) or, if that does
+not bring it within OCTAVE_NEAR_ST, dropped: the tracker takes half the period now and then."""
+OCTAVE_NEAR_ST = 5.0
 
 
 @dataclass(frozen=True)
@@ -48,6 +54,8 @@ class Contour:
     """Pitched audio found in the context (little: the contour says nothing)."""
     snr_db: float = float("inf")
     """Speech level over the noise after it (low: the pitch track is unreliable); inf when not measured."""
+    rise_st: float = 0.0
+    """The last FINAL_MS against the lowest pitch of the tail, semitones: a yes/no question's final rise."""
 
 
 _HALF_BAND = (np.sinc(np.arange(-15, 16) / 2) * np.hamming(31) / 2).astype(np.float32)
@@ -115,6 +123,23 @@ def snr_db(speech: np.ndarray, quiet: np.ndarray) -> float:
     return 10 * float(np.log10(max(loud, 1e-12) / max(float(np.mean(quiet.astype(np.float64) ** 2)), 1e-12)))
 
 
+def octave_fixed(semitones: np.ndarray) -> np.ndarray:
+    """The track with octave errors moved back by 12 st and unfixable jumps set to NaN (frame by frame
+    against the median of the last five kept frames: a glide passes, a sudden doubling does not)."""
+    out = np.array(semitones, dtype=np.float64)
+    kept = [float(out[0])] if len(out) else []
+    for i in range(1, len(out)):
+        jump = out[i] - float(np.median(kept[-5:]))
+        if abs(jump) > OCTAVE_JUMP_ST:
+            moved = out[i] - 12.0 * np.sign(jump)
+            if abs(jump - 12.0 * np.sign(jump)) > OCTAVE_NEAR_ST:
+                out[i] = np.nan
+                continue
+            out[i] = moved
+        kept.append(float(out[i]))
+    return out
+
+
 def contour(samples: np.ndarray) -> Contour:
     """The contour at the end of the speech in samples (16 kHz; the trailing silence is ignored)."""
     context = np.asarray(samples[-CONTEXT_MS * INPUT_RATE_HZ // 1000:], dtype=np.float32)
@@ -127,7 +152,17 @@ def contour(samples: np.ndarray) -> Contour:
     tail = pitched >= last - TAIL_WINDOW_MS // HOP_MS
     seconds = pitched[tail] * HOP_MS / 1000
     slope = float(np.polyfit(seconds, semitones[tail], 1)[0]) if tail.sum() >= 3 else 0.0
-    return Contour(float(np.median(semitones[tail])), slope, len(pitched) * float(HOP_MS))
+    return Contour(float(np.median(semitones[tail])), slope, len(pitched) * float(HOP_MS),
+                   rise_st=final_rise_st(pitched, semitones))
+
+
+def final_rise_st(frames: np.ndarray, semitones: np.ndarray) -> float:
+    """The last FINAL_MS of pitched frames over the lowest pitch of the tail, on the octave-fixed track (a
+    doubled frame at the very end would otherwise read as a rise)."""
+    fixed = octave_fixed(semitones)
+    frames, fixed = frames[~np.isnan(fixed)], fixed[~np.isnan(fixed)]
+    tail = fixed[frames >= frames[-1] - TAIL_WINDOW_MS // HOP_MS]
+    return float(np.median(fixed[frames >= frames[-1] - FINAL_MS // HOP_MS]) - np.min(tail))
 
 
 class Tone(enum.Enum):
@@ -145,6 +180,10 @@ LEVEL_LOW_ST = -0.75
 """An end pitch above this many semitones from the median is not fallen (`botson eval ears --turns`)."""
 RISEN_ST = 4.0
 """An end pitch this far above the median is a rise (a yes/no question), not a held level."""
+FINAL_RISE_ST = float("inf")
+"""A final rise this large (the last FINAL_MS over the tail's lowest) reads risen, whatever the tail's median:
+a yes/no question dips, then rises ('Do you remember my name?' ends -0.75 st but rises 5 st). Off: at 4.5 st,
+beside the question words, it saved 1 wait and cost 1 cut on the tuning part (docs/latency.md)."""
 MIN_PITCHED_MS = 300
 """Less pitched audio than this before the pause (a one-word answer): the median is the tail itself."""
 MIN_SNR_DB = float("-inf")
@@ -153,10 +192,11 @@ the delay at 10 dB drops back to 200 ms but the held-out splits there go from 3 
 
 
 def tone(found: Contour, level_low_st: float = LEVEL_LOW_ST, risen_st: float = RISEN_ST,
-         min_pitched_ms: float = MIN_PITCHED_MS, min_snr_db: float = MIN_SNR_DB) -> Tone | None:
+         min_pitched_ms: float = MIN_PITCHED_MS, min_snr_db: float = MIN_SNR_DB,
+         final_rise_st: float = FINAL_RISE_ST) -> Tone | None:
     """The contour read as fallen, level or risen; None when too little was pitched, or too noisy, to say."""
     if found.pitched_ms < min_pitched_ms or found.snr_db < min_snr_db:
         return None
-    if found.end_st <= level_low_st:
-        return Tone.FALLEN
-    return Tone.RISEN if found.end_st >= risen_st else Tone.LEVEL
+    if found.end_st >= risen_st or found.rise_st >= final_rise_st:
+        return Tone.RISEN
+    return Tone.FALLEN if found.end_st <= level_low_st else Tone.LEVEL

@@ -11,8 +11,11 @@ both engines: questions, statements and short answers ('Yes.', 'No thanks.').
 A held-out part (ids 'held-...': other sentences, other espeak voices) is never
 used to choose a threshold; `botson eval ears --turns` reports it apart. Every
 item exists clean and with pink noise at 20 and at 10 dB SNR. `python -m
-botson.ears.turnset [OUT_DIR]` builds it (default $BOTSON_HOME/testsets/turns-v2);
-the manifest is the testset's format. The v1 items come first and are unchanged.
+botson.ears.turnset [OUT_DIR]` builds it (default $BOTSON_HOME/testsets/turns-v3);
+the manifest is the testset's format. The v1 and v2 items come first and are unchanged;
+v3 adds finished questions of both kinds (yes/no, which a person ends rising;
+wh-questions, falling or level) and pauses after a greeting, thanks or a name
+and its comma ('Hi robot, | I have a question.'), where a person often goes on.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from botson.audio import SPEECH_RATE_HZ, Audio, write_wav
 from botson.config import data_dir
 from botson.ears.testset import Item, add_noise, load_manifest, trim_silence
 
-VERSION = "turns-v2"
+VERSION = "turns-v3"
 CONDITIONS = {"clean": None, "snr20": 20.0, "snr10": 10.0}
 LEAD_MS, TRAIL_MS = 600, 2600
 """Silence before the speech, and after it (more than the longest end silence)."""
@@ -74,6 +77,26 @@ HELD_PAUSED: tuple[tuple[str, str], ...] = (
 HELD_FINISHED: tuple[str, ...] = (
     "Yes.", "No thanks.", "Do you like music?", "I am hungry.", "Sing me a song.", "What is the capital of France?",
     "That was funny.", "Okay.", "Can we play a game?", "I live in London.", "Goodbye Botson.", "How are you today?",
+)
+QUESTIONS: tuple[str, ...] = (
+    "Are you a robot?", "Is it going to rain today?", "Have you ever seen the sea?", "Can you see me?",
+    "Why is grass green?", "Who is your best friend?", "What is the biggest animal in the world?",
+    "I lost my pencil again. Where did I put it?",
+)
+"""Finished questions (v3, tuning part): yes/no first, then wh-questions (one after a statement)."""
+COMMA_PAUSED: tuple[tuple[str, str], ...] = (
+    ("Hi robot,", "I have a question."), ("Thank you,", "that was fun."), ("Good morning,", "how are you?"),
+    ("Hey Botson,", "can you sing?"), ("Well,", "I am not sure."),
+)
+"""A greeting, thanks, a name or 'well' and its comma, then the rest (v3, tuning part)."""
+HELD_QUESTIONS: tuple[str, ...] = (
+    "Are we friends?", "Did you sleep well?", "Will you sing with me?", "Does a spider have eight legs?",
+    "How far away is the moon?", "When is your birthday?", "What does a bee eat?",
+    "My tooth hurts today. What should I do?",
+)
+HELD_COMMA_PAUSED: tuple[tuple[str, str], ...] = (
+    ("Hello,", "my name is Alex."), ("Thanks,", "that was really nice."), ("Excuse me,", "can you help me?"),
+    ("Good evening Botson,", "I am back."), ("Sorry,", "I did not hear you."),
 )
 HELD_PREFIX = "held-"
 ESPEAK_VOICES = (("espeak", "en-us", 165, 50), ("espeak-gb", "en-gb", 150, 40))
@@ -150,12 +173,13 @@ def _placed(speech: Audio, bounds: list) -> tuple[Audio, list[tuple[float, float
 
 
 def default_dir() -> Path:
-    """Where the set is cached: $BOTSON_HOME/testsets/turns-v2."""
+    """Where the set is cached: $BOTSON_HOME/testsets/turns-v3."""
     return data_dir() / "testsets" / VERSION
 
 
 def _speeches(limit: int) -> list[tuple[str, str, str, Audio, list]]:
-    """(id, voice, text, speech, bounds) for every item: the v1 paused and finished ones, short answers, held out."""
+    """(id, voice, text, speech, bounds) for every item: the v1 paused and finished ones, short answers, held out;
+    then v3's questions and comma pauses, tuning part then held out."""
     from botson.voice.tts import PiperTTS
 
     rng, piper = np.random.default_rng(20261216), PiperTTS()
@@ -165,7 +189,12 @@ def _speeches(limit: int) -> list[tuple[str, str, str, Audio, list]]:
     out += _finished(SHORT_ANSWERS[:few] if limit else SHORT_ANSWERS, "short", ESPEAK_VOICES, piper)
     out += _paused(HELD_PAUSED[:few] if limit else HELD_PAUSED, HELD_PREFIX, HELD_ESPEAK_VOICES, piper, rng)
     held = HELD_FINISHED[:few] if limit else HELD_FINISHED
-    return out + _finished(held, HELD_PREFIX + "done", HELD_ESPEAK_VOICES, piper)
+    out += _finished(held, HELD_PREFIX + "done", HELD_ESPEAK_VOICES, piper)
+    for prefix, questions, commas, voices in (("", QUESTIONS, COMMA_PAUSED, ESPEAK_VOICES),
+                                             (HELD_PREFIX, HELD_QUESTIONS, HELD_COMMA_PAUSED, HELD_ESPEAK_VOICES)):
+        out += _finished(questions[:few] if limit else questions, prefix + "ask", voices, piper)
+        out += _paused(commas[:few] if limit else commas, prefix + "comma-", voices, piper, rng)
+    return out
 
 
 def _paused(texts: tuple, prefix: str, voices: tuple, piper: object, rng: np.random.Generator) -> list:

@@ -14,7 +14,7 @@ from botson.ears import make_endpointer, make_hearing
 from botson.ears.end_of_turn import EndOfTurn, TurnPolicy
 from botson.ears.sources import WavSource
 from botson.ears.turn import Verdict
-from botson.ears.turnset import espeak_ssml, longest_gap_ms
+from botson.ears.turnset import espeak_ssml, longest_gap_ms, paused_piper
 from botson.events import Event
 
 POLICY = TurnPolicy(min_silence_ms=200, end_silence_ms=800, max_silence_ms=2000, sure_p=0.9, finished_p=0.5,
@@ -99,6 +99,27 @@ async def test_a_finished_question_ends_sooner_than_the_end_silence(tmp_path: Pa
     assert 200 <= utterance.end_detected_audio_ms - utterance.end_audio_ms < 1200
     assert hearing.endpointer.ended_early
     assert utterance.end_tone == "fallen"  # a statement's final lowering
+
+
+async def test_after_a_greeting_and_its_comma_the_ears_wait_for_the_rest(tmp_path: Path, whisper) -> None:  # type: ignore[no-untyped-def]
+    """piper's 'Hello Botson,' falls at the comma and Whisper writes 'Hello Botson.': the pitch would end the turn
+    there; an opener said alone waits the unsure silence instead."""
+    from botson.voice.tts import PiperTTS
+
+    speech, phrases = paused_piper(PiperTTS(), "Hello Botson,", "my name is Sam.", 850.0)
+    path = write_wav(tmp_path / "comma.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
+    utterance = await _listen(_hearing(whisper, path))
+    assert utterance.end_audio_ms > 500 + phrases[1][0] + 500  # the whole sentence, not 'Hello Botson.'
+
+
+async def test_a_wh_question_that_ends_level_still_ends_soon(tmp_path: Path, whisper) -> None:  # type: ignore[no-untyped-def]
+    """espeak-ng's 'Why is the sky blue?' ends above its median pitch (level); the whole question in the words ends it."""
+    speech = espeak_ssml("Why is the sky blue?", "en-us", 165, 50)
+    path = write_wav(tmp_path / "where.wav", Audio.concat([Audio.silence(500), speech, Audio.silence(2500)]))
+    hearing = _hearing(whisper, path)
+    utterance = await _listen(hearing)
+    assert utterance.end_tone == "level"
+    assert hearing.endpointer.ended_early and utterance.end_detected_audio_ms - utterance.end_audio_ms < 1200
 
 
 @pytest.mark.slow

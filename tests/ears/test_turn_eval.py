@@ -16,8 +16,8 @@ from botson.ears.turnset import CONDITIONS, PAUSE_RANGE_MS, build, held_out
 
 @pytest.fixture(scope="module")
 def turn_set(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Item]]:
-    """Two paused sentences (espeak-ng and piper each), two finished ones, a short answer, and a held-out
-    paused sentence and finished turn."""
+    """Two paused sentences (espeak-ng and piper each), two finished ones, a short answer, a held-out paused
+    sentence and finished turn, and v3's first question and comma pause in each part."""
     return build(tmp_path_factory.mktemp("turnset"), limit=2)
 
 
@@ -32,9 +32,13 @@ def test_paused_items_hold_one_pause_of_the_stated_length(turn_set: tuple[Path, 
     assert all(set(i.files) == set(CONDITIONS) and (folder / i.files["snr10"]).is_file() for i in items)
     held = [i for i in items if held_out(i.id)]
     assert {i.id for i in held} == {"held-pause-00-espeak", "held-pause-00-piper", "held-done-00-espeak",
-                                    "held-done-00-piper"}
+                                    "held-done-00-piper", "held-ask-00-espeak", "held-ask-00-piper",
+                                    "held-comma-pause-00-espeak", "held-comma-pause-00-piper"}
     assert {i.voice for i in held} == {"espeak-f", "piper"}  # other espeak voices than the tuning part's
     assert {i.text for i in items if i.id.startswith("short")} == {"No."}
+    commas = [i for i in items if i.id.startswith("comma-")]
+    assert {i.text for i in commas} == {"Hi robot, I have a question."} and all(len(i.phrases_ms) == 2 for i in commas)
+    assert {i.text for i in items if i.id.startswith("ask")} == {"Are you a robot?"}
 
 
 def test_replay_splits_at_a_pause_the_policy_does_not_hold() -> None:
@@ -54,14 +58,15 @@ def test_eval_ears_turns_reports_policies_and_the_confusion_table(
     assert main(["eval", "ears", "--turns", "--dir", str(folder), "--conditions", "clean", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     policies = {r["policy"] for r in report["rows"]}
-    assert {"silence 800 ms", "words", "model", "model + words (s4)", "words + tone (default)"} <= policies
+    assert {"silence 800 ms", "words", "model", "model + words (s4)", "words + tone (s5)",
+            "words + tone + questions, openers (default)"} <= policies
     rows = {(r["policy"], r["part"]): r for r in report["rows"] if r["condition"] == "clean"}
     silence = rows["silence 800 ms", "tune"]
-    assert silence["real"]["paused"] == 4 and silence["real"]["finished"] == 6
+    assert silence["real"]["paused"] == 6 and silence["real"]["finished"] == 8
     assert silence["real"]["finished_delay_ms"]["median"] == 800.0
-    assert rows["silence 800 ms", "held"]["real"]["paused"] == 2 and rows["silence 800 ms", "held"]["real"]["finished"] == 2
+    assert rows["silence 800 ms", "held"]["real"]["paused"] == 4 and rows["silence 800 ms", "held"]["real"]["finished"] == 4
     table = report["confusion_model_at_200ms"]
-    assert sum(table["end"].values()) >= 10 and sum(table["mid-sentence"].values()) >= 4
+    assert sum(table["end"].values()) >= 14 and sum(table["mid-sentence"].values()) >= 6
     tone, decision = report["confusion_tone"]["all"], report["confusion_decision"]["all"]
     assert sum(tone["end"].values()) == sum(decision["end"].values()) == sum(table["end"].values())
     assert report["prosody_cpu_ms"]["median"] is not None and report["sweep_best"]
