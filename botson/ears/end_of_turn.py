@@ -32,7 +32,13 @@ from botson.ears.prosody import (
     snr_db,
     tone,
 )
-from botson.ears.transcript import complete_question, only_opener, short_answer, without_looped_tail
+from botson.ears.transcript import (
+    complete_question,
+    last_sentence_words,
+    only_opener,
+    short_answer,
+    without_looped_tail,
+)
 from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
 JUDGE_AT_MS = 200
@@ -143,15 +149,17 @@ class TurnPolicy:
 
 
 QUESTION, OPENER, ANSWER = "question", "opener", "answer"
+LOOPED_QUESTION_WORDS = 5
 
 
 def word_cues(text: str) -> frozenset[str]:
     """What the transcript says beside finished or not: a whole question, a short answer or an opener said alone.
 
-    A question Whisper then starts again ('Who is your best? Who is your') is not taken as a whole one: on the
-    tuning part that cue cut 2 finished turns at a pause inside them for 1 quick end."""
+    A question Whisper then starts again counts only with LOOPED_QUESTION_WORDS words ('Do you remember my name?
+    Do you remember my'): taking any ('Who is your best? Who is your') cut 2 finished turns of the tuning part
+    at a pause inside them; with 5 words, 2 fewer waits and no cut."""
     whole = without_looped_tail(text)
-    question = whole == text and complete_question(text)
+    question = complete_question(whole) and (whole == text or len(last_sentence_words(whole)) >= LOOPED_QUESTION_WORDS)
     found = ((QUESTION, question), (OPENER, only_opener(whole)), (ANSWER, short_answer(whole)))
     return frozenset(name for name, yes in found if yes)
 

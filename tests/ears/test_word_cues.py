@@ -41,9 +41,10 @@ def test_an_opener_said_alone(text: str, opener: bool) -> None:
     assert only_opener(text) is opener
 
 
-def test_a_question_whisper_starts_again_is_not_taken_as_whole() -> None:
+def test_a_short_question_whisper_starts_again_is_not_taken_as_whole() -> None:
     assert word_cues("Why is the sky blue?") == {QUESTION}
     assert word_cues("Who is your best? Who is your") == frozenset()
+    assert word_cues("Do you remember my name? Do you remember my") == {QUESTION}  # 5 words: whole
     assert word_cues("Hello Botson!") == {OPENER}
     assert word_cues("No thanks.") == {ANSWER} and word_cues("No, I want the other one.") == frozenset()
 
