@@ -7,8 +7,10 @@ much silence ends this turn: min_silence_ms when the turn is clearly finished,
 end_silence_ms when unsure, max_silence_ms when it is clearly not (an open last
 word, '...'). The pitch at the end of the speech (prosody.tone, measured at once,
 a few ms) vetoes finished-looking words whose pitch stayed level: Whisper punctuates
-a held first half ('Could you please?'), the voice does not fall. A voiced frame
-starts a new pause.
+a held first half ('Could you please?'), the voice does not fall. Word cues temper
+that veto (word_cues): a whole question or a short answer said alone is not vetoed
+(a wh-question often ends level), an opener said alone ('Hello Botson.', 'Thank
+you.') waits the unsure silence whatever the pitch. A voiced frame starts a new pause.
 Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 """
 
