@@ -7,8 +7,10 @@ much silence ends this turn: min_silence_ms when the turn is clearly finished,
 end_silence_ms when unsure, max_silence_ms when it is clearly not (an open last
 word, '...'). The pitch at the end of the speech (prosody.tone, measured at once,
 a few ms) vetoes finished-looking words whose pitch stayed level: Whisper punctuates
-a held first half ('Could you please?'), the voice does not fall. A voiced frame
-starts a new pause.
+a held first half ('Could you please?'), the voice does not fall. Word cues temper
+that veto (word_cues): a whole question or a short answer said alone is not vetoed
+(a wh-question often ends level), an opener said alone ('Hello Botson.', 'Thank
+you.') waits the unsure silence whatever the pitch. A voiced frame starts a new pause.
 Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 """
 
@@ -21,6 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from botson.ears.prosody import (
+    FINAL_RISE_ST,
     LEVEL_LOW_ST,
     MIN_PITCHED_MS,
     MIN_SNR_DB,
@@ -30,6 +33,13 @@ from botson.ears.prosody import (
     contour,
     snr_db,
     tone,
+)
+from botson.ears.transcript import (
+    complete_question,
+    last_sentence_words,
+    only_opener,
+    short_answer,
+    without_looped_tail,
 )
 from botson.ears.turn import TurnEngine, Verdict, looped, words_verdict
 
@@ -82,6 +92,16 @@ class TurnPolicy:
     """Finished-looking words whose pitch ended level (prosody.Tone.LEVEL) wait the unsure silence."""
     level_low_st: float = LEVEL_LOW_ST
     risen_st: float = RISEN_ST
+    final_rise_st: float = FINAL_RISE_ST
+    question_ends: bool = True
+    """A whole question ('Why is the sky blue?', transcript.complete_question) ends at min_silence_ms even when
+    its pitch ended level: a wh-question often does, and the level veto made every question wait."""
+    answers_end: bool = True
+    """A short answer said alone ('No.', 'Yes, please.') ends at min_silence_ms even when its pitch read level:
+    on the tuning part that took the finished turns waiting 1.2 s from 46 to 40 of 144, no split added."""
+    opener_waits: bool = True
+    """A greeting, thanks or 'well' said alone ('Hello Botson.', 'Thank you.') waits the unsure silence: after its
+    comma the person often goes on."""
     min_pitched_ms: float = MIN_PITCHED_MS
     min_snr_db: float = MIN_SNR_DB
     noisy_unfinished_p: float = NOISY_UNFINISHED_P
@@ -89,19 +109,24 @@ class TurnPolicy:
     def tone(self, pitch: Contour | None) -> Tone | None:
         """The contour read with this policy's thresholds."""
         return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms,
-                                               self.min_snr_db)
+                                               self.min_snr_db, self.final_rise_st)
 
     def _veto_p(self, pitch: Contour | None) -> float:
         """The model's veto on finished words: NOISY_UNFINISHED_P where the noise hides the pitch."""
         return self.noisy_unfinished_p if pitch is not None and pitch.snr_db < self.min_snr_db else self.unfinished_p
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
-                          looped: bool = False, pitch: Contour | None = None) -> int:
+                          looped: bool = False, pitch: Contour | None = None, cues: frozenset[str] = frozenset()) -> int:
         """The silence that ends the turn (probability None: the model has not answered yet).
 
         looped: the transcript ended in Whisper's looped tail (cut before words were judged).
-        pitch: how the speech before the pause ended (None: not measured or too little pitched)."""
-        if words is Verdict.COMPLETE and self.level_vetoes and self.tone(pitch) is Tone.LEVEL:
+        pitch: how the speech before the pause ended (None: not measured or too little pitched).
+        cues: what else the words say (word_cues: 'question', 'answer', 'opener')."""
+        if words is Verdict.COMPLETE and self.opener_waits and OPENER in cues:
+            return self.end_silence_ms
+        vetoed = self.level_vetoes and self.tone(pitch) is Tone.LEVEL
+        spared = (self.question_ends and QUESTION in cues) or (self.answers_end and ANSWER in cues)
+        if words is Verdict.COMPLETE and vetoed and not spared:
             return self.end_silence_ms
         if looped and words is Verdict.COMPLETE:
             if probability is None:
@@ -123,6 +148,22 @@ class TurnPolicy:
         if probability is not None and probability >= self.finished_p:
             return self.min_silence_ms
         return self.end_silence_ms
+
+
+QUESTION, OPENER, ANSWER = "question", "opener", "answer"
+LOOPED_QUESTION_WORDS = 5
+
+
+def word_cues(text: str) -> frozenset[str]:
+    """What the transcript says beside finished or not: a whole question, a short answer or an opener said alone.
+
+    A question Whisper then starts again counts only with LOOPED_QUESTION_WORDS words ('Do you remember my name?
+    Do you remember my'): taking any ('Who is your best? Who is your') cut 2 finished turns of the tuning part
+    at a pause inside them; with 5 words, 2 fewer waits and no cut."""
+    whole = without_looped_tail(text)
+    question = complete_question(whole) and (whole == text or len(last_sentence_words(whole)) >= LOOPED_QUESTION_WORDS)
+    found = ((QUESTION, question), (OPENER, only_opener(whole)), (ANSWER, short_answer(whole)))
+    return frozenset(name for name, yes in found if yes)
 
 
 def pause_contour(audio: np.ndarray) -> Contour:
@@ -174,7 +215,8 @@ class EndOfTurn:
         text = self.words()
         if text is None:
             return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
-        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch)
+        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch,
+                                             word_cues(text))
 
     def tone(self) -> Tone | None:
         """How the pitch ended before the newest pause, read with the policy's thresholds."""
