@@ -164,9 +164,10 @@ class EarsConfig:
     tried on a Pi). 'full': it keeps listening and the person can interrupt (barge-in); needs an echo-free
     mic (an echo canceller), else falls back to half. 'auto': full when the mic is echo-free and the
     profile is not the paper's."""
-    echo_cancel: Literal["webrtc", "speex", "none"] = "webrtc"
+    echo_cancel: Literal["webrtc+speex", "webrtc", "speex", "none"] = "webrtc+speex"
     """Echo canceller between the mic and the VAD, fed with what the speaker plays: 'webrtc' (livekit),
-    'speex' (refused: no usable package, see README) or 'none'. Without one Botson is half-duplex."""
+    'speex' (libspeexdsp, linear), 'webrtc+speex' (WebRTC for the barge-in detector, speex for the words
+    the recogniser hears over the robot: WebRTC ducks a new voice) or 'none'. Without one: half-duplex."""
     barge_in_min_speech_ms: int = 250
     """While Botson speaks, this much voiced, pitched speech counts as the person cutting in (shorter: a noise)."""
 

@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-APT_PACKAGES=(espeak-ng libportaudio2 sox libsndfile1
+APT_PACKAGES=(espeak-ng libportaudio2 sox libsndfile1 libspeexdsp1
   gcc-avr avr-libc arduino-core-avr arduino-mk avrdude
   simavr libsimavr-dev libsimavrparts1 libelf-dev
   chromium)

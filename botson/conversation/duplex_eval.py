@@ -103,7 +103,7 @@ class LoopRoom:
 
 
 def build_room(gain: float, delay_ms: float, speaker_rate_hz: int, stt: SpeechToText, tts: Any,
-               seed: int) -> LoopRoom:
+               seed: int, engine: str = "webrtc+speex") -> LoopRoom:
     """A full-duplex robot whose real mic and speaker classes sit in a simulated room."""
     from botson.body.sim import SimBody
     from botson.brain.brain import Brain
@@ -120,7 +120,7 @@ def build_room(gain: float, delay_ms: float, speaker_rate_hz: int, stt: SpeechTo
     fake.add_device("robot speaker", outputs=1, default_rate_hz=speaker_rate_hz, rates_hz=(speaker_rate_hz,))
     room = fake.place_in_room(Room(RoomAcoustics(delay_ms=delay_ms, gain=gain, seed=seed)))
     reference = EchoReference()
-    config = Config(ears=EarsConfig(duplex="full", echo_cancel="webrtc", speculative_reply=False,
+    config = Config(ears=EarsConfig(duplex="full", echo_cancel=engine, speculative_reply=False,  # type: ignore[arg-type]
                                     eager_transcribe=False))
     profile = load_profile("botson")
     hearing = make_hearing(config.ears, profile.end_silence_ms, source=SoundDeviceMic("room mic", backend=fake),
@@ -215,9 +215,10 @@ def _onset_lost_ms(lr: LoopRoom, barged: BargeIn, onset_ms: float | None) -> flo
 
 
 async def evaluate_condition(gain: float, delay_ms: float, plan: list[str], stt: SpeechToText, tts: Any,
-                             speaker_rate_hz: int = 22050, seed: int = 1) -> dict[str, Any]:
+                             speaker_rate_hz: int = 22050, seed: int = 1,
+                             engine: str = "webrtc+speex") -> dict[str, Any]:
     """One room, a warm-up and the planned turns; the row of the table."""
-    lr = build_room(gain, delay_ms, speaker_rate_hz, stt, tts, seed)
+    lr = build_room(gain, delay_ms, speaker_rate_hz, stt, tts, seed, engine)
     rng = np.random.default_rng(seed)
     turns = []
     try:
@@ -232,7 +233,7 @@ async def evaluate_condition(gain: float, delay_ms: float, plan: list[str], stt:
                   flush=True)
     finally:
         await lr.robot.close()
-    return summarise(gain, delay_ms, speaker_rate_hz, turns)
+    return {"echo_cancel": engine, **summarise(gain, delay_ms, speaker_rate_hz, turns)}
 
 
 def _progress(turn: LoopTurn) -> str:
@@ -295,7 +296,7 @@ def plan_turns(barge_ins: int, quiet: int, noises: int) -> list[str]:
 
 def loop_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table."""
-    keys = ["gain", "delay_ms", "speaker_rate_hz", "runs", "barge_ins", "missed_barge_ins", "reaction_median_ms",
+    keys = ["echo_cancel", "gain", "delay_ms", "speaker_rate_hz", "runs", "barge_ins", "missed_barge_ins", "reaction_median_ms",
             "reaction_p95_ms", "onset_lost_median_ms", "onset_to_pause_median_ms", "pause_to_silent_median_ms",
             "detection_median_ms", "self_interruptions", "false_stops",
             "falters", "wer_while_robot_talks"]

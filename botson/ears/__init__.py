@@ -109,7 +109,12 @@ def make_hearing(config: EarsConfig, end_silence_ms: int, source: AudioSource | 
 
 def with_echo_cancel(config: EarsConfig, source: AudioSource, reference: EchoReference | None) -> AudioSource:
     """The source behind the configured echo canceller, or the source alone (said once, in one line)."""
-    from botson.ears.echo import EchoCancelledSource, echo_canceller, half_duplex_notice
+    from botson.ears.echo import (
+        EchoCancelledSource,
+        echo_canceller,
+        half_duplex_notice,
+        words_canceller,
+    )
 
     canceller, reason = echo_canceller(config.echo_cancel)
     if canceller is not None and reference is None:
@@ -117,7 +122,11 @@ def with_echo_cancel(config: EarsConfig, source: AudioSource, reference: EchoRef
     if canceller is None or reference is None:
         say_once(half_duplex_notice(reason))
         return source
-    return EchoCancelledSource(source, canceller, reference, on_fallback=lambda why: say_once(half_duplex_notice(why)))
+    words, note = words_canceller(config.echo_cancel)
+    if note:
+        say_once(f"botson: {note}")
+    return EchoCancelledSource(source, canceller, reference, on_fallback=lambda why: say_once(half_duplex_notice(why)),
+                               words=words)
 
 
 _SAID: set[str] = set()

@@ -47,6 +47,10 @@ PITCH_MIN_CORRELATION = 0.45
 """Normalised autocorrelation at the pitch lag above which a frame is pitched (voiced speech)."""
 PRE_ROLL_MS = 300
 """Audio kept before the onset, so replay() gives the endpointer the first syllable."""
+DUCKED_ONSET_MS = 300
+"""replay() goes back this much further: WebRTC's suppressor can zero a new voice over the robot's for its first
+300-400 ms, so the detector's onset comes that late; the words' canceller (ears.echo_cancel = 'webrtc+speex') kept
+those syllables (`botson eval duplex --ears-only`: WER over the robot 0.048/0.056 -> 0.032/0.040 at gain 0.5/1.0)."""
 LOWEST_PITCH_HZ, HIGHEST_PITCH_HZ = 60, 400
 ECHO_CUT_DB = 24.0
 """A frame the canceller made this much quieter was (mostly) the robot's echo, dB (echo.RESIDUE_CUT_DB's reason)."""
@@ -82,7 +86,7 @@ class BargeInDetector:
         self.vad = vad
         self.min_speech_ms = min_speech_ms
         self.pause_after_ms = min(pause_after_ms, min_speech_ms)
-        self.pre_roll_frames = max(1, pre_roll_ms // FRAME_MS)
+        self.pre_roll_frames = max(1, (pre_roll_ms + DUCKED_ONSET_MS) // FRAME_MS)
         self.replay_ungated = REPLAY_UNGATED
         self._stopped = False
         self.reset()
@@ -218,9 +222,10 @@ class BargeInDetector:
         return None
 
     def for_replay(self, source: Any, frame: np.ndarray) -> np.ndarray:
-        """What replay() keeps of a frame: the canceller's output before its residue gate when the source has one
-        (the gate zeroes the person's onset where WebRTC ducked it; see REPLAY_UNGATED), else the frame."""
-        ungated = getattr(source, "last_cancelled", None) if self.replay_ungated else None
+        """What replay() keeps of a frame: the source's frame for the words when it has one (the words' canceller,
+        or the canceller's output before its residue gate: the gate zeroes the person's onset where WebRTC
+        ducked it; see REPLAY_UNGATED), else the frame."""
+        ungated = getattr(source, "last_words", None) if self.replay_ungated else None
         return ungated if ungated is not None and len(ungated) == len(frame) else frame
 
     def stop(self) -> None:
@@ -237,7 +242,8 @@ class BargeInDetector:
 
 
 class ReplayedSource:
-    """An AudioSource that yields the last frames already read from a source again, then the source's own."""
+    """An AudioSource that yields the last frames already read from a source again, then the source's own (its
+    frames for the words where it has them: the robot's echo may still be dying away after a barge-in)."""
 
     def __init__(self, source: AudioSource, frames: list[np.ndarray]) -> None:
         self.inner = source
@@ -255,7 +261,8 @@ class ReplayedSource:
             yield self._pending.popleft()
         async with contextlib.aclosing(self.inner.frames()) as frames:  # type: ignore[type-var]
             async for frame in frames:
-                yield frame
+                words = getattr(self.inner, "last_words", None)
+                yield words if words is not None and len(words) == len(frame) else frame
 
     def mute(self, muted: bool) -> None:
         """Mute the source."""

@@ -28,13 +28,14 @@ from botson.config import EarsConfig, VoiceConfig
 from botson.ears.bargein import BARGE_IN, PAUSE, PAUSE_AFTER_MS, RESUME, BargeInDetector
 from botson.ears.base import FRAME_MS, SpeechToText
 from botson.ears.duplex_script import NOISES, Turn, scripted_turn
-from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller
+from botson.ears.echo import EchoCancelledSource, echo_canceller, words_canceller
 from botson.ears.echo_reference import EchoReference
 from botson.ears.metrics import percentile, wer
 from botson.ears.room import SAMPLES_PER_MS, Room, RoomAcoustics
 from botson.ears.scripted_voice import ScriptedVoice
 from botson.ears.sources import FakeMic
 from botson.ears.vad import make_vad
+from botson.errors import ConfigError
 
 FRAME_SAMPLES = SPEECH_RATE_HZ * FRAME_MS // 1000
 KINDS = ("quiet", "barge_in", "noise")
@@ -56,8 +57,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-stops", action="store_true",
                         help="fade the reply out at the detection, as the turn loop does (else it talks on)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--echo-cancel", default=EarsConfig().echo_cancel,
+                        help="ears.echo_cancel engines to compare, comma-separated (webrtc+speex, webrtc, speex)")
     parser.add_argument("--ears-only", action="store_true",
                         help="frame-level sweep of room -> canceller -> detector, faster than real time (no turn loop)")
+    parser.add_argument("--double-talk", action="store_true",
+                        help="how much of the person each canceller keeps while the robot talks over them, dB")
     parser.add_argument("--runs", type=int, default=3, help="runs per condition, seeds --seed, --seed+1, ... (medians are reported)")
     parser.add_argument("--barge-ins", type=int, default=5, help="turn loop: turns where the person cuts in, per run")
     parser.add_argument("--quiet", type=int, default=3, help="turn loop: turns where the person only listens, per run")
@@ -69,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
     """Run every condition and print the table (or JSON)."""
     from botson.ears.stt import make_stt
 
+    if args.double_talk:
+        return run_double_talk(args)
     if not args.ears_only:
         return run_loop(args, make_stt(EarsConfig()))
 
@@ -78,10 +85,23 @@ def run(args: argparse.Namespace) -> int:
     runs = []
     for run_index in range(args.runs):
         runs.append([asyncio.run(evaluate_condition(gain, delay_ms, args.turns, args.wer_turns, stt, args.min_speech_ms,
-                                                    args.seed + run_index, args.robot_stops, args.pause_after_ms))
-                     for gain in _floats(args.gains) for delay_ms in _floats(args.delays_ms)])
+                                                    args.seed + run_index, args.robot_stops, args.pause_after_ms,
+                                                    engine))
+                     for engine, gain, delay_ms in _conditions(args)])
     medians = median_rows(runs, heard_key="heard_while_talking")
     print(json.dumps({"medians": medians, "runs": runs}, indent=1) if args.json else table(medians))
+    return 0
+
+
+def run_double_talk(args: argparse.Namespace) -> int:
+    """How much of the person each canceller keeps while the robot talks (botson.ears.double_talk), per run."""
+    from botson.ears.double_talk import double_talk, double_talk_table
+
+    engines = sorted({part for engine, _, _ in _conditions(args) for part in engine.split("+")}, reverse=True)
+    rows = [double_talk(engine, gain, delay_ms, args.turns, args.seed + run_index)
+            for engine in engines for gain in _floats(args.gains) for delay_ms in _floats(args.delays_ms)
+            for run_index in range(args.runs)]
+    print(json.dumps(rows, indent=1) if args.json else double_talk_table(rows))
     return 0
 
 
@@ -96,17 +116,28 @@ def run_loop(args: argparse.Namespace, stt: SpeechToText) -> int:
     runs = []
     for run_index in range(args.runs):
         rows = []
-        for gain in _floats(args.gains):
-            for delay_ms in _floats(args.delays_ms):
-                rows.append(asyncio.run(loop.evaluate_condition(gain, delay_ms, plan, stt, tts, args.speaker_rate_hz,
-                                                                args.seed + run_index)))
-                print(f"botson eval duplex: run {run_index + 1}/{args.runs}, gain {gain}, delay {delay_ms:.0f} ms: "
-                      f"{rows[-1]['missed_barge_ins']} missed, {rows[-1]['self_interruptions']} self-interruptions",
-                      file=sys.stderr, flush=True)
+        for engine, gain, delay_ms in _conditions(args):
+            rows.append(asyncio.run(loop.evaluate_condition(gain, delay_ms, plan, stt, tts, args.speaker_rate_hz,
+                                                            args.seed + run_index, engine)))
+            print(f"botson eval duplex: run {run_index + 1}/{args.runs}, {engine}, gain {gain}, delay {delay_ms:.0f} ms: "
+                  f"{rows[-1]['missed_barge_ins']} missed, {rows[-1]['self_interruptions']} self-interruptions",
+                  file=sys.stderr, flush=True)
         runs.append(rows)
     medians = loop.median_rows(runs)
     print(json.dumps({"medians": medians, "runs": runs}, indent=1) if args.json else loop.loop_table(medians))
     return 0
+
+
+def _conditions(args: argparse.Namespace) -> list[tuple[str, float, float]]:
+    """Every (echo canceller, gain, delay) to run; an unknown canceller is refused in one line."""
+    from botson.ears.echo import ECHO_ENGINES
+
+    engines = [e.strip() for e in args.echo_cancel.split(",") if e.strip()]
+    for engine in engines:
+        if engine not in ECHO_ENGINES or engine == "none":
+            raise ConfigError(f"botson eval duplex --echo-cancel {engine!r}: allowed values are "
+                              f"{', '.join(e for e in ECHO_ENGINES if e != 'none')}")
+    return [(e, g, d) for e in engines for g in _floats(args.gains) for d in _floats(args.delays_ms)]
 
 
 def _floats(text: str) -> list[float]:
@@ -119,6 +150,8 @@ class Session:
     """One condition's room, mic, canceller and detector, on one clock from 0."""
 
     room: Room
+    engine: str = "webrtc+speex"
+    """ears.echo_cancel: the canceller (and with 'webrtc+speex' the words' second one)."""
     reference: EchoReference = field(default_factory=EchoReference)
     mic: FakeMic = field(default_factory=FakeMic)
     stage: EchoCancelledSource | None = None
@@ -128,7 +161,10 @@ class Session:
     cancelled_energy: float = 0.0
 
     def __post_init__(self) -> None:
-        self.stage = EchoCancelledSource(self.mic, WebrtcEchoCanceller(), self.reference)
+        canceller, reason = echo_canceller(self.engine)
+        if canceller is None:
+            raise ConfigError(f"botson eval duplex: {reason}")
+        self.stage = EchoCancelledSource(self.mic, canceller, self.reference, words=words_canceller(self.engine)[0])
         self._frames = self.stage.frames()
 
     async def frame(self) -> np.ndarray:
@@ -259,10 +295,11 @@ def _alone(turn: Turn, acoustics: RoomAcoustics) -> Audio:
 
 async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns: int,
                              stt: SpeechToText | None, min_speech_ms: int, seed: int,
-                             robot_stops: bool = False, pause_after_ms: int = PAUSE_AFTER_MS) -> dict[str, Any]:
+                             robot_stops: bool = False, pause_after_ms: int = PAUSE_AFTER_MS,
+                             engine: str = "webrtc+speex") -> dict[str, Any]:
     """One session of `turns` quiet, `turns` barge-in and `turns` noise turns; the row of the table."""
     acoustics = RoomAcoustics(delay_ms=delay_ms, gain=gain, seed=seed)
-    session = Session(Room(acoustics))
+    session = Session(Room(acoustics), engine)
     detector = BargeInDetector(make_vad(EarsConfig()), min_speech_ms, pause_after_ms)
     rng = np.random.default_rng(seed)
     outcomes: list[TurnOutcome] = []
@@ -279,7 +316,7 @@ async def evaluate_condition(gain: float, delay_ms: float, turns: int, wer_turns
                 alone.append((turn.person_text, await asyncio.to_thread(stt.transcribe, _alone(turn, acoustics))))
     audio_s = session.clock_ms / 1000.0
     row = _row(gain, delay_ms, turns, outcomes, talking, alone, session, audio_s)
-    return {**row, "robot_stops": robot_stops, "pause_after_ms": pause_after_ms}
+    return {**row, "echo_cancel": engine, "robot_stops": robot_stops, "pause_after_ms": pause_after_ms}
 
 
 def noise_turn(index: int, rng: np.random.Generator) -> Turn:
@@ -334,7 +371,7 @@ def _reaction(hits: list[TurnOutcome]) -> dict[str, float | None]:
     return row
 
 
-TABLE_COLUMNS = (("robot stops", "robot_stops"), ("pause after ms", "pause_after_ms"), ("gain", "gain"), ("delay ms", "delay_ms"), ("turns", "turns"),
+TABLE_COLUMNS = (("echo cancel", "echo_cancel"), ("robot stops", "robot_stops"), ("pause after ms", "pause_after_ms"), ("gain", "gain"), ("delay ms", "delay_ms"), ("turns", "turns"),
                  ("runs", "runs"), ("self-interruptions", "self_interruptions"), ("missed barge-ins", "missed_barge_ins"),
                  ("reaction median ms", "reaction_median_ms"), ("reaction p95 ms", "reaction_p95_ms"),
                  ("onset lost ms", "onset_lost_median_ms"), ("onset to pause ms", "onset_to_pause_median_ms"),

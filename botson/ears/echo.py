@@ -4,11 +4,10 @@ It removes the robot's own voice, as it comes back through the room, from each m
 frame, given what the speaker was playing over the same stretch of time (an
 EchoReference written by the speaker's output callback). Engines: `webrtc` (WebRTC's
 audio processing through livekit: echo cancellation, noise suppression, high-pass
-filter) and `none`. Without an engine or a reference Botson stays half-duplex (the
-mic is muted while it speaks), and says so once.
-
-`speex` is refused with its reason: no PyPI package wraps Debian's libspeexdsp with
-an aarch64 wheel under an open licence (see README, "Echo cancellation").
+filter), `speex` (libspeexdsp's linear canceller, botson/ears/speex.py), `webrtc+speex`
+(WebRTC for what the stage yields, speex for the words: `last_words`) and `none`.
+Without an engine or a reference Botson stays half-duplex (the mic is muted while it
+speaks), and says so once.
 """
 
 from __future__ import annotations
@@ -23,10 +22,11 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ
 from botson.ears.base import FRAME_MS, AudioSource
 from botson.ears.echo_reference import EchoReference
+from botson.ears.speex import SpeexEchoCanceller, speex_available
 from botson.ears.vad import frame_level_db
 from botson.errors import ConfigError
 
-ECHO_ENGINES = ("webrtc", "speex", "none")
+ECHO_ENGINES = ("webrtc+speex", "webrtc", "speex", "none")
 APM_FRAME_SAMPLES = SPEECH_RATE_HZ // 100
 """WebRTC's audio processing takes 10 ms frames."""
 LATE_REFERENCE_MS = 60
@@ -97,11 +97,23 @@ def echo_canceller(engine: str) -> tuple[EchoCanceller | None, str]:
     if engine == "none":
         return None, "ears.echo_cancel = 'none'"
     if engine == "speex":
-        return None, ("ears.echo_cancel = 'speex' is not available (no PyPI wrapper of libspeexdsp "
-                      "has an aarch64 wheel and an open licence); use 'webrtc'")
+        if not speex_available():
+            return None, "ears.echo_cancel = 'speex' needs libspeexdsp (apt-get install libspeexdsp1)"
+        return SpeexEchoCanceller(), ""
     if importlib.util.find_spec("livekit") is None:
-        return None, "ears.echo_cancel = 'webrtc' needs the livekit package (pip install livekit)"
+        return None, f"ears.echo_cancel = {engine!r} needs the livekit package (pip install livekit)"
     return WebrtcEchoCanceller(), ""
+
+
+def words_canceller(engine: str) -> tuple[EchoCanceller | None, str]:
+    """The second canceller for the words with ears.echo_cancel = 'webrtc+speex' (else None), and the
+    one-line note when libspeexdsp is missing (the words then come from WebRTC's output)."""
+    if engine != "webrtc+speex":
+        return None, ""
+    if not speex_available():
+        return None, "ears.echo_cancel = 'webrtc+speex': libspeexdsp is missing (apt-get install libspeexdsp1), " \
+                     "the words come from WebRTC's output"
+    return SpeexEchoCanceller(), ""
 
 
 def half_duplex_notice(reason: str) -> str:
@@ -131,11 +143,11 @@ class EchoCancelledSource:
     `full_duplex` turns False (once, with `on_fallback(reason)`) when that lasts GIVE_UP_LATE_MS."""
 
     def __init__(self, source: AudioSource, canceller: EchoCanceller, reference: EchoReference,
-                 on_fallback: Callable[[str], None] | None = None) -> None:
+                 on_fallback: Callable[[str], None] | None = None, words: EchoCanceller | None = None) -> None:
         self.inner = source
         self.canceller = canceller
         self.reference = reference
-        self.name = f"{source.name}+aec:{canceller.name}"
+        self.name = f"{source.name}+aec:{canceller.name}" + (f"+{words.name}" if words else "")
         self.full_duplex = True
         self.on_fallback = on_fallback
         self.frame_start_ms = 0.0
@@ -146,6 +158,11 @@ class EchoCancelledSource:
         """Robot speech the canceller has processed so far, milliseconds (see CONVERGE_MS)."""
         self.last_cancelled: np.ndarray | None = None
         """The last frame as the canceller left it, before the residue gate (for measurements)."""
+        self.words = words
+        """A second canceller for what the recogniser hears while the robot's echo is about (None: the first)."""
+        self.last_words: np.ndarray | None = None
+        """The last frame for the words (the replay after a barge-in): the second canceller's output while
+        the robot plays or its echo dies away, else the first's before the gate."""
         self._late_run_ms = 0.0
 
     @property
@@ -164,7 +181,7 @@ class EchoCancelledSource:
             start_ms = self._clock_ms()
             self.frame_start_ms = start_ms
             if await self._late(start_ms + FRAME_MS):
-                self.last_input = self.last_cancelled = frame
+                self.last_input = self.last_cancelled = self.last_words = frame
                 yield np.zeros_like(frame)  # its echo cannot be taken out: never heard as the person
                 continue
             self.last_input = frame
@@ -172,6 +189,8 @@ class EchoCancelledSource:
             playing = self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any()
             cleaned = self.canceller.process(frame, reference)
             self.last_cancelled = cleaned
+            words = self.words.process(frame, reference) if self.words is not None else cleaned
+            self.last_words = words if playing else cleaned
             self.reference_heard_ms += FRAME_MS if playing else 0.0
             if not playing:
                 yield cleaned

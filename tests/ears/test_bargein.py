@@ -160,19 +160,19 @@ async def test_the_person_over_the_robot_barges_in_and_is_heard_from_the_first_s
 
 
 class _GatedStage:
-    """A stage whose residue gate zeroed the first 100 ms of the person's words; last_cancelled has them (ducked)."""
+    """A stage whose residue gate zeroed the first 100 ms of the person's words; last_words has them (ducked)."""
 
     name = "gated"
 
     def __init__(self, audio: Audio) -> None:
         self.audio, self.position_ms = audio, 0.0
-        self.last_cancelled: np.ndarray | None = None
+        self.last_words: np.ndarray | None = None
 
     async def frames(self):  # type: ignore[no-untyped-def]
         samples = self.audio.samples
         for at in range(0, len(samples) - 319, 320):
             frame = samples[at : at + 320]
-            self.last_cancelled, self.position_ms = frame // 8, self.position_ms + 20  # ducked 18 dB
+            self.last_words, self.position_ms = frame // 8, self.position_ms + 20  # ducked 18 dB
             yield np.zeros_like(frame) if 400 <= self.position_ms - 20 < 500 else frame
 
     def mute(self, muted: bool) -> None:

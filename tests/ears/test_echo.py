@@ -11,10 +11,16 @@ from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.config import EarsConfig
 from botson.ears import make_hearing
 from botson.ears.duplex_script import robot_reply
-from botson.ears.echo import EchoCancelledSource, WebrtcEchoCanceller, echo_canceller
+from botson.ears.echo import (
+    EchoCancelledSource,
+    WebrtcEchoCanceller,
+    echo_canceller,
+    words_canceller,
+)
 from botson.ears.echo_reference import EchoReference
 from botson.ears.room import Room, RoomAcoustics
 from botson.ears.sources import FakeMic
+from botson.ears.speex import SpeexEchoCanceller
 from botson.errors import ConfigError
 
 
@@ -68,12 +74,14 @@ def test_reference_late_only_while_a_playback_runs() -> None:
     assert reference.late_by_ms(100.0) == 0.0
 
 
-def test_engines_none_and_speex_fall_back_with_a_reason_and_unknown_is_refused() -> None:
+def test_engines_none_falls_back_with_a_reason_speex_is_real_and_unknown_is_refused() -> None:
     assert echo_canceller("none") == (None, "ears.echo_cancel = 'none'")
-    canceller, reason = echo_canceller("speex")
-    assert canceller is None and "aarch64" in reason
-    assert echo_canceller("webrtc")[0] is not None
-    with pytest.raises(ConfigError, match="allowed values are webrtc, speex, none"):
+    assert isinstance(echo_canceller("speex")[0], SpeexEchoCanceller)
+    assert isinstance(echo_canceller("webrtc")[0], WebrtcEchoCanceller)
+    both, words = echo_canceller("webrtc+speex")[0], words_canceller("webrtc+speex")[0]
+    assert isinstance(both, WebrtcEchoCanceller) and isinstance(words, SpeexEchoCanceller)
+    assert words_canceller("webrtc") == (None, "")
+    with pytest.raises(ConfigError, match="allowed values are webrtc\\+speex, webrtc, speex, none"):
         echo_canceller("krisp")
 
 
@@ -129,7 +137,7 @@ def test_hearing_says_half_duplex_once_without_a_reference(capsys: pytest.Captur
 def test_hearing_with_a_reference_cancels_echo() -> None:
     config = EarsConfig(eager_transcribe=False)
     hearing = make_hearing(config, 500, source=FakeMic(), stt=object(), reference=EchoReference())  # type: ignore[arg-type]
-    assert hearing.full_duplex and "aec:webrtc" in hearing.source.name
+    assert hearing.full_duplex and hearing.source.name.endswith("aec:webrtc+speex")
 
 
 async def test_a_late_reference_turns_the_stage_half_duplex_once() -> None:
