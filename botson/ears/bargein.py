@@ -13,7 +13,10 @@ within REJOIN_MS carries on from it (a first word and a comma: "Wait, ...").
 Feed it the echo-cancelled mic: the robot's own voice is gone before it looks. Given
 the raw mic frame as well (the source's `last_input`), a frame the canceller cut by more
 than ECHO_CUT_DB is taken for echo, and a frame quieter than MIN_LEVEL_DB is never the
-person. Positions are the source's audio milliseconds.
+person. Given a linear canceller's output as well (the source's `last_linear`, with
+ears.echo_cancel = "webrtc+speex"), a frame it hardly cut, loud, pitched and in the voice
+band is the person even where WebRTC ducked them: the onset is not lost to WebRTC's
+double-talk suppression. Positions are the source's audio milliseconds.
 
 Frame by frame: `push(frame, raw)` returns PAUSE, RESUME, BARGE_IN or None; `reset()`
 starts over for the next reply. Live: `await watch(source, pause, resume)` returns the
@@ -47,18 +50,26 @@ PITCH_MIN_CORRELATION = 0.45
 """Normalised autocorrelation at the pitch lag above which a frame is pitched (voiced speech)."""
 PRE_ROLL_MS = 300
 """Audio kept before the onset, so replay() gives the endpointer the first syllable."""
-DUCKED_ONSET_MS = 300
-"""replay() goes back this much further: WebRTC's suppressor can zero a new voice over the robot's for its first
-300-400 ms, so the detector's onset comes that late; the words' canceller (ears.echo_cancel = 'webrtc+speex') kept
-those syllables (`botson eval duplex --ears-only`: WER over the robot 0.048/0.056 -> 0.032/0.040 at gain 0.5/1.0)."""
 LOWEST_PITCH_HZ, HIGHEST_PITCH_HZ = 60, 400
 ECHO_CUT_DB = 24.0
 """A frame the canceller made this much quieter was (mostly) the robot's echo, dB (echo.RESIDUE_CUT_DB's reason)."""
 MIN_LEVEL_DB = -50.0
 """Quieter frames are never the person talking to the robot, dBFS."""
+DOUBLE_TALK_CUT_DB = 6.0
+"""With a linear canceller beside WebRTC (the source's `last_linear`): a frame it cut by less than this, loud
+and pitched, is the person talking over the robot even where WebRTC ducked them. Measured (`botson eval duplex
+--ears-only`, 20 replies after convergence): 0.06-0.26 % of the echo's frames, 78-90 % of the person's first
+300 ms at echo gain 1.0-0.5 (speex cuts the echo by 32-36 dB in the median)."""
 REPLAY_UNGATED = True
 """replay() gives the canceller's output before its residue gate (ducked, not zeroed, where WebRTC ducked the
 person's onset), so the recogniser gets the first syllable: measured with `botson eval duplex --ears-only`."""
+
+VOICE_BAND_HZ = (250, 4000)
+VOICE_BAND_SHARE = 0.3
+"""The double-talk test also wants this share of the frame's energy in VOICE_BAND_HZ: a door's thud is pitched
+(70 Hz) but has 2-4 % there; the person's voiced frames have 87-92 % in the median."""
+DOUBLE_TALK = True
+"""push() takes the linear canceller's frame into account (see DOUBLE_TALK_CUT_DB)."""
 
 PAUSE, RESUME, BARGE_IN = "pause", "resume", "barge_in"
 """What push() tells the turn loop: fade the voice out, go on where it stopped, the reply is cut."""
@@ -78,6 +89,14 @@ def pitch_strength(window: np.ndarray) -> float:
     return float(np.max(auto[lo:hi] / (energy * overlap / len(x))))
 
 
+def voice_band_share(window: np.ndarray) -> float:
+    """The part of the window's energy between VOICE_BAND_HZ (0 for silence)."""
+    power = np.abs(np.fft.rfft(window.astype(np.float64))) ** 2
+    hz = np.fft.rfftfreq(len(window), 1.0 / SPEECH_RATE_HZ)
+    total = float(power.sum())
+    return float(power[(hz >= VOICE_BAND_HZ[0]) & (hz <= VOICE_BAND_HZ[1])].sum()) / total if total > 0 else 0.0
+
+
 class BargeInDetector:
     """Reports the person starting to talk over the robot: BargeIn once per reply (see the module doc)."""
 
@@ -86,15 +105,16 @@ class BargeInDetector:
         self.vad = vad
         self.min_speech_ms = min_speech_ms
         self.pause_after_ms = min(pause_after_ms, min_speech_ms)
-        self.pre_roll_frames = max(1, (pre_roll_ms + DUCKED_ONSET_MS) // FRAME_MS)
+        self.pre_roll_frames = max(1, pre_roll_ms // FRAME_MS)
         self.replay_ungated = REPLAY_UNGATED
+        self.double_talk = DOUBLE_TALK
         self._stopped = False
         self.reset()
 
     def reset(self, position_ms: float = 0.0) -> None:
         """Start over (a new reply): nothing heard yet; audio positions count from position_ms."""
         self.position_ms = position_ms
-        self._previous = np.zeros(0, np.int16)
+        self._previous = self._previous_linear = np.zeros(0, np.int16)
         self._kept: deque[np.ndarray] = deque(maxlen=self.pre_roll_frames)
         self._burst: list[np.ndarray] = []
         self._held: tuple[float, float, float, float, float] | None = None
@@ -114,27 +134,41 @@ class BargeInDetector:
         self.paused_at_ms = 0.0
         """Monotonic time at which the open burst said PAUSE (0: it has not), milliseconds."""
 
-    def classify(self, frame: np.ndarray, raw: np.ndarray | None = None) -> tuple[bool, bool]:
-        """(voiced, pitched): loud enough, not what the canceller cut away, speech to the VAD; and pitched."""
+    def classify(self, frame: np.ndarray, raw: np.ndarray | None = None,
+                 linear: np.ndarray | None = None) -> tuple[bool, bool]:
+        """(voiced, pitched): loud enough, not what the canceller cut away, speech to the VAD; and pitched. Or
+        else, given the linear canceller's frame: loud, pitched and hardly cut by it (DOUBLE_TALK_CUT_DB)."""
         window = np.concatenate([self._previous, frame])
-        self._previous = frame
+        linear_window = np.concatenate([self._previous_linear, linear]) if linear is not None else None
+        self._previous, self._previous_linear = frame, linear if linear is not None else np.zeros(0, np.int16)
         level = frame_level_db(frame)
         voiced = self.vad.is_speech(frame)  # always asked: the VAD keeps its noise floor up to date
+        if linear_window is not None and raw is not None and self._double_talk(linear_window, raw):
+            return True, True
         if level < MIN_LEVEL_DB or (raw is not None and level < frame_level_db(raw) - ECHO_CUT_DB):
             return False, False
         return voiced, voiced and pitch_strength(window) >= PITCH_MIN_CORRELATION
 
+    @staticmethod
+    def _double_talk(linear_window: np.ndarray, raw: np.ndarray) -> bool:
+        """The linear canceller's frame (the window's end) is loud, hardly cut from the mic's, and pitched."""
+        level = frame_level_db(linear_window[-len(raw):])
+        return (level >= MIN_LEVEL_DB and level > frame_level_db(raw) - DOUBLE_TALK_CUT_DB
+                and voice_band_share(linear_window) >= VOICE_BAND_SHARE
+                and pitch_strength(linear_window) >= PITCH_MIN_CORRELATION)
+
     def push(self, frame: np.ndarray, turn: int = 0, raw: np.ndarray | None = None,
-             kept: np.ndarray | None = None) -> str | None:
+             kept: np.ndarray | None = None, linear: np.ndarray | None = None) -> str | None:
         """One FRAME_MS frame of the echo-cancelled mic (raw: the same frame before the canceller; kept: the frame
-        to keep for replay(), if not this one): PAUSE, RESUME, BARGE_IN (self.detected holds the event) or None."""
+        to keep for replay(), if not this one; linear: a linear canceller's output of it, for the double-talk
+        test): PAUSE, RESUME, BARGE_IN (self.detected holds the event) or None."""
         start_ms = self.position_ms
         self.position_ms += FRAME_MS
         keep = frame if kept is None else kept
         if self.detected is not None:
             self._burst.append(keep)
             return None
-        voiced, pitched = self.classify(frame, raw)
+        voiced, pitched = self.classify(frame, raw, linear if self.double_talk else None)
         if voiced:
             self._count_speech(start_ms, pitched)
         elif self._onset_ms is not None:
@@ -212,7 +246,8 @@ class BargeInDetector:
             async for frame in frames:
                 if self._stopped:
                     return None
-                verdict = self.push(frame, turn, getattr(source, "last_input", None), self.for_replay(source, frame))
+                verdict = self.push(frame, turn, getattr(source, "last_input", None), self.for_replay(source, frame),
+                                    getattr(source, "last_linear", None))
                 if verdict == PAUSE:
                     pause()
                 elif verdict == RESUME:

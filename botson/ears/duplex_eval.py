@@ -211,7 +211,8 @@ async def play_turn(session: Session, turn: Turn, detector: BargeInDetector, rob
         frame = await session.frame()
         stage = session.stage
         assert stage is not None
-        verdict = detector.push(frame, raw=stage.last_input, kept=detector.for_replay(stage, frame))
+        verdict = detector.push(frame, raw=stage.last_input, kept=detector.for_replay(stage, frame),
+                                linear=stage.last_linear)
         session.cpu_s += time.process_time() - started
         _follow(verdict, detector, voice, outcome, robot_stops)
         cleaned.append(frame)

@@ -163,6 +163,9 @@ class EchoCancelledSource:
         self.last_words: np.ndarray | None = None
         """The last frame for the words (the replay after a barge-in): the second canceller's output while
         the robot plays or its echo dies away, else the first's before the gate."""
+        self.last_linear: np.ndarray | None = None
+        """The second canceller's output of the last frame while the robot's echo is about and the stage has
+        converged, else None: the person kept whole, for the barge-in detector's double-talk test."""
         self._late_run_ms = 0.0
 
     @property
@@ -182,6 +185,7 @@ class EchoCancelledSource:
             self.frame_start_ms = start_ms
             if await self._late(start_ms + FRAME_MS):
                 self.last_input = self.last_cancelled = self.last_words = frame
+                self.last_linear = None
                 yield np.zeros_like(frame)  # its echo cannot be taken out: never heard as the person
                 continue
             self.last_input = frame
@@ -192,6 +196,7 @@ class EchoCancelledSource:
             words = self.words.process(frame, reference) if self.words is not None else cleaned
             self.last_words = words if playing else cleaned
             self.reference_heard_ms += FRAME_MS if playing else 0.0
+            self.last_linear = words if playing and self.converged and self.words is not None else None
             if not playing:
                 yield cleaned
             elif not self.converged:

@@ -196,3 +196,34 @@ async def test_replay_gives_the_cancellers_output_before_its_gate_so_the_first_s
     detector.replay_ungated = False
     assert await detector.watch(_GatedStage(audio)) is not None  # type: ignore[arg-type]
     assert not np.concatenate(detector.heard_frames())[first - kept_from :][:320].any()
+
+
+def _ducked_verdicts(detector: BargeInDetector, person: Audio, with_linear: bool, ducked_ms: int = 400) -> list[str]:
+    """The robot's echo (as loud as the person) with the person 400 ms in: WebRTC's frames hold nothing for
+    ducked_ms of the person, then the person; the linear canceller's keep the person and 30 dB of echo residue."""
+    echo = robot_reply(0).samples.astype(np.int32)
+    near = _pad(person).samples.astype(np.int32) if len(person.samples) else np.zeros(len(echo), np.int32)
+    count = min(len(echo), len(near)) // 320 * 320
+    raw, linear = echo[:count] + near[:count], echo[:count] // 32 + near[:count]
+    verdicts = []
+    for at in range(0, count, 320):
+        ducked = at < (400 + ducked_ms) * 16
+        frame = np.zeros(320, np.int16) if ducked else near[at : at + 320].astype(np.int16)
+        verdicts.append(detector.push(frame, raw=raw[at : at + 320].astype(np.int16),
+                                      linear=linear[at : at + 320].astype(np.int16) if with_linear else None))
+    return [v for v in verdicts if v is not None]
+
+
+def test_a_person_webrtc_ducked_is_heard_at_once_through_the_linear_cancellers_frame() -> None:
+    with_linear, without = _detector(), _detector()
+    assert _ducked_verdicts(with_linear, person_phrase(1), True) == [PAUSE, BARGE_IN]
+    assert _ducked_verdicts(without, person_phrase(1), False) == [PAUSE, BARGE_IN]
+    assert with_linear.detected is not None and without.detected is not None
+    # the phrase starts at 400 ms, its first vowel about 100 ms later; WebRTC's frames are empty until 800 ms
+    assert with_linear.detected.audio_ms < 650 and without.detected.audio_ms >= 800
+
+
+@pytest.mark.parametrize("sound", ["echo alone", "door"])
+def test_the_linear_cancellers_echo_residue_or_a_door_over_the_echo_is_not_the_person(sound: str) -> None:
+    near = door() if sound == "door" else Audio(np.zeros(0, np.int16), SPEECH_RATE_HZ)
+    assert _ducked_verdicts(_detector(), near, True) == []
