@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import importlib.util
+from collections import deque
 from collections.abc import AsyncIterator, Callable
 from typing import Any, Protocol
 
@@ -49,6 +50,13 @@ silenced (half-duplex in effect): measured here, a cold WebRTC canceller leaked 
 for the first 3 to 4 s of a reply (tests/ears/test_room.py self-interrupted without this)."""
 ECHO_TAIL_MS = 400
 """The echo of a sample goes on this long (delay and reverberation): the residue test looks back so far."""
+LINEAR_TRUSTED_CUT_DB = 20.0
+"""The second canceller is used (for the words and the detector's double-talk test) only while it cuts the robot's
+echo by this much in the median of its last LINEAR_WINDOW_FRAMES loud frames, dB: in the simulated room at the
+ears level speex cuts 32-36 dB; through the turn loop (a 22.05 kHz speaker, the reference resampled at once) only
+13 dB, and there its frames made the robot falter on its own echo (10 falters in 3 turns) and gave Whisper echo."""
+LINEAR_WINDOW_FRAMES = 150
+LINEAR_MIN_FRAMES = 50
 RESIDUE_GAIN = 0.0
 """What a residue frame is scaled by: digital silence, which the voice detector never takes for speech."""
 
@@ -167,6 +175,7 @@ class EchoCancelledSource:
         """The second canceller's output of the last frame while the robot's echo is about and the stage has
         converged, else None: the person kept whole, for the barge-in detector's double-talk test."""
         self._late_run_ms = 0.0
+        self._linear_cuts: deque[float] = deque(maxlen=LINEAR_WINDOW_FRAMES)
 
     @property
     def position_ms(self) -> float:
@@ -190,19 +199,34 @@ class EchoCancelledSource:
                 continue
             self.last_input = frame
             reference = self.reference.read(start_ms, len(frame))
-            playing = self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any()
+            playing = bool(self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any())
             cleaned = self.canceller.process(frame, reference)
             self.last_cancelled = cleaned
-            words = self.words.process(frame, reference) if self.words is not None else cleaned
-            self.last_words = words if playing else cleaned
+            words = self._words(frame, reference, playing) if self.words is not None else cleaned
+            self.last_words = words if playing and self.linear_trusted else cleaned
             self.reference_heard_ms += FRAME_MS if playing else 0.0
-            self.last_linear = words if playing and self.converged and self.words is not None else None
+            self.last_linear = words if playing and self.converged and self.linear_trusted else None
             if not playing:
                 yield cleaned
             elif not self.converged:
                 yield np.zeros_like(cleaned)
             else:
                 yield suppress_residue(frame, cleaned)
+
+    def _words(self, frame: np.ndarray, reference: np.ndarray, playing: bool) -> np.ndarray:
+        """The second canceller's output; while the robot plays, how much it cut a loud frame is kept."""
+        assert self.words is not None
+        words = self.words.process(frame, reference)
+        level = frame_level_db(frame)
+        if playing and level > RESIDUE_LEVEL_DB:
+            self._linear_cuts.append(level - frame_level_db(words))
+        return words
+
+    @property
+    def linear_trusted(self) -> bool:
+        """True while the second canceller removes the echo well enough to be listened to (LINEAR_TRUSTED_CUT_DB)."""
+        cuts = self._linear_cuts
+        return len(cuts) >= LINEAR_MIN_FRAMES and float(np.median(cuts)) >= LINEAR_TRUSTED_CUT_DB
 
     @property
     def echo_free(self) -> bool:

@@ -28,40 +28,51 @@ def test_speex_frames_of_any_length_come_back_the_same_length() -> None:
     assert len(canceller.process(mic, np.zeros(500, np.int16))) == 500
 
 
-def _stage_over_a_reply() -> tuple[EchoCancelledSource, float, float]:
-    """A webrtc stage with speex for the words, over a reply with the person cutting in 1.5 s into it."""
-    reply = robot_reply(1)
+async def _stage_over_a_reply() -> tuple[EchoCancelledSource, float, float]:
+    """A webrtc stage with speex for the words: three replies teach both the room (speex needs 8-10 s of the robot
+    to cut its echo by 20 dB), then the person cuts into the next reply 1.5 s in. Returns the stage, the person's
+    onset and the reply's end (stage milliseconds)."""
+    warm, reply = Audio.concat([robot_reply(3), robot_reply(4), robot_reply(5)]), robot_reply(1)
+    reply_at_ms = warm.duration_ms + 500
     room = Room(RoomAcoustics(delay_ms=20, gain=1.0, seed=4))
-    room.play(reply.samples, at=0)
-    person_at_ms = 1500.0
+    room.play(warm.samples, at=0)
+    room.play(reply.samples, at=int(reply_at_ms * 16))
+    person_at_ms = reply_at_ms + 1500.0
     room.say(person_phrase(1), at_ms=person_at_ms)
     mic = FakeMic()
-    mic.play(Audio(room.hear(0, len(reply.samples) + 16000), SPEECH_RATE_HZ))
+    mic.play(Audio(room.hear(0, int((reply_at_ms + reply.duration_ms + 1000) * 16)), SPEECH_RATE_HZ))
     reference = EchoReference()
-    reference.write_audio(reply, at_ms=0.0)
+    reference.write_audio(warm, at_ms=0.0)
     stage = EchoCancelledSource(mic, WebrtcEchoCanceller(), reference, words=SpeexEchoCanceller())
-    return stage, person_at_ms, reply.duration_ms
+    frames = stage.frames()
+    while stage.position_ms < reply_at_ms:
+        await frames.__anext__()
+    await frames.aclose()
+    reference.write_audio(reply, at_ms=reply_at_ms)  # (the reference keeps only the last few seconds)
+    return stage, person_at_ms, reply_at_ms + reply.duration_ms
 
 
 async def test_the_words_frame_is_speexs_while_the_robot_plays_and_webrtcs_after() -> None:
-    stage, person_at_ms, reply_ms = _stage_over_a_reply()
+    stage, person_at_ms, reply_ms = await _stage_over_a_reply()
     assert stage.name.endswith("aec:webrtc+speex")
-    words_level, after = [], []
+    words_level, after, trusted = [], [], []
     async for frame in stage.frames():
         assert stage.last_words is not None and stage.last_cancelled is not None
         at_ms = stage.position_ms - 20
         if person_at_ms <= at_ms < person_at_ms + 300:
+            trusted.append(stage.linear_trusted)
             words_level.append(level_db(stage.last_words) - level_db(stage.last_input))  # type: ignore[arg-type]
         if at_ms >= reply_ms + 500:  # the echo has died away: the words are WebRTC's frame
             after.append(np.array_equal(stage.last_words, frame) and np.array_equal(frame, stage.last_cancelled))
         if at_ms >= reply_ms + 800:
             break
+    assert all(trusted)  # the first reply taught speex the room: it cuts the echo by over 20 dB
     assert np.median(words_level) > -3.0  # the person's first 300 ms: speex keeps them (mic: person + echo)
     assert after and all(after)
 
 
 async def test_a_replayed_source_goes_on_with_the_stages_frames_for_the_words() -> None:
-    stage, _, _ = _stage_over_a_reply()
+    stage, _, _ = await _stage_over_a_reply()
     replayed = ReplayedSource(stage, [np.ones(320, np.int16)])
     seen = []
     async for frame in replayed.frames():
