@@ -61,6 +61,9 @@ class BrainConfig:
     threads: int = 1
     """CPU threads for the embedded model. 1 by measurement: with other work on the CPU (STT, TTS),
     llama.cpp's threads wait on each other and 2 threads ran 10x slower than 1 on a busy 2-core host."""
+    prompt_threads: int = 0
+    """CPU threads for evaluating the embedded model's prompt (each turn's new words); 0: two when the
+    process may use 2+ cores, else one. Its OpenMP workers sleep rather than spin (docs/latency.md)."""
     temperature: float = 0.3
     """Sampling temperature. 0.3 by measurement: SmolLM2's sentiment agreement went from about 60 %
     at 0.7 to about 73 % at 0.3 (`botson eval brain`, several runs each)."""

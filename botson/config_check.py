@@ -21,6 +21,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "brain.context_tokens": (0, None, "0 or more"),
     "brain.remote_context_tokens": (0, None, "0 or more"),
     "brain.threads": (1, None, "1 or more"),
+    "brain.prompt_threads": (0, None, "0 (automatic) or more"),
     "brain.temperature": (0, 2, "0 to 2"),
     "brain.repeat_penalty": (1, 2, "1 (none) to 2"),
     "brain.seed": (-1, None, "-1 (random) or 0 and more"),

@@ -57,7 +57,8 @@ def _standin_brain(config: Config, profile: Profile) -> Brain:
 
         brain = config.brain
         return Brain(profile, [EmbeddedBackend(context_tokens=brain.context_tokens, threads=brain.threads,
-                                               temperature=brain.temperature, seed=brain.seed)])
+                                               temperature=brain.temperature, seed=brain.seed,
+                                               prompt_threads=brain.prompt_threads)])
     return Brain(profile, [StreamingChatClient(config.brain.base_url, config.brain.model.split(":", 1)[-1],
                                                os.environ.get(config.brain.api_key_env, "none"))])
 

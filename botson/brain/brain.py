@@ -132,6 +132,7 @@ class Brain:
                 self._keeper(self.memory.items())
         if reply.exchange:
             self.history.add(*reply.exchange, turn=reply.turn)
+            self.prefill_next()
             if self.backends:
                 self.summariser.maybe_start(self.backends[0], self.history, self.prompt, reply_tokens(self.profile))
 
@@ -144,6 +145,17 @@ class Brain:
             self.history.drop_turn(turn)
             return
         self.history.amend_or_add(turn, text, reply_json(sentiment, spoken))
+        self.prefill_next()
+
+    def prefill_next(self) -> None:
+        """Give the conversation so far to a first backend that keeps a KV cache (the embedded model), while
+        the robot speaks: the next turn's request then evaluates only the person's new words."""
+        backend = self.backends[0] if self.backends else None
+        prefill = getattr(backend, "prefill", None)
+        if backend is None or prefill is None:
+            return
+        messages = self.messages_for("", backend.context_tokens, facts=not self.rules_answer(backend))
+        prefill(messages[:-1])  # everything but the (empty) new words
 
     async def _respond(self, text: str, turn: int, reply: ReplyState) -> AsyncIterator[Event]:
         """The events of one reply; what it would change in the brain is written into reply only."""

@@ -47,19 +47,49 @@ def _quiet_stderr() -> Any:
         os.close(saved)
 
 
-_SERVERS: dict[tuple[str, int, int], tuple[Any, threading.Lock]] = {}
+_SERVERS: dict[tuple[str, int, int, int], tuple[Any, threading.Lock]] = {}
 _SERVERS_LOCK = threading.Lock()
 
+OMP_WAIT_POLICY = "PASSIVE"
+"""llama.cpp's OpenMP workers sleep between parallel regions instead of spinning. Measured on 2 shared
+cores (load 2 to 3): prompt evaluation on 2 threads took 124 to 170 ms a token spinning, 7.6 passive
+(1 thread: 12). Only llama.cpp's runtime reads it: whisper's CTranslate2 loads its own libgomp."""
 
-def _shared_server(path: Path, context_tokens: int, threads: int) -> tuple[Any, threading.Lock]:
+
+def prompt_threads_for(requested: int, cores: int = 0) -> int:
+    """Threads for prompt evaluation: `requested`, or with 0 two when this process may run on 2+ cores
+    (`cores`, 0: the ones it may use now), else one.
+
+    One core (`taskset -c 0`, a busy Pi) gets one: a second thread there waits a time slice at every
+    barrier of the graph."""
+    if requested > 0:
+        return requested
+    return 2 if (cores or len(os.sched_getaffinity(0))) >= 2 else 1
+
+
+def _import_xllamacpp() -> Any:
+    """xllamacpp, its OpenMP runtime started with OMP_WAIT_POLICY (unless the environment sets one)."""
+    had = os.environ.get("OMP_WAIT_POLICY")
+    if had is None:
+        os.environ["OMP_WAIT_POLICY"] = OMP_WAIT_POLICY
+    try:
+        import xllamacpp
+    finally:
+        if had is None:  # later libraries (whisper's own libgomp) keep their default
+            os.environ.pop("OMP_WAIT_POLICY", None)
+    return xllamacpp
+
+
+def _shared_server(path: Path, context_tokens: int, threads: int,
+                   prompt_threads: int = 1) -> tuple[Any, threading.Lock]:
     """One llama.cpp server per model file and settings in this process, with the lock that serialises it.
 
     The next robot built in the same process (a study's next condition, the next test) skips
     the load, and finds a pre-prompt it shares already in the KV cache (seconds on a busy Pi).
     """
-    import xllamacpp
+    xllamacpp = _import_xllamacpp()
 
-    key = (str(path), context_tokens, threads)
+    key = (str(path), context_tokens, threads, prompt_threads)
     with _SERVERS_LOCK:
         if key not in _SERVERS:
             params = xllamacpp.CommonParams()
@@ -69,7 +99,7 @@ def _shared_server(path: Path, context_tokens: int, threads: int) -> tuple[Any, 
             params.verbosity = -1  # llama.cpp logs every request on stderr otherwise
             params.endpoint_metrics = True  # the reaper's round trip before a Server is freed (see _reap)
             params.cpuparams.n_threads = threads
-            params.cpuparams_batch.n_threads = threads
+            params.cpuparams_batch.n_threads = prompt_threads
             with _quiet_stderr():
                 _SERVERS[key] = (xllamacpp.Server(params), threading.Lock())
         return _SERVERS[key]
@@ -151,14 +181,53 @@ class EmbeddedBackend:
     """llama.cpp in this process: no network, JSON-schema constrained output."""
 
     def __init__(self, model_path: Path | None = None, context_tokens: int = 2048, threads: int = 1,
-                 temperature: float = 0.3, seed: int = -1, repeat_penalty: float = 1.0) -> None:
+                 temperature: float = 0.3, seed: int = -1, repeat_penalty: float = 1.0,
+                 prompt_threads: int = 1) -> None:
         path = model_path or bundled_gguf()
         self.name = f"embedded:{path.stem}"
         self.context_tokens = context_tokens
         self.temperature = temperature
         self.seed = seed
         self.repeat_penalty = repeat_penalty
-        self._server, self._lock = _shared_server(path, context_tokens, threads)
+        self.prompt_threads = prompt_threads_for(prompt_threads)
+        self._server, self._lock = _shared_server(path, context_tokens, threads, self.prompt_threads)
+        self._asked = 0
+        """Requests made so far (streams and prefills): a prefill skips itself once a newer one is made."""
+        self.last_prefill = threading.Event()
+        """Set once the latest prefill ran or was skipped."""
+        self.last_prefill.set()
+        self.timings: dict[str, Any] = {}
+        """llama.cpp's timings of the latest stream (cache_n: tokens reused from the KV cache, prompt_n: evaluated)."""
+        self.prefilled: list[dict[str, Any]] = []
+        """llama.cpp's timings of each prefill that ran (prompt_n: tokens evaluated), for tests and benches."""
+
+    def prefill(self, messages: list[Message]) -> threading.Event:
+        """Evaluate `messages` into the KV cache in the background, generating nothing.
+
+        Called between turns with the conversation so far, so the next turn's request
+        evaluates only the person's new words. Skipped when a stream or a newer prefill
+        was asked for before it got the model. The event is set once it ran or was skipped."""
+        done = self.last_prefill = threading.Event()
+        server = self._server
+        if server is None:
+            done.set()
+            return done
+        self._asked += 1
+        ticket = self._asked
+        request = {"messages": messages, "max_tokens": 0, "stream": False}
+
+        def work() -> None:
+            try:
+                with self._lock:
+                    if ticket == self._asked:
+                        with contextlib.suppress(Exception):  # a failed prefill only leaves the cache as it was
+                            answer = server.handle_chat_completions(request)
+                            self.prefilled.append(answer.get("timings", {}) if isinstance(answer, dict) else {})
+            finally:
+                done.set()
+
+        threading.Thread(target=work, name="llama-prefill", daemon=True).start()
+        return done
 
     def _request(self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int) -> dict[str, Any]:
         """The chat-completions request body."""
@@ -180,6 +249,7 @@ class EmbeddedBackend:
         loop = asyncio.get_running_loop()
         queue: asyncio.Queue[tuple[str, Any]] = asyncio.Queue()
         request = self._request(messages, schema, max_tokens)
+        self._asked += 1  # a prefill still waiting for the model is not needed now
         stop = threading.Event()
 
         def post(kind: str, item: Any) -> None:
@@ -187,6 +257,8 @@ class EmbeddedBackend:
                 loop.call_soon_threadsafe(queue.put_nowait, (kind, item))
 
         def on_chunk(chunk: Any) -> bool:
+            if isinstance(chunk, dict) and chunk.get("timings"):
+                self.timings = chunk["timings"]
             post("chunk", chunk)
             return stop.is_set()  # True tells llama.cpp to stop generating
 

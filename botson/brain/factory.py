@@ -102,7 +102,7 @@ def make_backend(brain: BrainConfig, spec: str, where: str = "brain.model") -> C
             raise ConfigError(f"{where} = {spec!r}: no such file")
         return EmbeddedBackend(model_path=path, context_tokens=brain.context_tokens, threads=brain.threads,
                                temperature=brain.temperature, seed=brain.seed,
-                               repeat_penalty=brain.repeat_penalty)
+                               repeat_penalty=brain.repeat_penalty, prompt_threads=brain.prompt_threads)
     return RemoteBackend(remote_settings(brain, spec, where))
 
 
