@@ -250,6 +250,7 @@ class EmbeddedBackend:
         queue: asyncio.Queue[tuple[str, Any]] = asyncio.Queue()
         request = self._request(messages, schema, max_tokens)
         self._asked += 1  # a prefill still waiting for the model is not needed now
+        self.timings = {}
         stop = threading.Event()
 
         def post(kind: str, item: Any) -> None:

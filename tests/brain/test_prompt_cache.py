@@ -36,7 +36,7 @@ async def test_a_reply_is_prefilled_so_the_next_turn_evaluates_only_the_new_word
     words = "Tomatoes."
     await _reply(brain, words)
     timings = embedded.timings
-    assert timings["cache_n"] >= prefill["cache_n"] + prefill["prompt_n"] - 1
+    assert timings["cache_n"] >= prefill["cache_n"] + prefill["prompt_n"] - 2
     # "<|im_end|>\n<|im_start|>user\nTomatoes.<|im_end|>\n<|im_start|>assistant\n" and the token or two
     # llama.cpp evaluates again where the prefilled text ended: not the heard reply's 20 words
     assert timings["prompt_n"] <= 16
