@@ -33,14 +33,13 @@ async def test_a_reply_is_prefilled_so_the_next_turn_evaluates_only_the_new_word
     prefill = embedded.prefilled[-1]
     assert prefill["prompt_n"] > 0  # the heard reply was evaluated then, between turns
 
-    words = "Tomatoes."
-    await _reply(brain, words)
+    messages = brain.messages_for("Tomatoes.", embedded.context_tokens)  # what the next turn sends
+    assert [d async for d in embedded.stream(messages, None, 4)]  # ends at max_tokens: its timings come
     timings = embedded.timings
     assert timings["cache_n"] >= prefill["cache_n"] + prefill["prompt_n"] - 2
     # "<|im_end|>\n<|im_start|>user\nTomatoes.<|im_end|>\n<|im_start|>assistant\n" and the token or two
     # llama.cpp evaluates again where the prefilled text ended: not the heard reply's 20 words
     assert timings["prompt_n"] <= 16
-    assert embedded.last_prefill.wait(WAIT_S)  # this reply's own prefill is done before the next test
 
 
 def test_a_prefill_asked_again_before_it_ran_runs_once(embedded):
