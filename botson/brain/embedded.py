@@ -110,6 +110,9 @@ _reaper_lock = threading.Lock()
 _reaper: threading.Thread | None = None
 
 
+_exiting = threading.Event()
+"""Set at exit: a prefill that gets the model after this does nothing (its Server is being freed)."""
+
 EXIT_WAIT_S = 10.0
 """At exit, how long the process waits for models still being freed (a stuck one is then left behind)."""
 _pending: set[threading.Event] = set()
@@ -120,12 +123,17 @@ def _drain_at_exit() -> None:
 
     Left to the interpreter's shutdown, each Server's destructor would run while Python
     finalises, where a destructor stuck joining its start-up thread hangs the process."""
+    _exiting.set()  # no prefill starts from now on
     with _SERVERS_LOCK:
-        servers = [server for server, _lock in _SERVERS.values()]
+        shared = list(_SERVERS.values())
         _SERVERS.clear()
+    deadline = time.monotonic() + EXIT_WAIT_S
+    for lock in [entry[1] for entry in shared]:  # a prefill running in a model finishes first (never awaited)
+        lock.acquire(timeout=max(deadline - time.monotonic(), 0.0))
+    servers = [entry[0] for entry in shared]  # (no loop variable keeps a Server alive past release_server)
+    del shared
     while servers:
         release_server([servers.pop()])
-    deadline = time.monotonic() + EXIT_WAIT_S
     for released in list(_pending):
         released.wait(max(deadline - time.monotonic(), 0.0))
 
@@ -219,7 +227,7 @@ class EmbeddedBackend:
         def work() -> None:
             try:
                 with self._lock:
-                    if ticket == self._asked:
+                    if ticket == self._asked and not _exiting.is_set():
                         with contextlib.suppress(Exception):  # a failed prefill only leaves the cache as it was
                             answer = server.handle_chat_completions(request)
                             self.prefilled.append(answer.get("timings", {}) if isinstance(answer, dict) else {})

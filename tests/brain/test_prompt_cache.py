@@ -3,6 +3,8 @@ turn's request evaluates only the person's new words; and the prompt-evaluation 
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import replace
 
 import pytest
@@ -61,3 +63,15 @@ def test_prompt_threads_default_to_two_only_with_two_cores(requested, cores, thr
 def test_prompt_threads_out_of_range_is_refused():
     with pytest.raises(ConfigError, match=r"^brain.prompt_threads = -1: allowed values are 0 \(automatic\) or more$"):
         load_config(overrides={"brain.prompt_threads": -1})
+
+
+def test_a_prefill_running_at_exit_finishes_before_the_model_is_freed():
+    """A prefill is never awaited: the process may end while it runs in the model (it crashed once, SIGSEGV)."""
+    code = ("from botson.brain.embedded import EmbeddedBackend\n"
+            "backend = EmbeddedBackend()\n"
+            "backend.prefill([{'role': 'system', 'content': 'You are a robot. ' * 40}])\n"
+            "backend.prefill([{'role': 'system', 'content': 'You are a small robot. ' * 40}])\n"
+            "print('exiting')\n")
+    for _run in range(2):
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0 and "exiting" in done.stdout
