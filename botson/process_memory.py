@@ -12,6 +12,7 @@ import asyncio
 import ctypes
 import ctypes.util
 import functools
+import os
 import re
 import time
 from collections import deque
@@ -21,6 +22,12 @@ from typing import Any
 from botson.events import Event, TurnDone
 
 SMAPS = Path("/proc/self/smaps")
+M_ARENA_MAX = -8
+"""mallopt's parameter number for the most malloc arenas (glibc's malloc.h)."""
+MALLOC_ARENAS = 2
+"""Arenas the robot's malloc may use: glibc's default (8 per core) lets each worker thread of whisper, piper and
+llama.cpp keep its own fragmented arena; 2 took the embedded bench's peak from 655-692 to 585-614 MB with no
+slower first audio (`MALLOC_ARENA_MAX=2 botson bench --model embedded --streaming-only`, docs/latency.md)."""
 TRIM_TIMES_KEPT = 50
 """How many trim durations TrimAfterTurn keeps."""
 _HEADER = re.compile(r"^[0-9a-f]+-[0-9a-f]+ \S+ \S+ \S+ \S+\s*(.*)$")
@@ -82,6 +89,7 @@ def _libc() -> ctypes.CDLL | None:
         return None
     libc.mallinfo2.restype = _MallInfo2
     libc.malloc_trim.argtypes, libc.malloc_trim.restype = [ctypes.c_size_t], ctypes.c_int
+    libc.mallopt.argtypes, libc.mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
     return libc
 
 
@@ -94,6 +102,14 @@ def malloc_mb() -> dict[str, float]:
     mb = 1024 * 1024
     return {"in_use_mb": round(info.uordblks / mb, 1), "free_kept_mb": round(info.fordblks / mb, 1),
             "mmapped_mb": round(info.hblkhd / mb, 1)}
+
+
+def limit_malloc_arenas(count: int = MALLOC_ARENAS) -> bool:
+    """Cap glibc's malloc arenas (before worker threads start); False off glibc or when MALLOC_ARENA_MAX is set."""
+    libc = _libc()
+    if libc is None or os.environ.get("MALLOC_ARENA_MAX"):
+        return False
+    return bool(libc.mallopt(M_ARENA_MAX, count))
 
 
 def trim_malloc() -> bool:

@@ -17,6 +17,7 @@ import botson.cli
 from botson import __version__
 from botson.cli.stop import Stopped
 from botson.errors import BotsonError
+from botson.process_memory import limit_malloc_arenas
 
 CONFIG_HELP = "path to botson.toml (default: $BOTSON_CONFIG or ./botson.toml)"
 
@@ -57,6 +58,7 @@ def _accept_config_anywhere(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: parse, dispatch, and turn BotsonError into a one-line message."""
+    limit_malloc_arenas()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

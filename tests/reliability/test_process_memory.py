@@ -53,3 +53,40 @@ def test_memory_malloc_keeps_after_a_fragmenting_free_goes_back_with_the_trim() 
     assert kept["free_kept_mb"] >= 100  # freed, yet still the process's
     assert before_mb - after_mb >= 60  # given back (112 MB were free)
 
+
+
+ARENA_SCRIPT = """
+import ctypes, sys, threading
+from botson.process_memory import limit_malloc_arenas
+print(limit_malloc_arenas(2) if sys.argv[1] == "limit" else "default")
+libc = ctypes.CDLL("libc.so.6")
+libc.malloc.restype = ctypes.c_void_p
+barrier = threading.Barrier(6)
+def work():
+    libc.malloc(4096)
+    barrier.wait()
+threads = [threading.Thread(target=work) for _ in range(5)]
+[t.start() for t in threads]
+barrier.wait()
+[t.join() for t in threads]
+libc.malloc_stats()
+"""
+
+
+def _arenas(mode: str, env: dict[str, str] | None = None) -> tuple[str, int]:
+    """What limit_malloc_arenas said, and how many arenas glibc's malloc_stats lists after 5 live threads."""
+    import os
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", ARENA_SCRIPT, mode], capture_output=True, text=True, timeout=60,
+                          env={**os.environ, **(env or {})}, check=True)
+    return done.stdout.strip(), done.stderr.count("Arena ")
+
+
+def test_the_robot_caps_malloc_arenas_unless_the_environment_sets_them() -> None:
+    _, default_arenas = _arenas("default")
+    assert default_arenas >= 3  # glibc gives concurrent threads their own arenas
+    assert _arenas("limit") == ("True", 2)
+    said, arenas = _arenas("limit", {"MALLOC_ARENA_MAX": "3"})
+    assert said == "False" and arenas == 3  # the person's own setting wins
