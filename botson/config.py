@@ -162,6 +162,10 @@ class EarsConfig:
     """Silence after which the eager pause snapshot is taken when the speculative reply or the end-of-turn
     decision needs its words early (20 to 200, whole 20 ms frames): the reply starts this much sooner
     than at the endpointer's 200 ms tail (docs/latency.md, "Session 5")."""
+    pause_quiet_db: float = 35.0
+    """For the speculative reply's early snapshot: a voiced frame this far below the utterance's loud level
+    counts as silence, so the snapshot does not wait out the VAD's 100 to 140 ms hangover after the voice
+    fades (ears/quiet.py; the end of the turn still waits the VAD's silence); 0: the VAD's silence only."""
     duplex: Literal["auto", "half", "full"] = "half"
     """'half': the mic is muted while the robot speaks (the paper's; the default until full duplex has been
     tried on a Pi). 'full': it keeps listening and the person can interrupt (barge-in); needs an echo-free

@@ -124,6 +124,13 @@ class RemoteBackend:
         return (f"the API key for {self.name} is missing: set the environment variable "
                 f"{self.settings.key_env}, or choose another brain.model")
 
+    def warm(self) -> None:
+        """Build the SDK client and its chat resource now (robot start), not on the first turn's request: the
+        first request paid 100 to 300 ms for them. Sends nothing; without a key, builds nothing."""
+        if self._client is None and self.missing_key() is None:
+            self._client = self._client_factory()
+            _ = self._client.chat.completions  # the SDK imports the chat resources on first access
+
     def _make_client(self) -> Any:
         """AsyncOpenAI or AsyncAzureOpenAI with our timeouts and no SDK retries (we retry ourselves)."""
         import openai

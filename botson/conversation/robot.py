@@ -166,6 +166,9 @@ class Robot:
             with contextlib.suppress(ImportError):  # 1-2 s, then 0.4 s more on the first request
                 for module in OPENAI_WARM_MODULES:
                     importlib.import_module(module)
+            for backend in self.brain.backends:
+                with contextlib.suppress(Exception):  # the SDK client, built before the first turn needs it
+                    getattr(backend, "warm", lambda: None)()
 
     async def new_conversation(self, tags: dict[str, str] | None = None) -> str:
         """A new conversation from the pre-prompt (the paper's button press)."""

@@ -56,10 +56,11 @@ class Speculation:
 
     def continued_by(self, audio: Audio, text: str) -> bool:
         """True when the audio is the snapshot's plus at most the rest of the endpointer's silent tail (an
-        early snapshot), and its transcript is the one this reply answers.
+        early snapshot; after a quiet one, the VAD's hangover too), and its transcript is the one this
+        reply answers.
 
-        A voiced frame after the snapshot drops this speculation (Speculator.speech_resumed), so
-        what may follow the snapshot here is silence only."""
+        Speech after the snapshot drops this speculation (Speculator.speech_resumed), so what may
+        follow the snapshot here is silence, or the hangover's quiet frames, only."""
         mine, final = self.audio.samples, audio.samples
         extra = len(final) - len(mine)
         return (bool(text) and text == self.text and 0 <= extra <= silent_tail_samples()

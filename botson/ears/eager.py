@@ -33,7 +33,7 @@ import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
-from botson.ears.endpoint import TAIL_MS, Endpointer
+from botson.ears.endpoint import HANGOVER_MAX_MS, TAIL_MS, Endpointer
 from botson.ears.transcript import without_looped_tail
 from botson.ears.turn import Verdict, words_verdict
 
@@ -196,8 +196,9 @@ def _only_silence_after(snapshot: _Snapshot, samples: np.ndarray) -> bool:
 
 
 def silent_tail_samples() -> int:
-    """The most audio an early snapshot may lack of the utterance: the endpointer's TAIL_MS of silence."""
-    return TAIL_MS * SPEECH_RATE_HZ // 1000
+    """The most audio an early snapshot may lack of the utterance: the VAD's hangover after a quiet snapshot
+    (voiced but quiet frames, HANGOVER_MAX_MS at most) and the endpointer's TAIL_MS of silence."""
+    return (HANGOVER_MAX_MS + TAIL_MS) * SPEECH_RATE_HZ // 1000
 
 
 def _is_prefix(head: np.ndarray, whole: np.ndarray) -> bool:

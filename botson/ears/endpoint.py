@@ -22,6 +22,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import FRAME_MS, AudioSource, Utterance
 from botson.ears.end_of_turn import JUDGE_AT_MS, EndOfTurn
+from botson.ears.quiet import QuietCue
 from botson.ears.vad import EnergyVad, VoiceDetector, WebrtcVad, make_vad
 from botson.events import (
     Event,
@@ -39,6 +40,9 @@ TAIL_MS = 200
 """Silence kept after the last voiced frame, so the recogniser hears the word end."""
 START_GAP_MS = 160
 """Silence that makes a burst in STARTING count as noise, not the start of speech."""
+HANGOVER_MAX_MS = 200
+"""Voiced frames a quiet run may hold after its early snapshot and still be the VAD's hangover (webrtc's
+is 100 to 140 ms); more is a soft voice going on, and the snapshot is stale."""
 HELD_CUE_MS = 400
 """Silence after which a pause the end-of-turn decision still holds is announced (PauseHeld): by then
 a finished turn has usually ended (median 200 to 300 ms), so the robot is waiting through a pause."""
@@ -66,6 +70,13 @@ class _Turn:
     silent_run_ms: float = 0.0
     paused: bool = False
     """on_pause fired in the current silence (a voiced frame now makes that snapshot stale)."""
+    quiet_run_ms: float = 0.0
+    """Frames in a row that are unvoiced or quiet against the utterance's level (QuietCue)."""
+    quiet_voiced_ms: float = 0.0
+    """Of those, the ones the VAD still called voiced (its hangover, or a soft voice)."""
+    quiet_paused: bool = False
+    """The current snapshot was taken in a quiet run before the VAD's silence: quiet voiced frames after it
+    are the hangover, not speech (up to HANGOVER_MAX_MS)."""
     judged: bool = False
     """end_of_turn.pause ran in the current silence."""
     held: bool = False
@@ -109,22 +120,32 @@ class Endpointer:
         """Called at the first voiced frame after on_pause fired: the pause's audio is no longer the utterance."""
         self.end_of_turn: EndOfTurn | None = None
         """The end-of-turn decision (turn model, words, silence); None: the fixed or words-only end above."""
+        self.quiet: QuietCue | None = None
+        """With an early pause hook: its snapshot may start at quiet_run_ms, before the VAD's silence."""
 
-    def hook_pauses_early(self, at_ms: int = TAIL_MS) -> None:
+    def hook_pauses_early(self, at_ms: int = TAIL_MS, quiet_drop_db: float = 0.0) -> None:
         """Fire on_pause at at_ms of silence (whole frames, FRAME_MS to TAIL_MS), not half the end silence.
 
         For the speculative reply and the end-of-turn words: the pause transcript is then ready
         during the end silence, not at its end. Below TAIL_MS a second snapshot follows at TAIL_MS:
         the early one starts the speculative reply, the one at TAIL_MS is the utterance's own audio
         (the final transcript and the end-of-turn words, timed as before). It costs a recogniser run
-        on more in-sentence pauses, and one more at each pause that lasts."""
+        on more in-sentence pauses, and one more at each pause that lasts.
+
+        With quiet_drop_db > 0 (and at_ms below TAIL_MS) the early snapshot is taken at_ms into a run of
+        frames that are unvoiced or quiet_drop_db below the utterance's level (QuietCue): when the VAD's
+        hangover still calls the fading voice speech, that is 100 to 140 ms sooner. It changes no silence
+        count: the tail snapshot, the end-of-turn decision and the end of the turn stay the VAD's."""
         self.pause_hook_ms = min(TAIL_MS, max(FRAME_MS, at_ms // FRAME_MS * FRAME_MS))
+        self.quiet = QuietCue(quiet_drop_db) if quiet_drop_db > 0 and self.pause_hook_ms < TAIL_MS else None
 
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
         base_ms = float(getattr(source, "position_ms", 0.0))
         t = _Turn(position_ms=base_ms)
         self.ended_early = False
+        if self.quiet is not None:
+            self.quiet.reset()
         pre_roll: deque[np.ndarray] = deque(maxlen=max(1, self.pre_roll_ms // FRAME_MS))
         kept: list[np.ndarray] = []
         frames = source.frames()
@@ -157,8 +178,9 @@ class Endpointer:
                 pre_roll.append(frame)
                 return False
         kept.append(frame)
-        if voiced and t.paused:
-            t.paused = False
+        quiet = self._track_quiet(t, frame, voiced)
+        if voiced and t.paused and not (quiet and t.quiet_paused and t.quiet_voiced_ms <= HANGOVER_MAX_MS):
+            t.paused = t.quiet_paused = False
             if self.on_resume:
                 self.on_resume()
         if voiced and t.judged and self.end_of_turn is not None:
@@ -201,13 +223,33 @@ class Endpointer:
             return True
         return False
 
+    def _track_quiet(self, t: _Turn, frame: np.ndarray, voiced: bool) -> bool:
+        """Count the quiet run (see _Turn.quiet_run_ms); True when this frame is quiet (unvoiced without a cue)."""
+        quiet = self.quiet.is_quiet(frame, voiced) if self.quiet is not None else not voiced
+        if not quiet:
+            t.quiet_run_ms = t.quiet_voiced_ms = 0.0
+            return False
+        t.quiet_run_ms += FRAME_MS
+        t.quiet_voiced_ms += FRAME_MS if voiced else 0.0
+        return True
+
     def _hook_pause(self, t: _Turn, kept: list[np.ndarray]) -> None:
         """Hand the utterance so far to on_pause when the pause reaches pause_hook_ms, and again at TAIL_MS
-        after an early hook (the utterance's own audio: its transcript is the final one, as before)."""
-        early_then_tail = self.pause_hook_ms < TAIL_MS and t.silent_run_ms == TAIL_MS
-        if self.on_pause and (t.silent_run_ms == self.pause_hook_ms or early_then_tail):
-            t.paused = True
-            self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
+        after an early hook (the utterance's own audio: its transcript is the final one, as before).
+
+        With a quiet cue the early hook fires at pause_hook_ms of quiet frames when the VAD's silence is
+        still shorter (its hangover); the VAD's own early snapshot still follows (a longer tail for
+        Whisper, in case the quiet one's words differ)."""
+        if not self.on_pause:
+            return
+        early = self.pause_hook_ms < TAIL_MS
+        if t.silent_run_ms == self.pause_hook_ms or (early and t.silent_run_ms == TAIL_MS):
+            t.paused, t.quiet_paused = True, False
+        elif self.quiet is not None and t.quiet_run_ms == self.pause_hook_ms and t.silent_run_ms < self.pause_hook_ms:
+            t.paused = t.quiet_paused = True
+        else:
+            return
+        self.on_pause(self._audio_so_far(kept, t.silent_run_ms))
 
     def _decided_end(self, t: _Turn, kept: list[np.ndarray], emit: Callable[[Event], object], turn: int) -> bool:
         """The end_of_turn decision: judged at JUDGE_AT_MS of silence, then its silence ends the turn."""

@@ -37,7 +37,8 @@ class HalfDuplex:
         """Spoken turns start the reply on the pause transcript during the end silence."""
         if self.speculative and robot.ears is not None:
             # the pause transcript must be ready before the end
-            robot.ears.endpointer.hook_pauses_early(robot.config.ears.pause_snapshot_ms)
+            settings = robot.config.ears
+            robot.ears.endpointer.hook_pauses_early(settings.pause_snapshot_ms, settings.pause_quiet_db)
 
     async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
         """One spoken turn (the robot's turn lock held); with no_speech_ms, nobody speaking ends it silently."""
