@@ -9,7 +9,7 @@ from typing import Protocol
 from botson.audio import Audio
 from botson.events import LOUDNESS_FRAME_MS, AudioEnded, AudioStarted, Event, StageError
 from botson.voice.base import Speaker, TextToSpeech
-from botson.voice.loudness import loudness
+from botson.voice.loudness import loudness, without_lead_silence
 
 
 class Mutable(Protocol):
@@ -78,10 +78,12 @@ class VoicePipeline:
         return Audio.concat(self._spoken) if self._spoken else None
 
     async def _synthesise(self) -> None:
-        """Text queue → audio queue, in a thread per sentence."""
+        """Text queue → audio queue, in a thread per sentence; the first sentence starts at its first sound."""
+        first = True
         while (text := await self._texts.get()) is not None:
             audio = await self._synthesise_one(text)
             if audio is not None and len(audio.samples):
+                audio, first = (without_lead_silence(audio) if first else audio), False
                 await self._audio.put((text, audio))
         await self._audio.put(None)
 

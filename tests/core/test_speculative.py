@@ -163,6 +163,37 @@ async def test_a_confirmed_end_uses_the_reply_started_in_the_silence(espeak: Any
     await robot.close()
 
 
+class HeardSTT(LengthSTT):
+    """LengthSTT that notes how long each audio it was given is."""
+
+    def __init__(self, split_ms: float) -> None:
+        super().__init__(split_ms)
+        self.heard_ms: list[float] = []
+
+    def transcribe(self, audio: Audio) -> str:
+        """Note the length, then FIRST or WHOLE."""
+        self.heard_ms.append(audio.duration_ms)
+        return super().transcribe(audio)
+
+
+async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) -> None:
+    # webrtc calls the first ~100 ms of silence after the speech voiced: the quiet cue's snapshot comes
+    # inside that hangover, before the VAD's own 100 ms snapshot; its reply is kept through the VAD's two.
+    first = _speech(FIRST)
+    backend = ByTextBackend(delay_s=0.002)
+    robot, mic, _events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
+    assert robot.ears is not None and isinstance(robot.ears.stt, EagerTranscriber)
+    stt = robot.ears.stt.stt = HeardSTT(first.duration_ms + 1000)
+    mic.silence(300)
+    mic.play(first)
+    result = await robot.hear_and_reply()
+    assert result is not None and result.speculation == "used" and result.transcript == FIRST
+    assert len(backend.requests) == 1, "the reply started on the quiet snapshot was the one used"
+    quiet, vad, tail = stt.heard_ms[-3:]
+    assert quiet < vad and tail - vad == 100, "the quiet snapshot came before the VAD's 100 ms and 200 ms ones"
+    await robot.close()
+
+
 async def test_without_the_knob_the_reply_starts_after_the_end(espeak: Any) -> None:
     first = _speech(FIRST)
     robot, mic, events = _robot([ByTextBackend(delay_s=0.002)], espeak, first.duration_ms + 1000, speculative=False)
