@@ -238,12 +238,13 @@ class Endpointer:
         after an early hook (the utterance's own audio: its transcript is the final one, as before).
 
         With a quiet cue the early hook fires at pause_hook_ms of quiet frames when the VAD's silence is
-        still shorter (its hangover); the VAD's own early snapshot still follows (a longer tail for
-        Whisper, in case the quiet one's words differ)."""
+        still shorter (its hangover), and stands for the VAD's own early snapshot in that run: a third
+        Whisper run at each pause slowed the tail's snapshot (the decision's words) and the first sentence's
+        piper on two cores. The tail's snapshot follows as before."""
         if not self.on_pause:
             return
         early = self.pause_hook_ms < TAIL_MS
-        if t.silent_run_ms == self.pause_hook_ms or (early and t.silent_run_ms == TAIL_MS):
+        if (t.silent_run_ms == self.pause_hook_ms and not t.quiet_paused) or (early and t.silent_run_ms == TAIL_MS):
             t.paused, t.quiet_paused = True, False
         elif self.quiet is not None and t.quiet_run_ms == self.pause_hook_ms and t.silent_run_ms < self.pause_hook_ms:
             t.paused = t.quiet_paused = True

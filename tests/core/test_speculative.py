@@ -178,7 +178,7 @@ class HeardSTT(LengthSTT):
 
 async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) -> None:
     # webrtc calls the first ~100 ms of silence after the speech voiced: the quiet cue's snapshot comes
-    # inside that hangover, before the VAD's own 100 ms snapshot; its reply is kept through the VAD's two.
+    # inside that hangover, instead of the VAD's own 100 ms one; its reply is kept through the tail's.
     first = _speech(FIRST)
     backend = ByTextBackend(delay_s=0.002)
     robot, mic, _events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
@@ -189,8 +189,8 @@ async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) ->
     result = await robot.hear_and_reply()
     assert result is not None and result.speculation == "used" and result.transcript == FIRST
     assert len(backend.requests) == 1, "the reply started on the quiet snapshot was the one used"
-    quiet, vad, tail = stt.heard_ms[-3:]
-    assert quiet < vad and tail - vad == 100, "the quiet snapshot came before the VAD's 100 ms and 200 ms ones"
+    quiet, tail = stt.heard_ms[-2:]
+    assert tail - quiet > 100, "the quiet snapshot came before the VAD's 100 ms of silence (tail: 200 ms)"
     await robot.close()
 
 

@@ -83,7 +83,7 @@ async def test_the_snapshot_starts_when_the_voice_fades_and_the_end_stays_the_va
     with_cue, resumed, ended = await _listen(script, 35.0)
     without, _, ended_without = await _listen(script, 0.0)
     assert without == [30 + 7 + 5, 30 + 7 + 10], "the VAD's snapshots: 100 ms and TAIL_MS into its silence"
-    assert with_cue == [30 + 5, *without], "100 ms into the faded frames, then the VAD's two as before"
+    assert with_cue == [30 + 5, without[-1]], "100 ms into the faded frames (for the VAD's early one), then the tail's"
     assert resumed == 0, "the hangover after the quiet snapshot is not the person speaking again"
     assert ended.audio_ms == ended_without.audio_ms == 37 * FRAME_MS, "the end of speech is the VAD's"
 
@@ -97,7 +97,7 @@ async def test_a_soft_voice_going_on_is_speech_after_the_hangover() -> None:
     soft_frames = (HANGOVER_MAX_MS + TAIL_MS) // FRAME_MS  # past the longest hangover
     snapshots, resumed, ended = await _listen([(LOUD, 30), (FADED, soft_frames)], 35.0)
     assert snapshots[0] == 35 and resumed == 1, "the quiet snapshot is stale once the soft voice outlasts a hangover"
-    assert snapshots[1:] == [30 + soft_frames + 5, 30 + soft_frames + 10]
+    assert snapshots[1:] == [30 + soft_frames + 5, 30 + soft_frames + 10], "the VAD's two, as without the cue"
     assert ended.audio_ms == (30 + soft_frames) * FRAME_MS
 
 
