@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import asyncio
 import ctypes
-import ctypes.util
 import functools
 import os
 import re
@@ -82,7 +81,7 @@ class _MallInfo2(ctypes.Structure):
 def _libc() -> ctypes.CDLL | None:
     """glibc 2.33+ (mallinfo2 and malloc_trim), or None on another C library (musl, macOS)."""
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc = ctypes.CDLL("libc.so.6")  # glibc's soname: find_library would run ldconfig at every start
     except OSError:
         return None
     if not (hasattr(libc, "mallinfo2") and hasattr(libc, "malloc_trim")):

@@ -31,7 +31,7 @@ STAGE_MARKERS = (
 
 
 LOADING = "model loading, warm-up and imports"
-LOADING_MARKERS = ("build_robot", "_find_and_load", "_warm_up", "ensure_bench_utterances")
+LOADING_MARKERS = ("build_robot", "_find_and_load", "warm_up.py", "ensure_bench_utterances")
 """A stack through any of these is start-up cost, not a turn's."""
 IDLE_MARKERS = ("select (", "wait (threading.py", "readinto (socket.py", "sleep (", "thread.py:81)",
                 "Queue.get (", "_monitor.py")

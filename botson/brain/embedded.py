@@ -11,6 +11,7 @@ import queue
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
@@ -110,6 +111,8 @@ _reaper_lock = threading.Lock()
 _reaper: threading.Thread | None = None
 
 
+PREFILLS_KEPT = 50
+"""How many prefill timings a backend keeps (a robot runs for hours)."""
 _exiting = threading.Event()
 """Set at exit: a prefill that gets the model after this does nothing (its Server is being freed)."""
 
@@ -206,8 +209,8 @@ class EmbeddedBackend:
         self.last_prefill.set()
         self.timings: dict[str, Any] = {}
         """llama.cpp's timings of the latest stream (cache_n: tokens reused from the KV cache, prompt_n: evaluated)."""
-        self.prefilled: list[dict[str, Any]] = []
-        """llama.cpp's timings of each prefill that ran (prompt_n: tokens evaluated), for tests and benches."""
+        self.prefilled: deque[dict[str, Any]] = deque(maxlen=PREFILLS_KEPT)
+        """llama.cpp's timings of the latest prefills that ran (prompt_n: tokens evaluated), for tests and benches."""
 
     def prefill(self, messages: list[Message]) -> threading.Event:
         """Evaluate `messages` into the KV cache in the background, generating nothing.

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import importlib
 import random
 import uuid
 from collections.abc import AsyncGenerator, Callable, Coroutine
@@ -27,6 +26,7 @@ from botson.conversation.reply import ReplyOutput
 from botson.conversation.result import TurnClock, TurnResult
 from botson.conversation.turns.base import TurnTaking
 from botson.conversation.voice_out import Mutable
+from botson.conversation.warm_up import warm_local_models, warm_up_engines
 from botson.ears.base import AudioSource, SpeechToText
 from botson.errors import DeviceError
 from botson.events import (
@@ -50,16 +50,6 @@ from botson.voice.base import Speaker, TextToSpeech
 
 GestureMode = Literal["sentiment", "off", "random"]
 GESTURE_MODES = ("sentiment", "off", "random")
-WARM_UP_TEXT = "Hello."
-WARM_UP_AUDIO_MS = 500
-"""Audio run through the recogniser at start (first inferences allocate and are slow)."""
-REMOTE_KINDS = ("openai", "azure")
-"""Backends that talk through the openai SDK, whose import is warmed at start."""
-OPENAI_WARM_MODULES = ("openai", "openai.resources.chat.completions", "openai.types.chat", "openai._streaming")
-"""The SDK imports these lazily on the first request: import them before the first turn."""
-WARM_UP_LLM_S = 30.0
-"""Longest wait for an in-process model's warm-up token, seconds."""
-
 HANDS_FREE_FIRST_WAIT_MS = 24 * 3600 * 1000
 """Hands-free, between conversations: wait this long for someone to speak, milliseconds."""
 
@@ -141,34 +131,9 @@ class Robot:
             await self.face.start()
         if self.eyes is not None:
             await self.eyes.start()
-        await asyncio.to_thread(self._warm_up)
-        await self._warm_local_models()
-
-    async def _warm_local_models(self) -> None:
-        """One constrained token from each in-process model, so its pre-prompt is already in the KV cache."""
-        from botson.brain.brain import reply_schema
-
-        for backend in self.brain.backends:
-            if backend.name.startswith("embedded"):
-                hello = self.brain.messages_for(WARM_UP_TEXT, backend.context_tokens)  # caches the pre-prompt
-                with contextlib.suppress(Exception):
-                    await asyncio.wait_for(_first_delta(backend.stream(hello, reply_schema(self.profile), 1)),
-                                           timeout=WARM_UP_LLM_S)
-
-    def _warm_up(self) -> None:
-        """Run the recogniser and the voice once, so the first turn is not the slow, cold one."""
-        with contextlib.suppress(Exception):  # a warm-up failure shows up again in the turn
-            self.tts.synthesize(WARM_UP_TEXT)
-        if self.ears is not None:
-            with contextlib.suppress(Exception):
-                self.ears.stt.transcribe(Audio.silence(WARM_UP_AUDIO_MS))
-        if any(backend.name.split(":")[0] in REMOTE_KINDS for backend in self.brain.backends):
-            with contextlib.suppress(ImportError):  # 1-2 s, then 0.4 s more on the first request
-                for module in OPENAI_WARM_MODULES:
-                    importlib.import_module(module)
-            for backend in self.brain.backends:
-                with contextlib.suppress(Exception):  # the SDK client, built before the first turn needs it
-                    getattr(backend, "warm", lambda: None)()
+        await asyncio.to_thread(warm_up_engines, self.tts, self.ears.stt if self.ears else None,
+                                self.brain.backends)
+        await warm_local_models(self.brain, self.profile)
 
     async def new_conversation(self, tags: dict[str, str] | None = None) -> str:
         """A new conversation from the pre-prompt (the paper's button press)."""
@@ -393,12 +358,3 @@ def _person_left(trigger: Any) -> bool:
     """A presence trigger saw the person go (nobody in front for trigger.absent_ms): end the conversation."""
     gone = getattr(trigger, "gone", None)
     return bool(gone is not None and gone.is_set())
-
-
-async def _first_delta(stream: Any) -> None:
-    """Read one delta of a backend stream, then close it."""
-    try:
-        async for _delta in stream:
-            break
-    finally:
-        await stream.aclose()

@@ -203,9 +203,10 @@ class EchoCancelledSource:
             cleaned = self.canceller.process(frame, reference)
             self.last_cancelled = cleaned
             words = self._words(frame, reference, playing) if self.words is not None else cleaned
-            self.last_words = words if playing and self.linear_trusted else cleaned
+            trusted = playing and self.linear_trusted
+            self.last_words = words if trusted else cleaned
             self.reference_heard_ms += FRAME_MS if playing else 0.0
-            self.last_linear = words if playing and self.converged and self.linear_trusted else None
+            self.last_linear = words if trusted and self.converged else None
             if not playing:
                 yield cleaned
             elif not self.converged:

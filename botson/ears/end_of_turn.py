@@ -17,6 +17,7 @@ Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 from __future__ import annotations
 
 import concurrent.futures
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -166,6 +167,13 @@ def word_cues(text: str) -> frozenset[str]:
     return frozenset(name for name, yes in found if yes)
 
 
+@functools.lru_cache(maxsize=16)
+def read_words(text: str) -> tuple[Verdict | None, bool, frozenset[str]]:
+    """What a pause transcript says: finished or not, a looped tail, the word cues (read once per transcript:
+    the endpointer asks at every silent frame)."""
+    return words_verdict(text), looped(text), word_cues(text)
+
+
 def pause_contour(audio: np.ndarray) -> Contour:
     """The pitch contour at the end of the speech in 16 kHz audio that ends in JUDGE_AT_MS of silence,
     with the speech's level over that silence's."""
@@ -215,8 +223,8 @@ class EndOfTurn:
         text = self.words()
         if text is None:
             return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
-        return self.policy.silence_needed_ms(self.probability, words_verdict(text), True, looped(text), self.pitch,
-                                             word_cues(text))
+        verdict, looped_tail, cues = read_words(text)
+        return self.policy.silence_needed_ms(self.probability, verdict, True, looped_tail, self.pitch, cues)
 
     def tone(self) -> Tone | None:
         """How the pitch ended before the newest pause, read with the policy's thresholds."""

@@ -95,6 +95,8 @@ def test_sentiment_lookup_by_letter_or_name():
     ("web.port", 99999, "0 (any free port) to 65535"),
     ("body.seed", 70000, "-1 (random) or 0 to 65535"),
     ("trigger.gpio_pin", 40, "0 to 27 (BCM numbering)"),
+    ("ears.pause_snapshot_ms", 300, "20 to 200"),
+    ("ears.pause_quiet_db", -5, "0 (off) to 80"),
 ])
 def test_numbers_out_of_range_are_refused(key, value, allowed):
     with pytest.raises(ConfigError) as error:
@@ -103,8 +105,10 @@ def test_numbers_out_of_range_are_refused(key, value, allowed):
 
 
 def test_numbers_in_range_are_kept():
-    config = load_config(overrides={"web.port": 0, "body.seed": -1, "brain.temperature": 0, "ears.end_silence_ms": 0})
+    config = load_config(overrides={"web.port": 0, "body.seed": -1, "brain.temperature": 0, "ears.end_silence_ms": 0,
+                                    "ears.pause_snapshot_ms": 120, "ears.pause_quiet_db": 0})
     assert (config.web.port, config.body.seed, config.brain.temperature) == (0, -1, 0.0)
+    assert (config.ears.pause_snapshot_ms, config.ears.pause_quiet_db) == (120, 0)
 
 
 def test_config_that_is_not_utf8_text_is_one_line(tmp_path):

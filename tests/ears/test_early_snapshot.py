@@ -4,16 +4,12 @@ spoke again."""
 
 from __future__ import annotations
 
-import pytest
-
 from botson.audio import Audio, write_wav
-from botson.config import load_config
 from botson.ears.base import AudioSource
 from botson.ears.eager import EagerTranscriber
 from botson.ears.endpoint import TAIL_MS, Endpointer, WebrtcVad
 from botson.ears.sources import WavSource
 from botson.ears.stt import WhisperSTT
-from botson.errors import ConfigError
 
 
 class CountingSTT:
@@ -87,12 +83,3 @@ def test_the_hook_is_whole_frames_inside_the_tail() -> None:
     for asked, fired in ((110, 100), (100, 100), (500, TAIL_MS), (0, 20)):
         endpointer.hook_pauses_early(asked)
         assert endpointer.pause_hook_ms == fired
-
-
-def test_a_snapshot_time_outside_the_range_is_refused(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    path = tmp_path / "botson.toml"
-    path.write_text("[ears]\npause_snapshot_ms = 300\n")
-    with pytest.raises(ConfigError, match="ears.pause_snapshot_ms.*20 to 200"):
-        load_config(path)
-    path.write_text("[ears]\npause_snapshot_ms = 120\n")
-    assert load_config(path).ears.pause_snapshot_ms == 120

@@ -9,11 +9,9 @@ import numpy as np
 import pytest
 
 from botson.audio import SPEECH_RATE_HZ
-from botson.config import load_config
 from botson.ears.base import FRAME_MS
 from botson.ears.endpoint import HANGOVER_MAX_MS, TAIL_MS, Endpointer
 from botson.ears.quiet import MIN_LEVEL_FRAMES, QuietCue
-from botson.errors import ConfigError
 from botson.events import Event, SpeechEnded
 
 FRAME_SAMPLES = SPEECH_RATE_HZ * FRAME_MS // 1000
@@ -99,12 +97,3 @@ async def test_a_soft_voice_going_on_is_speech_after_the_hangover() -> None:
     assert snapshots[0] == 35 and resumed == 1, "the quiet snapshot is stale once the soft voice outlasts a hangover"
     assert snapshots[1:] == [30 + soft_frames + 5, 30 + soft_frames + 10], "the VAD's two, as without the cue"
     assert ended.audio_ms == (30 + soft_frames) * FRAME_MS
-
-
-def test_the_config_range_is_checked(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    path = tmp_path / "botson.toml"
-    path.write_text("[ears]\npause_quiet_db = -5\n")
-    with pytest.raises(ConfigError, match="ears.pause_quiet_db.*0 \\(off\\) to 80"):
-        load_config(path)
-    path.write_text("[ears]\npause_quiet_db = 0\n")
-    assert load_config(path).ears.pause_quiet_db == 0
