@@ -17,6 +17,7 @@ from serial import SerialException
 
 from botson.body.gesture import BUILT_IN, Gesture, GestureError, Keyframe
 from botson.body.joints import REST_ANGLES, as_dict
+from botson.body.keyframe_stream import kf_line, stream_frames
 from botson.body.library import bundled, resolve
 from botson.body.link import SerialLink
 from botson.body.ports import find_port
@@ -317,28 +318,10 @@ class SerialBody:
 
     async def _start_stream(self, frames: list[Keyframe]) -> bool:
         """Send the first keyframe (the stream starts when it's accepted); the rest streams in the background."""
-        if not self._accepted(await self._send_frame(frames[0]), "OK kf"):
+        if not self._accepted(await self._exchange(kf_line(frames[0])), "OK kf"):
             return False
-        self._stream_task = self._spawn(self._stream(frames[1:]))
+        self._stream_task = self._spawn(stream_frames(frames[1:], self._exchange, self._accepted))
         return True
-
-    async def _send_frame(self, frame: Keyframe) -> str | None:
-        """One KF line."""
-        return await self._exchange(f"KF {frame.ms} " + " ".join(str(a) for a in frame.angles))
-
-    async def _stream(self, frames: list[Keyframe]) -> None:
-        """Keep the board's queue topped up: on BUSY wait a little and resend (that feeds its watchdog too)."""
-        for frame in frames:
-            while True:
-                reply = await self._send_frame(frame)
-                if reply == "BUSY":
-                    await asyncio.sleep(min(max(frame.ms / 4000, 0.02), 0.2))
-                    continue
-                if not self._accepted(reply, "OK kf"):
-                    await self._exchange("REST")
-                    return
-                break
-        await self._exchange("KF END")
 
     async def _echo(self, frames: list[Keyframe]) -> None:
         """PoseSent for each keyframe target when the board starts moving toward it (the host's copy)."""
