@@ -123,7 +123,7 @@ class Brain:
     def _apply(self, reply: ReplyState) -> None:
         """Make a used reply's changes: the exchange into the history, its held text for the next turn."""
         self._held = reply.held_next
-        self._said.add_reply([*reply.budget.spoken, reply.offer])
+        self._said.add_reply([" ".join(reply.budget.spoken), reply.offer])  # pieces joined: a clause with its sentence
         self._asked.add(sentence_key(reply.heard))
         if self.memory_mode != "off" and reply.heard:  # even when every backend failed: the person still said it
             self.memory.hear(reply.heard)

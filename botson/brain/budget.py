@@ -47,8 +47,12 @@ class WordBudget:
         """Clauses dropped because their sentence had already said them."""
         self._keys: set[str] = set()
         """The keys of the sentences this reply spoke or held."""
+        self.open_clause = ""
+        """A first clause handed to the voice whose sentence has not ended yet: the rest of it is said whole."""
+        self.waiting_clause = ""
+        """A first clause said before (2+ words), kept back to be judged with the rest of its sentence."""
 
-    def take(self, sentence: str, force: bool = False) -> str | None:
+    def take(self, sentence: str, force: bool = False, clause: bool = False) -> str | None:
         """The text to speak now for this piece of the reply, or None when it is held (or all said before).
 
         The piece is judged sentence by sentence as the person hears them
@@ -57,7 +61,14 @@ class WordBudget:
         sentence far over the budget (a model stuck in a loop) is cut at the
         last comma within the budget, or at the budget itself; the rest is held.
         `force` says a sentence of an earlier reply again (when nothing else is left to say).
+        `clause`: the piece is a first clause whose sentence goes on (see take_clause).
         """
+        if clause:
+            return self._take_clause(sentence)
+        if self.waiting_clause:
+            sentence, self.waiting_clause = f"{self.waiting_clause} {sentence}", ""
+        if self.open_clause:
+            return self._rest_of_clause(sentence)
         sentence = self._fresh_part(sentence, force)
         if not sentence:
             return None
@@ -73,6 +84,43 @@ class WordBudget:
             return head
         self.spoken.append(sentence)
         return sentence
+
+    def _take_clause(self, clause: str) -> str | None:
+        """A first clause goes to the voice at once unless it was said before: then it waits for its sentence.
+
+        Once said, it commits its sentence: a listener hears half a sentence as a fault and a repeated
+        one only as a repeat, so the rest is said whatever the repeat check would do (`_rest_of_clause`)."""
+        key = sentence_key(clause)
+        if len(key.split()) >= 2 and key in self._keys | self.said_before or self.held or self.spoken:
+            self.waiting_clause = clause
+            return None
+        self._keys |= said_keys(clause) if len(key.split()) >= 2 else set()
+        self.spoken.append(clause)
+        self.open_clause = clause
+        return clause
+
+    def _rest_of_clause(self, piece: str) -> str | None:
+        """The piece's first sentence ends the spoken clause's: said whole (cut at the budget, the rest held)."""
+        heard = heard_sentences(piece)
+        if not heard:
+            return None
+        rest, others = heard[0], " ".join(heard[1:])
+        whole = f"{self.open_clause} {rest}"
+        self.open_clause = ""
+        self._keys |= {sentence_key(rest)} | said_keys(whole)
+        limit = self.budget_words * self.slack
+        if word_count(whole) > (limit if self.slack <= 1.0 else 2 * limit):
+            rest, tail = _cut(rest, max(self.budget_words - word_count(whole) + word_count(rest), 1))
+            self.held.append(tail)
+        self.spoken.append(rest)
+        more = self.take(others) if others else None
+        return f"{rest} {more}" if more else rest
+
+    def close_clause(self, closing: str) -> str:
+        """The spoken clause's sentence will not come (the reply was cut): a short sentence closes it."""
+        self.open_clause = ""
+        self.spoken.append(closing)
+        return closing
 
     def _fresh_part(self, piece: str, force: bool) -> str:
         """The piece's sentences that neither this reply nor (unless forced) a recent one said, loops unlooped."""

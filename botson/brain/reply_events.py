@@ -24,6 +24,8 @@ from botson.events import Event, FirstToken, ReplyDone, ReplySentence, Sentiment
 from botson.profile import Profile
 
 APOLOGY_TEXT = "Sorry, my brain is not answering right now. Please try again in a moment."
+LOST_THREAD = "Sorry, I lost my thread."
+"""Closes a first clause the voice said when the rest of its sentence never came (the stream was cut)."""
 SENTENCE_ENDS = (".", "!", "?", "…", '"', "'", ")")
 FOREIGN_NOTE = "reply not in a script the voice reads"
 FRESH_LINES = {
@@ -58,14 +60,14 @@ class ReplyEvents:
                 return []
             reply.sentiment = item.name
             return [SentimentKnown(turn=turn, sentiment=item.name, gesture=item.gesture)]
-        return self.emit_sentence(item.text, reply, turn)
+        return self.emit_sentence(item.text, reply, turn, item.clause)
 
-    def emit_sentence(self, sentence: str, reply: ReplyState, turn: int) -> list[Event]:
-        """A sentence through the budget (none the voice cannot read)."""
+    def emit_sentence(self, sentence: str, reply: ReplyState, turn: int, clause: bool = False) -> list[Event]:
+        """A sentence (or a first clause) through the budget (none the voice cannot read)."""
         if not readable(sentence):
             reply.foreign += 1
             return []
-        spoken = reply.budget.take(sentence)
+        spoken = reply.budget.take(sentence, clause=clause)
         return [ReplySentence(turn=turn, text=spoken)] if spoken else []
 
     def finish(self, text: str, reader: ReplyStream, reply: ReplyState, model: str, turn: int) -> list[Event]:
@@ -83,13 +85,25 @@ class ReplyEvents:
         if reply.sentiment is None:
             chosen = (read_gesture(reader.raw) or "") if self.profile.gesture_field else ""
             out += self.emit(StreamedSentiment(reader.sentiment or parsed.sentiment, chosen), reply, turn)
+        waiting, reply.budget.waiting_clause = reply.budget.waiting_clause, ""
+        if waiting and not reply.started:  # a clause said before, and nothing of its sentence came after it
+            out += self.emit_sentence(waiting, reply, turn)
         if not reply.started:
             for sentence in split_sentences(parsed.response):
                 out += self.emit_sentence(sentence, reply, turn)
+        out += self._closed_clause(reply, turn)
         if not reply.started and not reply.foreign:  # all said in a recent reply: something fresh
             out += self._said_anew(split_sentences(parsed.response) or [parsed.response], reply, turn)
         return [*out, *self.close(text, reply, [*parsed.repaired, *dropped, *self._repairs(reply)], reader.raw,
                                   model, turn)]
+
+    def _closed_clause(self, reply: ReplyState, turn: int) -> list[Event]:
+        """A first clause was said and the rest of its sentence never came: a short sentence closes it."""
+        if not reply.budget.open_clause:
+            return []
+        reply.notes.append("closed a first clause whose sentence was cut")
+        closing = APOLOGY_TEXT if reply.errors else LOST_THREAD
+        return [ReplySentence(turn=turn, text=reply.budget.close_clause(closing))]
 
     def _said_anew(self, sentences: list[str], reply: ReplyState, turn: int) -> list[Event]:
         """Every sentence was said recently: a fresh acknowledgement, or (a question asked twice) the first said

@@ -27,13 +27,17 @@ class SentenceSplitter:
         self._buffer = ""
         self.first_clause_chars = first_clause_chars
         self._emitted = False
+        self.gave_clause = False
+        """True when the last feed() returned the reply's first clause (its sentence goes on)."""
 
     def feed(self, text: str) -> list[str]:
         """Add streamed text; return the sentences (or the first clause) completed by it."""
         self._buffer += text
         sentences = self._sentences()
+        self.gave_clause = False
         if not sentences and not self._emitted and self.first_clause_chars:
             sentences = self._first_clause()
+            self.gave_clause = bool(sentences)
         self._emitted = self._emitted or bool(sentences)
         return sentences
 

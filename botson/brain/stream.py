@@ -35,9 +35,11 @@ class StreamedSentiment:
 
 @dataclass(frozen=True)
 class StreamedSentence:
-    """One complete, speakable sentence of the Response field."""
+    """One complete, speakable sentence of the Response field (or the first clause of one)."""
 
     text: str
+    clause: bool = False
+    """True for a first clause handed out before its sentence ended: the rest of the sentence follows."""
 
 
 def decode_partial(body: str, quote: str = '"') -> tuple[str, bool]:
@@ -90,7 +92,7 @@ class ReplyStream:
         if self.sentiment is None:
             self._sentiment()
         found = self._announce()
-        found.extend(StreamedSentence(s) for s in self._new_sentences())
+        found.extend(self._new_sentences())
         return found + self._announce()  # the paper's letter at the end of the text
 
     def _announce(self, finished: bool = False) -> list[StreamedSentiment | StreamedSentence]:
@@ -119,8 +121,8 @@ class ReplyStream:
         if match:
             self.sentiment, _ = read_sentiment(match.group(2), self.profile)
 
-    def _new_sentences(self) -> list[str]:
-        """Sentences of the Response field completed since the last call."""
+    def _new_sentences(self) -> list[StreamedSentence]:
+        """Sentences of the Response field completed since the last call (the first clause marked as one)."""
         if self.response_closed or self._nested:
             return []
         opened = _RESPONSE_OPEN.search(self.raw)
@@ -132,10 +134,11 @@ class ReplyStream:
             return []
         fresh = text[self._spoken_chars:]
         self._spoken_chars = len(text)
-        sentences = self._clean(self._splitter.feed(fresh), last=False)
+        pieces = self._clean(self._splitter.feed(fresh), last=False)
+        sentences = [StreamedSentence(s, self._splitter.gave_clause) for s in pieces]
         if closed:
             self.response_closed = True
-            sentences += self._clean(self._splitter.flush(), last=True)
+            sentences += [StreamedSentence(s) for s in self._clean(self._splitter.flush(), last=True)]
         return sentences
 
     def _clean(self, sentences: list[str], last: bool) -> list[str]:
