@@ -6,6 +6,12 @@ import re
 
 _BOUNDARY = re.compile(r"(?<=[.!?…])[\"')\]]*\s+(?=\S)")
 """End punctuation, closing quotes, then space before the next sentence."""
+_ENDS_NOW = re.compile(r"(?:(?<=[A-Za-z])[!?]|(?<=[a-z]{2})\.)$")
+"""A sentence end at the end of what streamed so far that nothing after it can undo: '!' or '?' after a
+letter, '.' after a word (not a digit: '3.5'); the sentence goes to the voice without waiting for the
+next token (abbreviations still wait)."""
+_CLAUSE_ENDS_NOW = re.compile(r"(?<=[A-Za-z][,;:])$")
+"""A comma (semicolon, colon) after a letter at the end of the stream so far: the clause is over ('8,849' waits)."""
 _ABBREVIATIONS = ("mr.", "mrs.", "ms.", "dr.", "e.g.", "i.e.", "etc.", "vs.", "st.")
 MIN_SENTENCE_CHARS = 12
 """Shorter pieces ('Oh.') are joined to the next sentence so the voice isn't choppy."""
@@ -43,7 +49,7 @@ class SentenceSplitter:
 
     def _first_clause(self) -> list[str]:
         """The reply's first clause, if one is complete and long enough."""
-        for match in _CLAUSE_END.finditer(self._buffer):
+        for match in [*_CLAUSE_END.finditer(self._buffer), *_CLAUSE_ENDS_NOW.finditer(self._buffer)]:
             clause = self._buffer[: match.start()].strip()
             if len(clause) >= self.first_clause_chars and len(clause.split()) >= MIN_CLAUSE_WORDS:
                 self._buffer = self._buffer[match.end():]
@@ -56,12 +62,22 @@ class SentenceSplitter:
         start = 0
         for match in _BOUNDARY.finditer(self._buffer):
             candidate = self._buffer[start:match.start()].strip()
-            if len(candidate) < MIN_SENTENCE_CHARS or _ends_in_abbreviation(candidate):
+            if len(candidate) < self._shortest(sentences) or _ends_in_abbreviation(candidate):
                 continue
             sentences.append(self._buffer[start:match.end()].strip())
             start = match.end()
+        rest = self._buffer[start:].strip()
+        if len(rest) >= self._shortest(sentences) and _ENDS_NOW.search(rest) and not _ends_in_abbreviation(rest):
+            sentences.append(rest)
+            start = len(self._buffer)
         self._buffer = self._buffer[start:]
         return sentences
+
+    def _shortest(self, found: list[str]) -> int:
+        """Characters a sentence needs to go alone: a reply's first one as few as its first clause ('Goodbye!',
+        'I see.' start the voice like 'Oh,' does); later ones MIN_SENTENCE_CHARS, so the voice isn't choppy."""
+        first = not self._emitted and not found and self.first_clause_chars
+        return min(self.first_clause_chars, MIN_SENTENCE_CHARS) if first else MIN_SENTENCE_CHARS
 
     def flush(self) -> list[str]:
         """Whatever is left, as a last sentence."""

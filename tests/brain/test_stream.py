@@ -90,9 +90,9 @@ def test_the_first_clause_goes_to_the_voice_before_its_sentence_ends() -> None:
     from botson.brain.sentences import SentenceSplitter
 
     streamed = SentenceSplitter(first_clause_chars=9)
-    assert streamed.feed("Hello there Sam,") == []  # the clause may still go on
-    assert streamed.feed(" nice") == ["Hello there Sam,"]
-    assert streamed.feed(" to meet you. And") == ["nice to meet you."]
+    assert streamed.feed("Hello there Sam") == []  # the clause may still go on
+    assert streamed.feed(",") == ["Hello there Sam,"], "a comma after a word ends the clause: no wait for the next token"
+    assert streamed.feed(" nice to meet you. And") == ["nice to meet you."]
     pieces = SentenceSplitter(first_clause_chars=12)
     assert pieces.feed("The tallest mountain, at 8,849 metres") == ["The tallest mountain,"]
     assert pieces.feed(" high, is Everest. It") == ["at 8,849 metres high, is Everest."], "only the first clause"
@@ -101,6 +101,33 @@ def test_the_first_clause_goes_to_the_voice_before_its_sentence_ends() -> None:
     short = SentenceSplitter(first_clause_chars=12)
     assert short.feed("Oh, I see what you mean. Yes.") == ["Oh, I see what you mean."], "too short a clause waits"
     assert SentenceSplitter().feed("Hello Sam, nice to meet you. And") == ["Hello Sam, nice to meet you."]
+
+
+def test_a_sentence_goes_out_on_its_end_mark_unless_the_next_token_could_change_it() -> None:
+    """'!' or '?' after a letter and '.' after a word end a sentence at once; a number, an abbreviation or a
+    comma after a digit wait for the next token."""
+    from botson.brain.sentences import SentenceSplitter
+
+    now = SentenceSplitter()
+    assert now.feed("You are very welcome!") == ["You are very welcome!"]
+    assert now.feed(" Is that right?") == ["Is that right?"]
+    assert now.feed(" I think it is.") == ["I think it is."]
+    waits = SentenceSplitter()
+    assert waits.feed("It is about 3.") == [] and waits.feed("5 metres tall. It") == ["It is about 3.5 metres tall."]
+    assert waits.feed(" was seen by Dr.") == [] and waits.feed(" Lee. And") == ["It was seen by Dr. Lee."]
+    assert waits.feed(" Oh.") == [], "shorter than a sentence: joined to the next"
+    number = SentenceSplitter(first_clause_chars=3)
+    assert number.feed("About 8,") == [] and number.feed("849 metres, the") == ["About 8,849 metres,"]
+
+
+def test_a_short_first_sentence_starts_the_voice_like_a_first_clause() -> None:
+    """'Goodbye!' goes alone when it opens a reply (botson's first_clause_chars); later short ones are joined."""
+    from botson.brain.sentences import SentenceSplitter
+
+    first = SentenceSplitter(first_clause_chars=3)
+    assert first.feed("Goodbye!") == ["Goodbye!"]
+    assert first.feed(" It was lovely. Oh. Come back soon. And") == ["It was lovely.", "Oh. Come back soon."]
+    assert SentenceSplitter().feed("Goodbye! It was lovely. And") == ["Goodbye! It was lovely."], "paper: joined"
 
 
 def test_a_word_ending_like_an_abbreviation_still_ends_its_sentence() -> None:
