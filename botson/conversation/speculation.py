@@ -19,6 +19,7 @@ import numpy as np
 
 from botson.audio import Audio
 from botson.brain.brain import PendingReply
+from botson.brain.repeats import sentence_key
 from botson.conversation.reply import ReplyOutput
 from botson.conversation.result import TurnResult
 from botson.ears.eager import silent_tail_samples
@@ -57,13 +58,15 @@ class Speculation:
     def continued_by(self, audio: Audio, text: str) -> bool:
         """True when the audio is the snapshot's plus at most the rest of the endpointer's silent tail (an
         early snapshot; after a quiet one, the VAD's hangover too), and its transcript is the one this
-        reply answers.
+        reply answers: the same words (whisper's punctuation and case aside: the quiet snapshot's
+        "...for happy" and the tail's "...for happy?" ask the same, and the reply restarted 260 ms late).
 
         Speech after the snapshot drops this speculation (Speculator.speech_resumed), so what may
         follow the snapshot here is silence, or the hangover's quiet frames, only."""
         mine, final = self.audio.samples, audio.samples
         extra = len(final) - len(mine)
-        return (bool(text) and text == self.text and 0 <= extra <= silent_tail_samples()
+        same_words = text == self.text or sentence_key(text) == sentence_key(self.text)
+        return (bool(text) and same_words and 0 <= extra <= silent_tail_samples()
                 and bool(np.array_equal(final[: len(mine)], mine)))
 
     async def use(self) -> TurnResult:

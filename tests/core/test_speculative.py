@@ -194,6 +194,30 @@ async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) ->
     await robot.close()
 
 
+class UnpunctuatedFirstSTT(HeardSTT):
+    """HeardSTT whose first transcript of a pause lacks the final full stop (whisper on a quiet snapshot)."""
+
+    def transcribe(self, audio: Audio) -> str:
+        """The words, the first call without its end mark."""
+        text = super().transcribe(audio)
+        return text.rstrip(".") if len(self.heard_ms) == 1 else text
+
+
+async def test_a_tail_transcript_differing_only_in_punctuation_keeps_the_reply(espeak: Any) -> None:
+    first = _speech(FIRST)
+    backend = ByTextBackend(delay_s=0.002)
+    robot, mic, _events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
+    assert robot.ears is not None and isinstance(robot.ears.stt, EagerTranscriber)
+    stt = robot.ears.stt.stt = UnpunctuatedFirstSTT(first.duration_ms + 1000)
+    mic.silence(300)
+    mic.play(first)
+    result = await robot.hear_and_reply()
+    assert result is not None and result.speculation == "used"
+    assert len(stt.heard_ms) >= 2, "a quiet snapshot and the tail's were transcribed"
+    assert len(backend.requests) == 1, "'Hello robot' and 'Hello robot.' are the same words: no second request"
+    await robot.close()
+
+
 async def test_without_the_knob_the_reply_starts_after_the_end(espeak: Any) -> None:
     first = _speech(FIRST)
     robot, mic, events = _robot([ByTextBackend(delay_s=0.002)], espeak, first.duration_ms + 1000, speculative=False)
