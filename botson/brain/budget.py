@@ -61,7 +61,7 @@ class WordBudget:
         sentence far over the budget (a model stuck in a loop) is cut at the
         last comma within the budget, or at the budget itself; the rest is held.
         `force` says a sentence of an earlier reply again (when nothing else is left to say).
-        `clause`: the piece is a first clause whose sentence goes on (see take_clause).
+        `clause`: the piece is a first clause whose sentence goes on (see _take_clause).
         """
         if clause:
             return self._take_clause(sentence)
@@ -91,7 +91,7 @@ class WordBudget:
         Once said, it commits its sentence: a listener hears half a sentence as a fault and a repeated
         one only as a repeat, so the rest is said whatever the repeat check would do (`_rest_of_clause`)."""
         key = sentence_key(clause)
-        if len(key.split()) >= 2 and key in self._keys | self.said_before or self.held or self.spoken:
+        if (len(key.split()) >= 2 and key in (self._keys | self.said_before)) or self.held or self.spoken:
             self.waiting_clause = clause
             return None
         self._keys |= said_keys(clause) if len(key.split()) >= 2 else set()
