@@ -106,15 +106,19 @@ class WordBudget:
             return None
         rest, others = heard[0], " ".join(heard[1:])
         whole = f"{self.open_clause} {rest}"
+        unlooped, looped = without_repeated_clauses(whole)
+        if looped and sentence_key(unlooped) == sentence_key(self.open_clause):
+            rest = ""  # "I'm sorry, I'm sorry.": the rest only loops the clause, which stands as said
+        self.repeated_clauses += looped if not rest else 0
         self.open_clause = ""
-        self._keys |= {sentence_key(rest)} | said_keys(whole)
+        self._keys |= {sentence_key(rest)} | said_keys(whole) if rest else set()
         limit = self.budget_words * self.slack
-        if word_count(whole) > (limit if self.slack <= 1.0 else 2 * limit):
+        if rest and word_count(whole) > (limit if self.slack <= 1.0 else 2 * limit):
             rest, tail = _cut(rest, max(self.budget_words - word_count(whole) + word_count(rest), 1))
             self.held.append(tail)
-        self.spoken.append(rest)
+        self.spoken += [rest] if rest else []
         more = self.take(others) if others else None
-        return f"{rest} {more}" if more else rest
+        return " ".join(p for p in (rest, more) if p) or None
 
     def close_clause(self, closing: str) -> str:
         """The spoken clause's sentence will not come (the reply was cut): a short sentence closes it."""

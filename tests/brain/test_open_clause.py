@@ -80,6 +80,14 @@ async def test_a_clause_said_before_waits_for_its_sentence_and_the_repeat_is_dro
     assert "1 repeated sentences dropped" in done.repaired
 
 
+async def test_a_rest_that_only_loops_the_clause_is_not_said():
+    """The demo's SmolLM2 turn: "I'm sorry, I'm sorry." says the clause, then goes on with the next sentence."""
+    backend = ScriptedBackend().say(_reply("I'm sorry, I'm sorry. What's a word for happy?", "sad"))
+    pieces, done = await _said(Brain(BOTSON, [backend]), "What is a word for happy?", 1)
+    assert pieces == ["I'm sorry,", "What's a word for happy?"]
+    assert "1 repeated clauses dropped" in done.repaired
+
+
 def test_a_whole_sentence_after_a_clause_is_judged_as_one_and_later_sentences_still_drop_repeats():
     budget = WordBudget(30, 1.0, frozenset({"i love to dance"}))
     assert budget.take("Oh,", clause=True) == "Oh,"
