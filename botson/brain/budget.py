@@ -51,6 +51,8 @@ class WordBudget:
         """A first clause handed to the voice whose sentence has not ended yet: the rest of it is said whole."""
         self.waiting_clause = ""
         """A first clause said before (2+ words), kept back to be judged with the rest of its sentence."""
+        self.first_clause = ""
+        """The first clause the voice was handed early ('' when the reply began with a whole sentence)."""
 
     def take(self, sentence: str, force: bool = False, clause: bool = False) -> str | None:
         """The text to speak now for this piece of the reply, or None when it is held (or all said before).
@@ -96,7 +98,7 @@ class WordBudget:
             return None
         self._keys |= said_keys(clause) if len(key.split()) >= 2 else set()
         self.spoken.append(clause)
-        self.open_clause = clause
+        self.open_clause = self.first_clause = clause
         return clause
 
     def _rest_of_clause(self, piece: str) -> str | None:

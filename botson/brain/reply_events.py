@@ -98,12 +98,19 @@ class ReplyEvents:
                                   model, turn)]
 
     def _closed_clause(self, reply: ReplyState, turn: int) -> list[Event]:
-        """A first clause was said and the rest of its sentence never came: a short sentence closes it."""
-        if not reply.budget.open_clause:
-            return []
-        reply.notes.append("closed a first clause whose sentence was cut")
-        closing = APOLOGY_TEXT if reply.errors else LOST_THREAD
-        return [ReplySentence(turn=turn, text=reply.budget.close_clause(closing))]
+        """A first clause was said and the rest of its sentence never came: a short sentence closes it.
+
+        A clause left alone (its rest only looped it, the later sentences were repeats: "I'm sorry,")
+        gets a fresh acknowledgement, so the reply does not end on a comma's rising tune."""
+        budget = reply.budget
+        if budget.open_clause:
+            reply.notes.append("closed a first clause whose sentence was cut")
+            closing = APOLOGY_TEXT if reply.errors else LOST_THREAD
+            return [ReplySentence(turn=turn, text=budget.close_clause(closing))]
+        line = self._fresh(reply) if budget.first_clause and budget.spoken == [budget.first_clause] else ""
+        spoken = budget.take(line) if line else None
+        reply.notes += ["closed a lone first clause with a fresh line"] if spoken else []
+        return [ReplySentence(turn=turn, text=spoken)] if spoken else []
 
     def _said_anew(self, sentences: list[str], reply: ReplyState, turn: int) -> list[Event]:
         """Every sentence was said recently: a fresh acknowledgement, or (a question asked twice) the first said

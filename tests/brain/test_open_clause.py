@@ -88,6 +88,19 @@ async def test_a_rest_that_only_loops_the_clause_is_not_said():
     assert "1 repeated clauses dropped" in done.repaired
 
 
+async def test_a_clause_left_alone_gets_a_fresh_line():
+    """The demo's story turn: the rest loops the clause and the next sentence is a repeat: 'I'm sorry,' alone
+    would end the reply on a comma, so a fresh acknowledgement follows."""
+    backend = (ScriptedBackend("embedded:SmolLM2-135M-Instruct.Q4_1")
+               .say(_reply("That would be happy. What's the next one?"))
+               .say(_reply("I'm sorry, I'm sorry. What's the next one?")))
+    brain = Brain(BOTSON, [backend])
+    await _said(brain, "A word for glad?", 1)
+    pieces, done = await _said(brain, "Tell me a story.", 2)
+    assert pieces == ["I'm sorry,", "I see."]
+    assert "closed a lone first clause with a fresh line" in done.repaired
+
+
 def test_a_whole_sentence_after_a_clause_is_judged_as_one_and_later_sentences_still_drop_repeats():
     budget = WordBudget(30, 1.0, frozenset({"i love to dance"}))
     assert budget.take("Oh,", clause=True) == "Oh,"
