@@ -34,7 +34,7 @@ from botson.ears.duplex_script import INTERRUPTIONS, NOISES, REPLIES, at_level, 
 from botson.ears.fake_sounddevice import FakeSoundDevice
 from botson.ears.metrics import percentile, wer
 from botson.ears.room import SAMPLES_PER_MS, Room, RoomAcoustics
-from botson.events import BargeIn, Event, EventBus
+from botson.events import AudioEnded, BargeIn, Event, EventBus
 
 KINDS = ("quiet", "barge_in", "noise")
 QUESTIONS = ("Tell me something nice.", "What do you think about that?", "Go on, tell me more.")
@@ -77,6 +77,10 @@ class LoopTurn:
     """The person's true onset to the detector's onset (what the canceller ate), milliseconds."""
     paused_ms: float | None = None
     """When the voice was told to pause in the burst that was the barge-in (room clock), milliseconds."""
+    silent_at_onset_ms: float | None = None
+    """How long the robot's voice had been silent at the speaker when the person began (None: it was sounding)."""
+    timeline: str = ""
+    """The voice's events around the person's onset, room-clock ms against it (for cuts before the onset)."""
     said: str = ""
     heard: str = ""
     alone: str = ""
@@ -144,10 +148,15 @@ async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generato
     onset: dict[str, float] = {}
     mark = len(lr.events)
 
+    def person_speaks() -> None:
+        if "at" not in onset and sound is not None:
+            onset["sounding_until"] = lr.room.sounding_until / SAMPLES_PER_MS  # the voice's last loud sample so far
+            onset["at"] = lr.room.say(sound)
+
     def on_event(event: Event) -> None:
         if event.kind == "audio_started" and sound is not None and "scheduled" not in onset:
             onset["scheduled"] = 1.0
-            loop.call_later(float(rng.uniform(0.8, 2.5)), lambda: onset.setdefault("at", lr.room.say(sound)))
+            loop.call_later(float(rng.uniform(0.8, 2.5)), person_speaks)
 
     lr.hook = on_event
     loop.call_later(0.2, lr.fake.speak_into, _question(index))
@@ -156,6 +165,8 @@ async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generato
     finally:
         lr.hook = None
     turn = _outcome(lr, kind, result, onset.get("at"), lr.events[mark:])
+    if "at" in onset and onset["sounding_until"] < onset["at"]:
+        turn.silent_at_onset_ms = round(onset["at"] - onset["sounding_until"], 1)
     if result is not None and result.interrupted:
         lr.backend.reply = ANSWER_AFTER_CUT
         after = await robot.hear_and_reply(no_speech_ms=3000)
@@ -194,7 +205,23 @@ def _outcome(lr: LoopRoom, kind: str, result: Any, onset_ms: float | None, event
         pauses = [e for e in events[: events.index(barged)] if e.kind == "voice_paused"]
         told_ms = pauses[-1].at_ms if pauses else barged.at_ms
         turn.paused_ms = told_ms - 1000.0 * lr.fake._room_start_s
+    if interrupted and onset_ms is not None and turn.stopped_ms is not None and turn.stopped_ms <= onset_ms:
+        turn.timeline = _timeline(lr, events, onset_ms)
     return turn
+
+
+TIMELINE_KINDS = ("audio_started", "audio_ended", "voice_paused", "voice_resumed", "barge_in", "reply_interrupted")
+
+
+def _timeline(lr: LoopRoom, events: list[Event], onset_ms: float) -> str:
+    """The voice's events of a turn as 'kind@ms' against the person's onset on the room's clock."""
+    start_ms = 1000.0 * lr.fake._room_start_s
+    parts = []
+    for event in events:
+        if event.kind in TIMELINE_KINDS:
+            extra = f"(stopped={event.stopped})" if isinstance(event, AudioEnded) else ""
+            parts.append(f"{event.kind}{extra}@{event.at_ms - start_ms - onset_ms:+.0f}")
+    return " ".join(parts)
 
 
 def _alone(phrase: Audio, room: Room) -> Audio:
@@ -241,7 +268,9 @@ def _progress(turn: LoopTurn) -> str:
     if not turn.interrupted:
         return f"not cut, {turn.falters} falters"
     reaction = "-" if turn.onset_ms is None or turn.stopped_ms is None else f"{turn.stopped_ms - turn.onset_ms:.0f}"
-    return f"cut, reaction {reaction} ms, heard {turn.heard!r}"
+    silent = "" if turn.silent_at_onset_ms is None else f", voice silent {turn.silent_at_onset_ms:.0f} ms at the onset"
+    timeline = f", events vs onset: {turn.timeline}" if turn.timeline else ""
+    return f"cut, reaction {reaction} ms{silent}, heard {turn.heard!r}{timeline}"
 
 
 def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[LoopTurn]) -> dict[str, Any]:

@@ -28,6 +28,9 @@ RESYNC_MS behind its stamps was re-placed, shifting the reference against the ec
 RESYNC_MS = 40
 """A block stamped further than this from where its playback's last block ended starts a new run."""
 SAMPLES_PER_MS = SPEECH_RATE_HZ // 1000
+IDLE_AFTER_MS = 200
+"""A speaker whose written output has been silent this long is idle: a late block then holds no echo (the
+speaker keeps one stream open and writes its silence too; a stalled callback there is not a late reference)."""
 
 
 class EchoReference:
@@ -43,6 +46,8 @@ class EchoReference:
         self._run_end: int | None = None
         self.written_until_ms = float("-inf")
         """Clock time where the latest written audio ends, milliseconds."""
+        self.sounding_until_ms = float("-inf")
+        """Clock time where the latest written non-silent sample ends, milliseconds."""
 
     def write(self, samples: np.ndarray, rate_hz: int, at_ms: float) -> None:
         """Record one block of int16 output at rate_hz whose first sample reaches the device at at_ms."""
@@ -55,6 +60,9 @@ class EchoReference:
             self._chunks.append(block)
             self._run_end = start + len(block)
             self.written_until_ms = max(self.written_until_ms, self._run_end / SAMPLES_PER_MS)
+            loud = np.flatnonzero(block)
+            if len(loud):
+                self.sounding_until_ms = max(self.sounding_until_ms, (start + int(loud[-1]) + 1) / SAMPLES_PER_MS)
             self._forget_before(self._run_end - KEEP_MS * SAMPLES_PER_MS)
 
     def write_audio(self, audio: Audio, at_ms: float) -> None:
@@ -85,7 +93,7 @@ class EchoReference:
 
     def late_by_ms(self, until_ms: float) -> float:
         """While a playback runs, how far its written audio ends before until_ms (0 when ahead or idle)."""
-        if self._run_end is None:
+        if self._run_end is None or self.sounding_until_ms < self.written_until_ms - IDLE_AFTER_MS:
             return 0.0
         return max(0.0, until_ms - self.written_until_ms)
 

@@ -5,6 +5,12 @@ add_device(), unplug(), replug(), speak_into() for the mic side, played() for th
 place_in_room() to let the mics hear the speakers through a simulated room (ears.room).
 Streams run their callbacks from a thread at real-time pace, as PortAudio does, and pass
 PortAudio's time stamps (inputBufferAdcTime, outputBufferDacTime, currentTime, seconds).
+An output stream has a device latency, as a real one: its callback fills a block `latency`
+before the block reaches the device (outputBufferDacTime is that far ahead of currentTime),
+the block sounds in the room at its DAC time, and a stream stopped from its callback plays
+out what it has buffered before finished_callback. `latency="low"` or `"high"` (PortAudio's
+default) picks the device's low or high suggested latency; a stream's `latency` attribute
+is what it got (the suggested latency plus one block), as PortAudio reports it.
 """
 
 from __future__ import annotations
@@ -22,6 +28,12 @@ from botson.ears.room import Room
 
 PLAYED_KEEP = 20
 """Output streams played() remembers, newest last (a long soak must not grow by every reply)."""
+PLAYED_KEEP_BLOCKS = 6000
+"""Blocks of one stream's output played() keeps, the newest (a stream open for a whole soak must not grow)."""
+LOW_LATENCY_S = 0.010
+HIGH_LATENCY_S = 0.100
+"""A fake output device's suggested latencies, seconds (PortAudio's ALSA defaults are about 9 and 35 ms on a
+hardware device; through a sound server's 'default' device, 'high' is often 100 ms or more)."""
 
 
 class PortAudioError(Exception):
@@ -42,6 +54,8 @@ class FakeDevice:
     rates_hz: tuple[int, ...]
     default_rate_hz: int
     present: bool = True
+    low_latency_s: float = LOW_LATENCY_S
+    high_latency_s: float = HIGH_LATENCY_S
 
     def info(self) -> dict[str, Any]:
         """The dict sounddevice.query_devices returns for a device."""
@@ -55,11 +69,12 @@ class FakeSoundDevice:
     """The parts of sounddevice Botson uses, over pretend devices."""
 
     devices: list[FakeDevice] = field(default_factory=list)
-    _played: list[Audio] = field(default_factory=list)
+    _outputs: list[tuple[int, list[np.ndarray]]] = field(default_factory=list)
     _mic_audio: list[np.ndarray] = field(default_factory=list)
     room: Room | None = None
     """Where the devices are: mics hear the speakers' echo and the person through it."""
     _room_start_s: float = 0.0
+    _started: dict[str, int] = field(default_factory=lambda: {"input": 0, "output": 0})
     PortAudioError = PortAudioError
     CallbackStop = CallbackStop
 
@@ -100,8 +115,14 @@ class FakeSoundDevice:
         return round((at_s - self._room_start_s) * SPEECH_RATE_HZ)
 
     def played(self) -> list[Audio]:
-        """What output streams played, one Audio per stream (the newest PLAYED_KEEP)."""
-        return list(self._played)
+        """What output streams played so far, one Audio per stream, the running ones included (the newest
+        PLAYED_KEEP; silence between playbacks included, as a device plays it)."""
+        played = [(rate, list(blocks)) for rate, blocks in list(self._outputs)]
+        return [Audio(np.concatenate(blocks) if blocks else np.zeros(0, np.int16), rate) for rate, blocks in played]
+
+    def streams_started(self, kind: str = "output") -> int:
+        """How many streams of the kind were started so far ('input' or 'output')."""
+        return self._started[kind]
 
     def query_devices(self, device: int | None = None, kind: str | None = None) -> Any:
         """A list of device dicts, or one device's dict (the default one for kind)."""
@@ -145,10 +166,12 @@ class FakeSoundDevice:
 
     def OutputStream(self, device: int | None, samplerate: int, blocksize: int,  # noqa: N802 - sounddevice's name
                      callback: Callable[..., None], finished_callback: Callable[[], None] | None = None,
-                     **_: Any) -> _FakeStream:
-        """A speaker stream recording what its callback writes."""
+                     latency: str | float | None = None, **_: Any) -> _FakeStream:
+        """A speaker stream recording what its callback writes, `latency` ahead of its device."""
         dev = self._check(device, "output", samplerate)
-        return _FakeStream(self, dev, samplerate, blocksize, callback, finished_callback, is_input=False)
+        stream = _FakeStream(self, dev, samplerate, blocksize, callback, finished_callback, is_input=False)
+        stream.latency = stream.block_s + _suggested_latency_s(dev, latency)
+        return stream
 
     def _next_mic_block(self, rate_hz: int, size: int) -> np.ndarray:
         """Pending mic audio (assumed at the stream's rate) or silence."""
@@ -161,6 +184,17 @@ class FakeSoundDevice:
         else:
             self._mic_audio.pop(0)
         return np.pad(block, (0, size - len(block)))
+
+
+def _suggested_latency_s(dev: FakeDevice, latency: str | float | None) -> float:
+    """The latency a stream asked for: 'low', 'high' (also None, sounddevice's default) or seconds."""
+    if latency is None or latency == "high":
+        return dev.high_latency_s
+    if latency == "low":
+        return dev.low_latency_s
+    if isinstance(latency, str):
+        raise PortAudioError(f"latency {latency!r}: allowed values are 'low', 'high' or seconds")
+    return float(latency)
 
 
 @dataclass(frozen=True)
@@ -216,6 +250,9 @@ class _FakeStream:
                  callback: Callable[..., None], finished: Callable[[], None] | None, is_input: bool) -> None:
         self.fake, self.dev, self.rate_hz = fake, dev, rate_hz
         self.blocksize = blocksize or rate_hz // 50
+        self.block_s = self.blocksize / rate_hz
+        self.latency = 0.0 if is_input else self.block_s
+        """Seconds from a callback to its block at the device (output) or from capture to the callback (input)."""
         self.callback, self.finished, self.is_input = callback, finished, is_input
         self._running = False
         self._thread: threading.Thread | None = None
@@ -225,32 +262,37 @@ class _FakeStream:
     def start(self) -> None:
         """Begin calling back."""
         self._running = True
+        kind = "input" if self.is_input else "output"
+        self.fake._started[kind] += 1
+        if not self.is_input:
+            self.fake._outputs.append((self.rate_hz, self._out))
+            del self.fake._outputs[:-PLAYED_KEEP]
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
     def _run(self) -> None:
         """One callback per block until stopped, the callback stops, or the device vanishes.
 
-        An input block is delivered once it has been captured, an output block is asked for
-        when it starts to play (no device latency)."""
+        An input block is delivered once it has been captured; an output block is asked for
+        `latency` before it reaches the device, and its sound enters the room at that time.
+        A callback's CallbackStop lets the buffered blocks play out before finished."""
         start_s, count = time.monotonic(), 0
-        block_s = self.blocksize / self.rate_hz
+        block_s = self.block_s
+        ahead_s = 0.0 if self.is_input else self.latency
         if self.fake.room is not None:
-            self._room = _RoomLink(self.fake, self.rate_hz, start_s, to_room=not self.is_input)
+            self._room = _RoomLink(self.fake, self.rate_hz, start_s + ahead_s, to_room=not self.is_input)
         while self._running and self.dev.present:
             if self.is_input:
                 _sleep_until(start_s + (count + 1) * block_s)
             try:
-                self._one_block(start_s + count * block_s)
+                self._one_block(start_s + count * block_s + ahead_s)
             except CallbackStop:
+                _sleep_until(start_s + (count + 1) * block_s + ahead_s)  # the device plays out its buffer
                 break
             count += 1
             if not self.is_input:
                 _sleep_until(start_s + count * block_s)
         self._running = False
-        if not self.is_input and self._out:
-            self.fake._played.append(Audio(np.concatenate(self._out), self.rate_hz))
-            del self.fake._played[:-PLAYED_KEEP]
         if self.finished:
             self.finished()
 
@@ -267,6 +309,7 @@ class _FakeStream:
             self.callback(out, self.blocksize, stamp, None)
         finally:
             self._out.append(out[:, 0].copy())
+            del self._out[:-PLAYED_KEEP_BLOCKS]
             if self._room:
                 self._room.play(out[:, 0].copy())
 

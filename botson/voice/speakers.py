@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import threading
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
@@ -16,6 +15,7 @@ from botson.audio import Audio, write_wav
 from botson.config import VoiceConfig
 from botson.errors import DeviceError
 from botson.voice.base import Speaker
+from botson.voice.output_feed import FeedEvent, OutputFeed, Playback, fade_out
 
 STEP_MS = 20
 """Granularity of playback pacing and of stop(), milliseconds."""
@@ -23,12 +23,9 @@ KEEP_PLAYBACKS = 100
 """Playbacks a recording speaker keeps (the newest): `botson sim` and `chat` run for hours on one."""
 FADE_MS = 20
 """A stopped playback fades out over this long instead of clicking, milliseconds."""
-
-
-def fade_out(samples: np.ndarray) -> np.ndarray:
-    """The samples ramped linearly down to silence (the tail of a stopped playback)."""
-    ramp = np.linspace(1.0, 0.0, num=len(samples), endpoint=False) if len(samples) else np.zeros(0)
-    return (samples.astype(np.float32) * ramp).astype(np.int16)
+IDLE_CLOSE_S = 30.0
+"""A sound-device speaker closes its output stream after this long with nothing to play (the conversation is
+over), seconds; the next playback opens a new one."""
 
 
 def with_fade(audio: Audio, played: int) -> Audio:
@@ -119,96 +116,151 @@ async def _sleep_until(due_s: float, stop: asyncio.Event) -> None:
 
 
 class SoundDeviceSpeaker:
-    """Plays through a sounddevice output stream; stop() ends playback within one block."""
+    """Plays through one sounddevice output stream kept open for the conversation (silence between replies).
 
-    def __init__(self, device: str | int = "default", backend: Any = None, reference: Any = None) -> None:
+    Each play() queues its audio on the open stream (OutputFeed); the callback sends the
+    queue back to back and silence when it is empty, at PortAudio's low latency. The echo
+    reference gets every block, silence included, on the output callback's own timeline, so
+    its offset against the echo is fixed for as long as the stream stays open: a linear
+    canceller (speex) keeps its alignment from reply to reply. The stream closes after
+    IDLE_CLOSE_S of silence (the conversation is over) and when the device vanishes."""
+
+    def __init__(self, device: str | int = "default", backend: Any = None, reference: Any = None,
+                 idle_close_s: float = IDLE_CLOSE_S) -> None:
         from botson.devices import resolve_device, sounddevice_backend
 
         self._sd = sounddevice_backend(backend)
         self._spec = device
         self._device = resolve_device(device, "output", self._sd)
         self.name = f"speaker:{device}"
-        self._stop = threading.Event()
-        self._cursor = {"at": 0}
-        """Samples the output callback has sent to the device in the current playback."""
+        self.idle_close_s = idle_close_s
+        self._stream: Any = None
+        self._feed: OutputFeed | None = None
+        self.streams_opened = 0
+        """Output streams opened so far (one per conversation, or after a device came back)."""
         self.played_s = 0.0
         """How much of the last playback went out before it ended or was stopped, seconds."""
         self.reference = reference
         """An ears.echo_reference.EchoReference that gets each block as it goes to the device, or None."""
 
     async def play(self, audio: Audio, on_start: Callable[[], None] | None = None) -> bool:
-        """Play to the end or until stop(); on_start fires when the first block goes to the device.
+        """Play to the end or until stop(); on_start fires when the first sample reaches the device.
 
         A device that vanishes mid-playback raises DeviceError (the caller reports it and goes on)."""
         if not len(audio.samples):
             return True
-        from botson.devices import pick_rate, resolve_device
-
-        # found again by name each time: PortAudio renumbers its devices when it lists them again (a mic replugged)
-        self._device = resolve_device(self._spec, "output", self._sd)
-        rate = pick_rate(self._device, "output", audio.sample_rate_hz, self._sd)
-        samples = audio.resampled(rate).samples
-        self._stop.clear()
         loop = asyncio.get_running_loop()
         done: asyncio.Future[str] = loop.create_future()
-        stream = self._open(samples, rate, loop, done, on_start)
+        feed = self._open_feed(audio.sample_rate_hz, loop)
+        playback = Playback(audio.resampled(feed.rate_hz).samples, on_start, done)
+        if not feed.add(playback):  # the stream ended (idle, or lost) just now: a new one
+            self._forget_stream()
+            feed = self._open_feed(audio.sample_rate_hz, loop)
+            playback.samples = audio.resampled(feed.rate_hz).samples
+            feed.add(playback)
+        duration_s = len(playback.samples) / feed.rate_hz
         try:
-            outcome = await asyncio.wait_for(done, timeout=len(samples) / rate + 5.0)
+            outcome = await asyncio.wait_for(done, timeout=duration_s + 5.0)
         except TimeoutError:
             outcome = "lost"
-        finally:
-            await asyncio.to_thread(_close_quietly, stream)
-            if self.reference is not None:
-                self.reference.end_run()
-        self.played_s = min(len(samples), self._cursor["at"]) / rate
+            self._forget_stream()
+        except asyncio.CancelledError:
+            feed.cancel(playback)  # a cancelled reply must not go on sounding
+            raise
+        self.played_s = min(len(playback.samples), playback.sent) / feed.rate_hz
         if outcome == "lost":
             raise DeviceError(f"{self.name}: the device went away mid-playback")
         return outcome == "done"
 
-    def _open(self, samples: np.ndarray, rate: int, loop: asyncio.AbstractEventLoop,
-              done: asyncio.Future[str], on_start: Callable[[], None] | None) -> Any:
-        """Start an output stream whose callback feeds samples; done gets 'done', 'stopped' or 'lost'."""
-        sd = self._sd
-        cursor = self._cursor = {"at": 0}
-        fade = rate * FADE_MS // 1000
+    @property
+    def stream_open(self) -> bool:
+        """True while an output stream is open (playing, or sending silence between replies)."""
+        return self._feed is not None and not self._feed.closed
 
-        def finish(outcome: str) -> None:
-            if not done.done():
-                done.set_result(outcome)
+    def _open_feed(self, wanted_hz: int, loop: asyncio.AbstractEventLoop) -> OutputFeed:
+        """The open stream's feed, opening the stream first if there is none."""
+        if self._feed is not None and self.stream_open:
+            return self._feed
+        from botson.devices import pick_rate, resolve_device
+
+        self._forget_stream()
+        # found again by name each time: PortAudio renumbers its devices when it lists them again (a replug)
+        self._device = resolve_device(self._spec, "output", self._sd)
+        rate = pick_rate(self._device, "output", wanted_hz, self._sd)
+        feed = OutputFeed(rate, FADE_MS)
+        self._stream = self._start_stream(feed, loop)
+        self._feed = feed
+        self.streams_opened += 1
+        return feed
+
+    def _start_stream(self, feed: OutputFeed, loop: asyncio.AbstractEventLoop) -> Any:
+        """Open and start a low-latency output stream whose callback drains the feed."""
+        sd, rate = self._sd, feed.rate_hz
+        idle_limit = round(self.idle_close_s * rate)
+        if self.reference is not None:
+            self.reference.end_run()  # a new stream: its first block is placed by its own stamp
 
         def callback(outdata: np.ndarray, frames: int, stamp: Any, _status: Any) -> None:
-            at = cursor["at"]
-            if at == 0 and on_start:
-                loop.call_soon_threadsafe(on_start)
-            stopping = self._stop.is_set()
-            chunk = fade_out(samples[at : at + min(frames, fade)]) if stopping else samples[at : at + frames]
-            outdata[: len(chunk), 0] = chunk
-            outdata[len(chunk) :, 0] = 0
+            events = feed.fill(outdata[:, 0])
+            ahead_s = _dac_ahead_s(stamp)
             if self.reference is not None:
                 from botson.ears.sources import device_time_ms
 
                 self.reference.write(outdata[:, 0], rate, device_time_ms(stamp, "outputBufferDacTime", 0.0))
-            cursor["at"] = at + (0 if stopping else frames)
-            if stopping or cursor["at"] >= len(samples):
-                loop.call_soon_threadsafe(finish, "stopped" if stopping else "done")
+            for event in events:
+                loop.call_soon_threadsafe(_at_device, loop, ahead_s + event.offset / rate, event)
+            if feed.close_if_idle(idle_limit):
                 raise sd.CallbackStop
+
+        def finished() -> None:
+            for playback in feed.close():  # the device went away with these still to play
+                loop.call_soon_threadsafe(_settle, playback.token, "lost")
 
         try:
             stream = sd.OutputStream(device=self._device, samplerate=rate, channels=1, dtype="int16",
-                                     blocksize=rate * STEP_MS // 1000, callback=callback,
-                                     finished_callback=lambda: loop.call_soon_threadsafe(finish, "lost"))
+                                     blocksize=rate * STEP_MS // 1000, latency="low", callback=callback,
+                                     finished_callback=finished)
             stream.start()
         except sd.PortAudioError as exc:
             raise DeviceError(f"{self.name}: cannot play at {rate} Hz ({exc})") from None
         return stream
 
+    def _forget_stream(self) -> None:
+        """Close the current stream (if any) and drop its feed."""
+        stream, self._stream, self._feed = self._stream, None, None
+        if stream is not None:
+            _close_quietly(stream)
+
     def stop(self) -> None:
-        """Stop the current playback (barge-in): the next block fades out, then silence."""
-        self._stop.set()
+        """Stop the current playback (barge-in): the next block fades out, then silence; queued ones are dropped."""
+        if self._feed is not None:
+            self._feed.stop()
 
     def close(self) -> None:
-        """Stop anything playing."""
-        self._stop.set()
+        """Stop anything playing and close the stream."""
+        self.stop()
+        self._forget_stream()
+
+
+def _dac_ahead_s(stamp: Any) -> float:
+    """How far ahead of now the block's first sample reaches the device (PortAudio's stamps), seconds."""
+    at_s, current_s = getattr(stamp, "outputBufferDacTime", 0.0), getattr(stamp, "currentTime", 0.0)
+    return max(0.0, float(at_s) - float(current_s)) if at_s and current_s else 0.0
+
+
+def _at_device(loop: asyncio.AbstractEventLoop, delay_s: float, event: FeedEvent) -> None:
+    """On the event loop: act on a feed event when its sample reaches the device."""
+    if event.kind == "started":
+        if event.playback.on_start is not None:
+            loop.call_later(delay_s, event.playback.on_start)
+        return
+    loop.call_later(delay_s, _settle, event.playback.token, event.kind)
+
+
+def _settle(done: asyncio.Future[str], outcome: str) -> None:
+    """Resolve a playback's future once."""
+    if not done.done():
+        done.set_result(outcome)
 
 
 def _close_quietly(stream: Any) -> None:

@@ -24,6 +24,12 @@ def _tone(duration_ms: float, rate_hz: int = 22050) -> Audio:
     return Audio((8000 * np.sin(2 * np.pi * 440 * t)).astype(np.int16), rate_hz)
 
 
+def _sounding_ms(audio: Audio) -> float:
+    """From the first to the last non-silent sample of what a stream played (it plays silence between)."""
+    loud = np.flatnonzero(np.abs(audio.samples) > 1)
+    return 0.0 if not len(loud) else (loud[-1] + 1 - loud[0]) * 1000 / audio.sample_rate_hz
+
+
 @pytest.fixture
 def fake() -> FakeSoundDevice:
     """A machine with one USB speaker (48 kHz only), a headset and a USB mic (48 kHz only)."""
@@ -40,7 +46,7 @@ async def test_speaker_resamples_when_the_device_refuses_the_rate(fake: FakeSoun
     assert await speaker.play(_tone(300), on_start=lambda: started.append(1))
     played = fake.played()[0]
     assert played.sample_rate_hz == 48000 and started == [1]
-    assert 300 <= played.duration_ms <= 340
+    assert 295 <= _sounding_ms(played) <= 305
 
 
 async def test_speaker_by_index_and_missing_name(fake: FakeSoundDevice) -> None:
@@ -58,7 +64,7 @@ async def test_speaker_stops_mid_sentence(fake: FakeSoundDevice) -> None:
     await asyncio.sleep(0.3)
     speaker.stop()
     assert await asyncio.wait_for(task, timeout=3) is False
-    assert fake.played()[0].duration_ms < 1500
+    assert _sounding_ms(fake.played()[0]) < 1500
 
 
 async def test_device_unplugged_mid_playback_is_a_clear_error(fake: FakeSoundDevice) -> None:
