@@ -12,6 +12,13 @@ person (espeak-ng voices) asks a question each turn. Per turn kind:
   (a false stop); a pause that resumed is a falter;
 - quiet: the person listens; a cut reply is a self-interruption.
 
+A barge-in turn whose voice went silent before the person's onset is a self-interruption
+(and a miss), unless the voice had paused on its own echo (a falter, held up to the
+detector's REJOIN_MS for words that may go on) and the barge-in came on the person's
+speech: that one is caught (paused_before_onset, counted as a falter, not in the
+reaction times). Instrumented with main's speaker (a stream per sentence), one such
+turn: voice_paused 318 ms before the onset, barge_in 341 ms after it.
+
 A first reply teaches the canceller the room (not counted).
 """
 
@@ -79,12 +86,17 @@ class LoopTurn:
     """When the voice was told to pause in the burst that was the barge-in (room clock), milliseconds."""
     silent_at_onset_ms: float | None = None
     """How long the robot's voice had been silent at the speaker when the person began (None: it was sounding)."""
+    paused_before_onset: bool = False
+    """The voice was cut before the person's onset: it had paused on its own echo (a falter) and was still held
+    when the person began, and the barge-in came on the person's speech (see the README: cuts before the onset)."""
     timeline: str = ""
-    """The voice's events around the person's onset, room-clock ms against it (for cuts before the onset)."""
+    """The voice's events in a barge-in turn cut before the person's onset or not cut, room-clock ms against it."""
     said: str = ""
     heard: str = ""
     alone: str = ""
     """What the recogniser made of the same phrase in the same room without the robot."""
+    linear_cut_db: float | None = None
+    """The second canceller's (speex's) cut of the echo at the turn's end, median of its last 3 s, dB."""
 
 
 @dataclass
@@ -165,6 +177,7 @@ async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generato
     finally:
         lr.hook = None
     turn = _outcome(lr, kind, result, onset.get("at"), lr.events[mark:])
+    turn.linear_cut_db = getattr(robot.ears.source, "linear_cut_db", None)
     if "at" in onset and onset["sounding_until"] < onset["at"]:
         turn.silent_at_onset_ms = round(onset["at"] - onset["sounding_until"], 1)
     if result is not None and result.interrupted:
@@ -205,8 +218,13 @@ def _outcome(lr: LoopRoom, kind: str, result: Any, onset_ms: float | None, event
         pauses = [e for e in events[: events.index(barged)] if e.kind == "voice_paused"]
         told_ms = pauses[-1].at_ms if pauses else barged.at_ms
         turn.paused_ms = told_ms - 1000.0 * lr.fake._room_start_s
-    if interrupted and onset_ms is not None and turn.stopped_ms is not None and turn.stopped_ms <= onset_ms:
+    early = interrupted and turn.stopped_ms is not None and onset_ms is not None and turn.stopped_ms <= onset_ms
+    if onset_ms is not None and kind == "barge_in" and (early or not interrupted):  # a cut before the onset, a miss
         turn.timeline = _timeline(lr, events, onset_ms)
+    if early and barged is not None and onset_ms is not None:
+        start_ms = 1000.0 * lr.fake._room_start_s
+        turn.paused_before_onset = barged.at_ms - start_ms >= onset_ms and any(
+            e.kind == "voice_paused" and e.at_ms - start_ms < onset_ms for e in events)
     return turn
 
 
@@ -265,12 +283,14 @@ async def evaluate_condition(gain: float, delay_ms: float, plan: list[str], stt:
 
 def _progress(turn: LoopTurn) -> str:
     """One turn's outcome in a few words (progress on stderr: a real-time run is long)."""
+    speex = "" if turn.linear_cut_db is None else f" (speex cuts {turn.linear_cut_db:.1f} dB)"
     if not turn.interrupted:
-        return f"not cut, {turn.falters} falters"
+        timeline = f", events vs onset: {turn.timeline}" if turn.timeline else ""
+        return f"not cut, {turn.falters} falters{speex}{timeline}"
     reaction = "-" if turn.onset_ms is None or turn.stopped_ms is None else f"{turn.stopped_ms - turn.onset_ms:.0f}"
     silent = "" if turn.silent_at_onset_ms is None else f", voice silent {turn.silent_at_onset_ms:.0f} ms at the onset"
     timeline = f", events vs onset: {turn.timeline}" if turn.timeline else ""
-    return f"cut, reaction {reaction} ms{silent}, heard {turn.heard!r}{timeline}"
+    return f"cut, reaction {reaction} ms{silent}, heard {turn.heard!r}{timeline}{speex}"
 
 
 def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[LoopTurn]) -> dict[str, Any]:
@@ -278,11 +298,14 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
     barge = [t for t in turns if t.kind == "barge_in"]
     hits = [t for t in barge if t.interrupted and t.onset_ms is not None and t.stopped_ms is not None
             and t.stopped_ms > t.onset_ms]
+    held = [t for t in barge if t.paused_before_onset]  # caught, but the voice had faltered just before
+    heard = hits + held
     reactions = [t.stopped_ms - t.onset_ms for t in hits]  # type: ignore[operator]
     lost = [t.onset_lost_ms for t in hits if t.onset_lost_ms is not None]
     return {
         "gain": gain, "delay_ms": delay_ms, "speaker_rate_hz": speaker_rate_hz,
-        "barge_ins": len(barge), "missed_barge_ins": len(barge) - len(hits),
+        "barge_ins": len(barge), "missed_barge_ins": len(barge) - len(heard),
+        "paused_before_onset": len(held),
         "reaction_median_ms": percentile(reactions, 50), "reaction_p95_ms": percentile(reactions, 95),
         "onset_lost_median_ms": percentile(lost, 50),
         "onset_to_pause_median_ms": percentile([t.paused_ms - t.onset_ms - t.onset_lost_ms for t in hits  # type: ignore[operator]
@@ -292,13 +315,15 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
         "detection_median_ms": percentile([t.detection_ms for t in hits if t.detection_ms is not None], 50),
         "quiet_turns": sum(t.kind == "quiet" for t in turns),
         "self_interruptions": sum(t.interrupted for t in turns if t.kind == "quiet")
-        + sum(1 for t in barge if t.interrupted and t not in hits),
+        + sum(1 for t in barge if t.interrupted and t not in heard),
         "noise_turns": sum(t.kind == "noise" for t in turns),
         "false_stops": sum(t.interrupted for t in turns if t.kind == "noise"),
-        "falters": sum(t.falters for t in turns if t.kind != "barge_in"),
-        "wer_while_robot_talks": round(wer([(t.said, t.heard) for t in hits]), 3) if hits else None,
-        "wer_without_echo": round(wer([(t.said, t.alone) for t in hits]), 3) if hits else None,
-        "heard": [t.heard for t in hits],
+        "falters": sum(t.falters for t in turns if t.kind != "barge_in") + len(held),
+        "speex_cut_median_db": percentile([t.linear_cut_db for t in turns if t.linear_cut_db is not None], 50),
+        "onset_in_silence": sum(1 for t in barge if t.silent_at_onset_ms is not None),
+        "wer_while_robot_talks": round(wer([(t.said, t.heard) for t in heard]), 3) if heard else None,
+        "wer_without_echo": round(wer([(t.said, t.alone) for t in heard]), 3) if heard else None,
+        "heard": [t.heard for t in heard],
     }
 
 
@@ -328,7 +353,7 @@ def loop_table(rows: list[dict[str, Any]]) -> str:
     keys = ["echo_cancel", "gain", "delay_ms", "speaker_rate_hz", "runs", "barge_ins", "missed_barge_ins", "reaction_median_ms",
             "reaction_p95_ms", "onset_lost_median_ms", "onset_to_pause_median_ms", "pause_to_silent_median_ms",
             "detection_median_ms", "self_interruptions", "false_stops",
-            "falters", "wer_while_robot_talks"]
+            "falters", "paused_before_onset", "speex_cut_median_db", "wer_while_robot_talks"]
     lines = ["| " + " | ".join(k.replace("_", " ") for k in keys) + " |", "|" + "---|" * len(keys)]
     for row in rows:
         cells = ["-" if row.get(k) is None else f"{row[k]:.0f}" if isinstance(row[k], float) and abs(row[k]) >= 10

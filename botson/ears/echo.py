@@ -224,10 +224,15 @@ class EchoCancelledSource:
         return words
 
     @property
+    def linear_cut_db(self) -> float | None:
+        """The second canceller's cut of the robot's echo, median of its last loud frames (None: too few), dB."""
+        return float(np.median(self._linear_cuts)) if len(self._linear_cuts) >= LINEAR_MIN_FRAMES else None
+
+    @property
     def linear_trusted(self) -> bool:
         """True while the second canceller removes the echo well enough to be listened to (LINEAR_TRUSTED_CUT_DB)."""
-        cuts = self._linear_cuts
-        return len(cuts) >= LINEAR_MIN_FRAMES and float(np.median(cuts)) >= LINEAR_TRUSTED_CUT_DB
+        cut_db = self.linear_cut_db
+        return cut_db is not None and cut_db >= LINEAR_TRUSTED_CUT_DB
 
     @property
     def echo_free(self) -> bool:
