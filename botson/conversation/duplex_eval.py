@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import statistics
 import sys
 from collections.abc import AsyncIterator
@@ -41,7 +42,7 @@ from botson.ears.duplex_script import INTERRUPTIONS, NOISES, REPLIES, at_level, 
 from botson.ears.fake_sounddevice import FakeSoundDevice
 from botson.ears.metrics import percentile, wer
 from botson.ears.room import SAMPLES_PER_MS, Room, RoomAcoustics
-from botson.events import AudioEnded, BargeIn, Event, EventBus
+from botson.events import AudioEnded, AudioStarted, BargeIn, Event, EventBus
 
 KINDS = ("quiet", "barge_in", "noise")
 QUESTIONS = ("Tell me something nice.", "What do you think about that?", "Go on, tell me more.")
@@ -155,7 +156,7 @@ def build_room(gain: float, delay_ms: float, speaker_rate_hz: int, stt: SpeechTo
 async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generator) -> LoopTurn:
     """One turn: the person asks, the robot replies; over the reply the person cuts in, a noise sounds, or nothing."""
     robot, loop = lr.robot, asyncio.get_running_loop()
-    lr.backend.reply = REPLIES[index % len(REPLIES)] if kind != "warm-up" else WARM_UP_REPLY
+    lr.backend.reply = reply_text(index) if kind != "warm-up" else WARM_UP_REPLY
     sound = _sound(kind, index)
     onset: dict[str, float] = {}
     mark = len(lr.events)
@@ -177,6 +178,8 @@ async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generato
     finally:
         lr.hook = None
     turn = _outcome(lr, kind, result, onset.get("at"), lr.events[mark:])
+    if turn.timeline and result is not None:
+        turn.timeline = f"heard {result.transcript!r}: {turn.timeline}"
     turn.linear_cut_db = getattr(robot.ears.source, "linear_cut_db", None)
     if "at" in onset and onset["sounding_until"] < onset["at"]:
         turn.silent_at_onset_ms = round(onset["at"] - onset["sounding_until"], 1)
@@ -186,6 +189,23 @@ async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generato
         turn.heard = after.transcript if after is not None else ""
     await asyncio.sleep(0.3)  # the echo's tail dies away
     return turn
+
+
+AGAIN_PREFIXES = ("Also, ", "And then, ", "Besides, ", "What is more, ")
+
+
+def reply_text(index: int) -> str:
+    """Turn index's scripted reply: REPLIES in turn, each sentence reworded on later rounds ("Also, ...").
+
+    The brain does not say a sentence it said in its recent replies (brain/repeats.py): a reply said again
+    became a one-second "How nice!" that ended before the person's barge-in could be heard (seen as a miss)."""
+    base, round_index = REPLIES[index % len(REPLIES)], index // len(REPLIES)
+    if round_index == 0:
+        return base
+    prefix = AGAIN_PREFIXES[(round_index - 1) % len(AGAIN_PREFIXES)]
+    parts = re.split(r"(?<=[.!?])\s+", base)
+    return " ".join(prefix + (part if part.split("'")[0].split()[0] == "I" else part[:1].lower() + part[1:])
+                    for part in parts)
 
 
 def _sound(kind: str, index: int) -> Audio | None:
@@ -238,6 +258,7 @@ def _timeline(lr: LoopRoom, events: list[Event], onset_ms: float) -> str:
     for event in events:
         if event.kind in TIMELINE_KINDS:
             extra = f"(stopped={event.stopped})" if isinstance(event, AudioEnded) else ""
+            extra = f"({event.text[:24]!r})" if isinstance(event, AudioStarted) else extra
             parts.append(f"{event.kind}{extra}@{event.at_ms - start_ms - onset_ms:+.0f}")
     return " ".join(parts)
 
@@ -319,7 +340,9 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
         "noise_turns": sum(t.kind == "noise" for t in turns),
         "false_stops": sum(t.interrupted for t in turns if t.kind == "noise"),
         "falters": sum(t.falters for t in turns if t.kind != "barge_in") + len(held),
-        "speex_cut_median_db": percentile([t.linear_cut_db for t in turns if t.linear_cut_db is not None], 50),
+        # quiet turns only: in the others the person's voice over the echo (kept whole by speex) is in the median
+        "speex_cut_median_db": percentile([t.linear_cut_db for t in turns if t.linear_cut_db is not None
+                                           and t.kind == "quiet"], 50),
         "onset_in_silence": sum(1 for t in barge if t.silent_at_onset_ms is not None),
         "wer_while_robot_talks": round(wer([(t.said, t.heard) for t in heard]), 3) if heard else None,
         "wer_without_echo": round(wer([(t.said, t.alone) for t in heard]), 3) if heard else None,

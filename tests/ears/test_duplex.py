@@ -90,3 +90,32 @@ async def test_eval_duplex_through_the_turn_loop_times_the_cut_at_the_speaker_an
         assert row["reaction_median_ms"] > 0 and row["detection_median_ms"] >= 250
         assert row["wer_while_robot_talks"] is not None and row["heard"] != [""]
     assert "| 0.25 | 30 | 22050 |" in loop_table([{**row, "runs": 1}])
+
+
+def test_the_loop_counts_a_cut_held_on_a_falter_before_the_onset_as_caught_not_as_self_interruption() -> None:
+    """A voice paused on its own echo just before the person began, then cut on their words: caught, and a falter;
+    a voice cut before the onset by a barge-in that came before it too: a self-interruption and a miss."""
+    from botson.conversation.duplex_eval import LoopTurn, summarise
+
+    said = "Wait, stop for a second, please."
+    turns = [
+        LoopTurn("barge_in", True, onset_ms=1000.0, stopped_ms=1180.0, said=said, heard=said, alone=said),
+        LoopTurn("barge_in", True, onset_ms=1000.0, stopped_ms=830.0, paused_before_onset=True, said=said,
+                 heard="Stop for a second, please.", alone=said),
+        LoopTurn("barge_in", True, onset_ms=1000.0, stopped_ms=700.0, said=said, heard=said, alone=said),
+        LoopTurn("barge_in", False, onset_ms=1000.0),
+        LoopTurn("quiet", False),
+    ]
+    row = summarise(0.5, 30.0, 22050, turns)
+    assert row["barge_ins"] == 4 and row["missed_barge_ins"] == 2 and row["paused_before_onset"] == 1
+    assert row["self_interruptions"] == 1 and row["falters"] == 1
+    assert row["reaction_median_ms"] == 180.0, "a cut before the onset has no reaction time"
+    assert row["wer_while_robot_talks"] == round(1 / 12, 3), "the held turn's words count: one word lost of 12"
+
+
+def test_the_loop_never_scripts_a_sentence_the_brain_would_drop_as_a_repeat() -> None:
+    from botson.brain.repeats import heard_sentences, sentence_key
+    from botson.conversation.duplex_eval import reply_text
+
+    keys = [sentence_key(s) for index in range(20) for s in heard_sentences(reply_text(index))]
+    assert len(keys) == len(set(keys)) and reply_text(6).startswith("Also, hello there! Also, I am")
