@@ -92,8 +92,10 @@ async def test_one_stream_for_many_playbacks_and_the_reference_offset_never_move
         assert fake.streams_started() == 1 and speaker.streams_opened == 1 and speaker.stream_open
         played = fake.played()[0].samples
         device = _onsets(played)
-        heard = reference.read(reference.written_until_ms - len(played) / SPEECH_RATE_HZ * 1000, len(played))
-        timeline = _onsets(heard)
+        # from 200 ms before the stream's start (the callback may write a block more meanwhile) to the end
+        pad = SPEECH_RATE_HZ // 5
+        start_ms = reference.written_until_ms - (len(played) + pad) * 1000 / SPEECH_RATE_HZ
+        timeline = _onsets(reference.read(start_ms, len(played) + 2 * pad))
         assert len(device) == len(timeline) == 3
         assert len({t - d for d, t in zip(device, timeline, strict=True)}) == 1, (device, timeline)
     finally:
