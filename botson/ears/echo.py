@@ -202,7 +202,7 @@ class EchoCancelledSource:
             playing = bool(self.reference.read(start_ms - ECHO_TAIL_MS, len(frame)).any() or reference.any())
             cleaned = self.canceller.process(frame, reference)
             self.last_cancelled = cleaned
-            words = self._words(frame, reference, playing) if self.words is not None else cleaned
+            words = self._words(frame, reference, playing, cleaned) if self.words is not None else cleaned
             trusted = playing and self.linear_trusted
             self.last_words = words if trusted else cleaned
             self.reference_heard_ms += FRAME_MS if playing else 0.0
@@ -214,12 +214,17 @@ class EchoCancelledSource:
             else:
                 yield suppress_residue(frame, cleaned)
 
-    def _words(self, frame: np.ndarray, reference: np.ndarray, playing: bool) -> np.ndarray:
-        """The second canceller's output; while the robot plays, how much it cut a loud frame is kept."""
+    def _words(self, frame: np.ndarray, reference: np.ndarray, playing: bool, cleaned: np.ndarray) -> np.ndarray:
+        """The second canceller's output; while the robot plays, how much it cut a loud frame of echo alone is kept.
+
+        Echo alone: WebRTC left only residue of it (suppress_residue). A person talking over the robot is kept
+        whole by speex, and counting those frames read as a poor cut: after each barge-in speex's median fell to
+        0.2-5 dB and it was distrusted for the next 3 s (turn loop, `botson eval duplex`)."""
         assert self.words is not None
         words = self.words.process(frame, reference)
         level = frame_level_db(frame)
-        if playing and level > RESIDUE_LEVEL_DB:
+        echo_alone = not suppress_residue(frame, cleaned).any()
+        if playing and level > RESIDUE_LEVEL_DB and echo_alone:
             self._linear_cuts.append(level - frame_level_db(words))
         return words
 
