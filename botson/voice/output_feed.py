@@ -57,6 +57,8 @@ class OutputFeed:
         self._lock = threading.Lock()
         self._stopping = False
         self.closed = False
+        self.retired = False
+        """The speaker closed the stream on purpose (not a device gone): its unfinished playbacks were stopped."""
         self.idle_samples = 0
         """Samples of silence sent since the last playback ended (the speaker closes a long-idle stream)."""
 

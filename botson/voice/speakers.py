@@ -213,8 +213,9 @@ class SoundDeviceSpeaker:
                 raise sd.CallbackStop
 
         def finished() -> None:
-            for playback in feed.close():  # the device went away with these still to play
-                loop.call_soon_threadsafe(_settle, playback.token, "lost")
+            outcome = "stopped" if feed.retired else "lost"  # else the device went away with these still to play
+            for playback in feed.close():
+                loop.call_soon_threadsafe(_settle, playback.token, outcome)
 
         try:
             stream = sd.OutputStream(device=self._device, samplerate=rate, channels=1, dtype="int16",
@@ -227,7 +228,9 @@ class SoundDeviceSpeaker:
 
     def _forget_stream(self) -> None:
         """Close the current stream (if any) and drop its feed."""
-        stream, self._stream, self._feed = self._stream, None, None
+        stream, feed, self._stream, self._feed = self._stream, self._feed, None, None
+        if feed is not None:
+            feed.retired = True
         if stream is not None:
             _close_quietly(stream)
 

@@ -150,3 +150,15 @@ async def test_a_device_gone_mid_reply_is_one_error_and_a_new_stream_once_back(f
         assert await speaker.play(_tone(100)) and speaker.streams_opened == 2
     finally:
         speaker.close()
+
+
+async def test_closing_the_speaker_mid_reply_stops_it_without_a_device_error(fake: FakeSoundDevice) -> None:
+    speaker = SoundDeviceSpeaker("Speaker", backend=fake)
+    task = asyncio.create_task(speaker.play(_tone(3000)))
+    for _ in range(200):
+        if speaker.stream_open:
+            break
+        await asyncio.sleep(0.01)
+    await asyncio.sleep(0.1)
+    speaker.close()
+    assert await asyncio.wait_for(task, timeout=5) is False
