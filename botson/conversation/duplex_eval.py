@@ -12,6 +12,13 @@ person (espeak-ng voices) asks a question each turn. Per turn kind:
   (a false stop); a pause that resumed is a falter;
 - quiet: the person listens; a cut reply is a self-interruption.
 
+A barge-in turn whose voice went silent before the person's onset is a self-interruption
+(and a miss), unless the voice had paused on its own echo (a falter, held up to the
+detector's REJOIN_MS for words that may go on) and the barge-in came on the person's
+speech: that one is caught (paused_before_onset, counted as a falter, not in the
+reaction times). Instrumented with main's speaker (a stream per sentence), one such
+turn: voice_paused 318 ms before the onset, barge_in 341 ms after it.
+
 A first reply teaches the canceller the room (not counted).
 """
 
@@ -19,6 +26,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import statistics
 import sys
 from collections.abc import AsyncIterator
@@ -34,7 +42,7 @@ from botson.ears.duplex_script import INTERRUPTIONS, NOISES, REPLIES, at_level, 
 from botson.ears.fake_sounddevice import FakeSoundDevice
 from botson.ears.metrics import percentile, wer
 from botson.ears.room import SAMPLES_PER_MS, Room, RoomAcoustics
-from botson.events import BargeIn, Event, EventBus
+from botson.events import AudioEnded, AudioStarted, BargeIn, Event, EventBus
 
 KINDS = ("quiet", "barge_in", "noise")
 QUESTIONS = ("Tell me something nice.", "What do you think about that?", "Go on, tell me more.")
@@ -77,10 +85,19 @@ class LoopTurn:
     """The person's true onset to the detector's onset (what the canceller ate), milliseconds."""
     paused_ms: float | None = None
     """When the voice was told to pause in the burst that was the barge-in (room clock), milliseconds."""
+    silent_at_onset_ms: float | None = None
+    """How long the robot's voice had been silent at the speaker when the person began (None: it was sounding)."""
+    paused_before_onset: bool = False
+    """The voice was cut before the person's onset: it had paused on its own echo (a falter) and was still held
+    when the person began, and the barge-in came on the person's speech (see the README: cuts before the onset)."""
+    timeline: str = ""
+    """The voice's events in a barge-in turn cut before the person's onset or not cut, room-clock ms against it."""
     said: str = ""
     heard: str = ""
     alone: str = ""
     """What the recogniser made of the same phrase in the same room without the robot."""
+    linear_cut_db: float | None = None
+    """The second canceller's (speex's) cut of the echo at the turn's end, median of its last 3 s, dB."""
 
 
 @dataclass
@@ -139,15 +156,20 @@ def build_room(gain: float, delay_ms: float, speaker_rate_hz: int, stt: SpeechTo
 async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generator) -> LoopTurn:
     """One turn: the person asks, the robot replies; over the reply the person cuts in, a noise sounds, or nothing."""
     robot, loop = lr.robot, asyncio.get_running_loop()
-    lr.backend.reply = REPLIES[index % len(REPLIES)] if kind != "warm-up" else WARM_UP_REPLY
+    lr.backend.reply = reply_text(index) if kind != "warm-up" else WARM_UP_REPLY
     sound = _sound(kind, index)
     onset: dict[str, float] = {}
     mark = len(lr.events)
 
+    def person_speaks() -> None:
+        if "at" not in onset and sound is not None:
+            onset["sounding_until"] = lr.room.sounding_until / SAMPLES_PER_MS  # the voice's last loud sample so far
+            onset["at"] = lr.room.say(sound)
+
     def on_event(event: Event) -> None:
         if event.kind == "audio_started" and sound is not None and "scheduled" not in onset:
             onset["scheduled"] = 1.0
-            loop.call_later(float(rng.uniform(0.8, 2.5)), lambda: onset.setdefault("at", lr.room.say(sound)))
+            loop.call_later(float(rng.uniform(0.8, 2.5)), person_speaks)
 
     lr.hook = on_event
     loop.call_later(0.2, lr.fake.speak_into, _question(index))
@@ -156,12 +178,34 @@ async def play_turn(lr: LoopRoom, kind: str, index: int, rng: np.random.Generato
     finally:
         lr.hook = None
     turn = _outcome(lr, kind, result, onset.get("at"), lr.events[mark:])
+    if turn.timeline and result is not None:
+        turn.timeline = f"heard {result.transcript!r}: {turn.timeline}"
+    turn.linear_cut_db = getattr(robot.ears.source, "linear_cut_db", None)
+    if "at" in onset and onset["sounding_until"] < onset["at"]:
+        turn.silent_at_onset_ms = round(onset["at"] - onset["sounding_until"], 1)
     if result is not None and result.interrupted:
         lr.backend.reply = ANSWER_AFTER_CUT
         after = await robot.hear_and_reply(no_speech_ms=3000)
         turn.heard = after.transcript if after is not None else ""
     await asyncio.sleep(0.3)  # the echo's tail dies away
     return turn
+
+
+AGAIN_PREFIXES = ("Also, ", "And then, ", "Besides, ", "What is more, ")
+
+
+def reply_text(index: int) -> str:
+    """Turn index's scripted reply: REPLIES in turn, each sentence reworded on later rounds ("Also, ...").
+
+    The brain does not say a sentence it said in its recent replies (brain/repeats.py): a reply said again
+    became a one-second "How nice!" that ended before the person's barge-in could be heard (seen as a miss)."""
+    base, round_index = REPLIES[index % len(REPLIES)], index // len(REPLIES)
+    if round_index == 0:
+        return base
+    prefix = AGAIN_PREFIXES[(round_index - 1) % len(AGAIN_PREFIXES)]
+    parts = re.split(r"(?<=[.!?])\s+", base)
+    return " ".join(prefix + (part if part.split("'")[0].split()[0] == "I" else part[:1].lower() + part[1:])
+                    for part in parts)
 
 
 def _sound(kind: str, index: int) -> Audio | None:
@@ -194,7 +238,29 @@ def _outcome(lr: LoopRoom, kind: str, result: Any, onset_ms: float | None, event
         pauses = [e for e in events[: events.index(barged)] if e.kind == "voice_paused"]
         told_ms = pauses[-1].at_ms if pauses else barged.at_ms
         turn.paused_ms = told_ms - 1000.0 * lr.fake._room_start_s
+    early = interrupted and turn.stopped_ms is not None and onset_ms is not None and turn.stopped_ms <= onset_ms
+    if onset_ms is not None and kind == "barge_in" and (early or not interrupted):  # a cut before the onset, a miss
+        turn.timeline = _timeline(lr, events, onset_ms)
+    if early and barged is not None and onset_ms is not None:
+        start_ms = 1000.0 * lr.fake._room_start_s
+        turn.paused_before_onset = barged.at_ms - start_ms >= onset_ms and any(
+            e.kind == "voice_paused" and e.at_ms - start_ms < onset_ms for e in events)
     return turn
+
+
+TIMELINE_KINDS = ("audio_started", "audio_ended", "voice_paused", "voice_resumed", "barge_in", "reply_interrupted")
+
+
+def _timeline(lr: LoopRoom, events: list[Event], onset_ms: float) -> str:
+    """The voice's events of a turn as 'kind@ms' against the person's onset on the room's clock."""
+    start_ms = 1000.0 * lr.fake._room_start_s
+    parts = []
+    for event in events:
+        if event.kind in TIMELINE_KINDS:
+            extra = f"(stopped={event.stopped})" if isinstance(event, AudioEnded) else ""
+            extra = f"({event.text[:24]!r})" if isinstance(event, AudioStarted) else extra
+            parts.append(f"{event.kind}{extra}@{event.at_ms - start_ms - onset_ms:+.0f}")
+    return " ".join(parts)
 
 
 def _alone(phrase: Audio, room: Room) -> Audio:
@@ -238,10 +304,14 @@ async def evaluate_condition(gain: float, delay_ms: float, plan: list[str], stt:
 
 def _progress(turn: LoopTurn) -> str:
     """One turn's outcome in a few words (progress on stderr: a real-time run is long)."""
+    speex = "" if turn.linear_cut_db is None else f" (speex cuts {turn.linear_cut_db:.1f} dB)"
     if not turn.interrupted:
-        return f"not cut, {turn.falters} falters"
+        timeline = f", events vs onset: {turn.timeline}" if turn.timeline else ""
+        return f"not cut, {turn.falters} falters{speex}{timeline}"
     reaction = "-" if turn.onset_ms is None or turn.stopped_ms is None else f"{turn.stopped_ms - turn.onset_ms:.0f}"
-    return f"cut, reaction {reaction} ms, heard {turn.heard!r}"
+    silent = "" if turn.silent_at_onset_ms is None else f", voice silent {turn.silent_at_onset_ms:.0f} ms at the onset"
+    timeline = f", events vs onset: {turn.timeline}" if turn.timeline else ""
+    return f"cut, reaction {reaction} ms{silent}, heard {turn.heard!r}{timeline}{speex}"
 
 
 def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[LoopTurn]) -> dict[str, Any]:
@@ -249,11 +319,14 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
     barge = [t for t in turns if t.kind == "barge_in"]
     hits = [t for t in barge if t.interrupted and t.onset_ms is not None and t.stopped_ms is not None
             and t.stopped_ms > t.onset_ms]
+    held = [t for t in barge if t.paused_before_onset]  # caught, but the voice had faltered just before
+    heard = hits + held
     reactions = [t.stopped_ms - t.onset_ms for t in hits]  # type: ignore[operator]
     lost = [t.onset_lost_ms for t in hits if t.onset_lost_ms is not None]
     return {
         "gain": gain, "delay_ms": delay_ms, "speaker_rate_hz": speaker_rate_hz,
-        "barge_ins": len(barge), "missed_barge_ins": len(barge) - len(hits),
+        "barge_ins": len(barge), "missed_barge_ins": len(barge) - len(heard),
+        "paused_before_onset": len(held),
         "reaction_median_ms": percentile(reactions, 50), "reaction_p95_ms": percentile(reactions, 95),
         "onset_lost_median_ms": percentile(lost, 50),
         "onset_to_pause_median_ms": percentile([t.paused_ms - t.onset_ms - t.onset_lost_ms for t in hits  # type: ignore[operator]
@@ -263,13 +336,17 @@ def summarise(gain: float, delay_ms: float, speaker_rate_hz: int, turns: list[Lo
         "detection_median_ms": percentile([t.detection_ms for t in hits if t.detection_ms is not None], 50),
         "quiet_turns": sum(t.kind == "quiet" for t in turns),
         "self_interruptions": sum(t.interrupted for t in turns if t.kind == "quiet")
-        + sum(1 for t in barge if t.interrupted and t not in hits),
+        + sum(1 for t in barge if t.interrupted and t not in heard),
         "noise_turns": sum(t.kind == "noise" for t in turns),
         "false_stops": sum(t.interrupted for t in turns if t.kind == "noise"),
-        "falters": sum(t.falters for t in turns if t.kind != "barge_in"),
-        "wer_while_robot_talks": round(wer([(t.said, t.heard) for t in hits]), 3) if hits else None,
-        "wer_without_echo": round(wer([(t.said, t.alone) for t in hits]), 3) if hits else None,
-        "heard": [t.heard for t in hits],
+        "falters": sum(t.falters for t in turns if t.kind != "barge_in") + len(held),
+        # quiet turns only: in the others the person's voice over the echo (kept whole by speex) is in the median
+        "speex_cut_median_db": percentile([t.linear_cut_db for t in turns if t.linear_cut_db is not None
+                                           and t.kind == "quiet"], 50),
+        "onset_in_silence": sum(1 for t in barge if t.silent_at_onset_ms is not None),
+        "wer_while_robot_talks": round(wer([(t.said, t.heard) for t in heard]), 3) if heard else None,
+        "wer_without_echo": round(wer([(t.said, t.alone) for t in heard]), 3) if heard else None,
+        "heard": [t.heard for t in heard],
     }
 
 
@@ -299,7 +376,7 @@ def loop_table(rows: list[dict[str, Any]]) -> str:
     keys = ["echo_cancel", "gain", "delay_ms", "speaker_rate_hz", "runs", "barge_ins", "missed_barge_ins", "reaction_median_ms",
             "reaction_p95_ms", "onset_lost_median_ms", "onset_to_pause_median_ms", "pause_to_silent_median_ms",
             "detection_median_ms", "self_interruptions", "false_stops",
-            "falters", "wer_while_robot_talks"]
+            "falters", "paused_before_onset", "speex_cut_median_db", "wer_while_robot_talks"]
     lines = ["| " + " | ".join(k.replace("_", " ") for k in keys) + " |", "|" + "---|" * len(keys)]
     for row in rows:
         cells = ["-" if row.get(k) is None else f"{row[k]:.0f}" if isinstance(row[k], float) and abs(row[k]) >= 10
