@@ -177,6 +177,9 @@ class EarsConfig:
     the recogniser hears over the robot: WebRTC ducks a new voice) or 'none'. Without one: half-duplex."""
     barge_in_min_speech_ms: int = 250
     """While Botson speaks, this much voiced, pitched speech counts as the person cutting in (shorter: a noise)."""
+    take_back_min_speech_ms: int = 200
+    """Half duplex: after the end of the turn, before the voice starts, this much voiced, pitched speech takes the
+    end back (the person only paused: the reply is dropped, the words join the utterance). 0: never."""
 
 
 @dataclass(frozen=True)

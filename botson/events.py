@@ -88,6 +88,18 @@ class SpeechResumed(Event):
 
 
 @dataclass(kw_only=True)
+class EndTakenBack(Event):
+    """The person went on after the end of their turn, before the robot's voice started: the end is taken back,
+    the reply in flight dropped, and the words join the same utterance."""
+
+    kind: ClassVar[str] = "end_taken_back"
+    audio_ms: float = 0.0
+    """Position in the input audio where the person went on, milliseconds."""
+    after_end_ms: float = 0.0
+    """How long after the end was decided the person went on, milliseconds."""
+
+
+@dataclass(kw_only=True)
 class ThinkingGlance(Event):
     """The body glanced aside (waiting through a pause, or thinking after the turn) or back to the person."""
 

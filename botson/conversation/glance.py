@@ -3,7 +3,7 @@
 People look away while they think and when they take the turn; they look back
 when they start to answer. Botson does the same with its neck alone (the body's
 `look`, the firmware's NECK): aside when the ears hold a pause open (PauseHeld),
-back when the person goes on (SpeechResumed); aside again the moment the end of
+back when the person goes on (SpeechResumed, or EndTakenBack after the end); aside again the moment the end of
 the turn is decided (SpeechEnded), so the person sees a reaction before the
 sentiment's gesture and the voice; back to the person at the first audio unless a
 gesture took the neck (it ends at rest). It only listens to the bus and calls the
@@ -19,6 +19,7 @@ from typing import Any
 from botson.body.base import REST_DEG
 from botson.events import (
     AudioStarted,
+    EndTakenBack,
     Event,
     EventBus,
     GestureStarted,
@@ -55,7 +56,7 @@ class Glance:
             self._turn(NECK_REST_DEG + self.aside_deg, "thinking", event.turn)
         elif isinstance(event, GestureStarted):
             self.aside = False  # the gesture owns the neck and ends at rest
-        elif isinstance(event, (SpeechResumed, AudioStarted)) and self.aside:
+        elif isinstance(event, (SpeechResumed, EndTakenBack, AudioStarted)) and self.aside:
             self._turn(NECK_REST_DEG, "back", event.turn)
 
     def _turn(self, neck_deg: float, reason: str, turn: int) -> None:

@@ -42,6 +42,7 @@ class ReplyOutput:
         self._timed: SpeechTimedGesture | None = None
         """The gesture's loop and cut to the speech (body.timed_to_speech)."""
         self.voice = VoicePipeline(robot.tts, robot.speaker, self.emit, turn, robot.mic_to_mute(), held=held)
+        self.voice.before_first = self._floor_free
         self.voice.start()
         if not held:
             robot.current_output = self
@@ -138,6 +139,25 @@ class ReplyOutput:
         robot.bus.emit(TurnDone(turn=self.turn, at_ms=done_at, timings_ms=self.result.timings_ms,
                                 audio_path=self.result.audio_path))
         return self.result
+
+    async def _floor_free(self) -> None:
+        """Before the first word: wait while the person may still be going on (see turns.take_back)."""
+        wait = getattr(self.robot.turn_taking, "voice_may_start", None)
+        if wait is not None:
+            await wait(self.turn)
+
+    async def withdraw(self) -> asyncio.Task[None] | None:
+        """The end of the turn was taken back before the voice started: nothing more of this reply is shown, and a
+        gesture it started eases back to rest (the task returned: the ears go on listening meanwhile)."""
+        await self.voice.cancel()
+        if self.robot.current_output is self:
+            self.robot.current_output = None
+        if self._gesture_task is not None:
+            self._gesture_task.cancel()
+            await asyncio.gather(self._gesture_task, return_exceptions=True)
+            self._gesture_task = None
+            return asyncio.create_task(self.robot.play_rest(self.turn))
+        return None
 
     async def cancel(self) -> None:
         """Throw a held reply away: its voice stops, its buffer is never shown."""

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from typing import Protocol
 
 from botson.audio import Audio
@@ -47,6 +47,8 @@ class VoicePipeline:
         """True while playback waits for the next sentence (an interrupt may cancel it there)."""
         self._said: list[tuple[str, float]] = []
         """Each sentence played, with the fraction of its audio that went out."""
+        self.before_first: Callable[[], Awaitable[None]] | None = None
+        """Awaited just before the first sentence plays (half duplex: not while the person may be going on)."""
 
     def start(self) -> None:
         """Start the synthesis and playback workers."""
@@ -132,6 +134,9 @@ class VoicePipeline:
         while not self._interrupted and (item := await self._audio.get()) is not None:
             while not self._go.is_set():  # a resume and a new pause before this task ran: still paused
                 await self._go.wait()
+            if self.before_first is not None:
+                wait, self.before_first = self.before_first, None
+                await wait()
             if self._interrupted:
                 break
             text, audio = item

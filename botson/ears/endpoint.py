@@ -7,7 +7,8 @@ short_end_silence_ms when turn_finished() says the words so far make a finished
 turn (the adaptive end: eager transcription supplies that judgement). on_pause
 reports the utterance so far at a pause, on_resume that the person spoke again
 after it (that snapshot is stale). The pre-roll keeps the first syllable; max_utterance_ms ends a turn even in steady
-noise; no_speech_timeout_ms gives up when nobody speaks.
+noise; no_speech_timeout_ms gives up when nobody speaks. take_back() undoes the end just decided (the person
+went on before the robot spoke): the next listen() continues that utterance where it stopped.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ START_GAP_MS = 160
 HANGOVER_MAX_MS = 200
 """Voiced frames a quiet run may hold after its early snapshot and still be the VAD's hangover (webrtc's
 is 100 to 140 ms); more is a soft voice going on, and the snapshot is stale."""
+TAKEN_BACK_WAIT_MS = 4000
+"""A taken-back end whose words never reach the VAD ends again after this much silence, milliseconds."""
 HELD_CUE_MS = 400
 """Silence after which a pause the end-of-turn decision still holds is announced (PauseHeld): by then
 a finished turn has usually ended (median 200 to 300 ms), so the robot is waiting through a pause."""
@@ -81,6 +84,8 @@ class _Turn:
     """end_of_turn.pause ran in the current silence."""
     held: bool = False
     """PauseHeld was emitted for the current silence."""
+    taken_back: bool = False
+    """The end decided in this silence was taken back: the turn goes on until the person speaks again."""
 
 
 class Endpointer:
@@ -122,6 +127,15 @@ class Endpointer:
         """The end-of-turn decision (turn model, words, silence); None: the fixed or words-only end above."""
         self.quiet: QuietCue | None = None
         """With an early pause hook: its snapshot may start at quiet_run_ms, before the VAD's silence."""
+        self._last: tuple[_Turn, list[np.ndarray]] | None = None
+        """The last utterance's state and frames, kept for take_back()."""
+        self._go_on = False
+        """take_back() was called: the next listen() continues the last utterance."""
+
+    def take_back(self) -> None:
+        """The end just decided is taken back (the person went on): the next listen() continues that utterance,
+        its audio and its silence so far, and ends it only after the person has spoken again."""
+        self._go_on = self._last is not None
 
     def hook_pauses_early(self, at_ms: int = TAIL_MS, quiet_drop_db: float = 0.0) -> None:
         """Fire on_pause at at_ms of silence (whole frames, FRAME_MS to TAIL_MS), not half the end silence.
@@ -142,12 +156,8 @@ class Endpointer:
     async def listen(self, source: AudioSource, emit: Callable[[Event], object], turn: int = 0) -> Utterance | None:
         """Wait for one utterance; emits SpeechStarted then SpeechEnded, or NoSpeech and returns None."""
         base_ms = float(getattr(source, "position_ms", 0.0))
-        t = _Turn(position_ms=base_ms)
-        self.ended_early = False
-        if self.quiet is not None:
-            self.quiet.reset()
+        t, kept = self._start(base_ms)
         pre_roll: deque[np.ndarray] = deque(maxlen=max(1, self.pre_roll_ms // FRAME_MS))
-        kept: list[np.ndarray] = []
         frames = source.frames()
         try:
             async for frame in frames:
@@ -164,6 +174,19 @@ class Endpointer:
             return self._finish(t, kept, emit, turn)
         emit(NoSpeech(turn=turn, reason="the audio source ended before any speech"))
         return None
+
+    def _start(self, base_ms: float) -> tuple[_Turn, list[np.ndarray]]:
+        """A new turn's state, or the last one's after take_back() (its silence goes on until the person speaks)."""
+        self.ended_early = False
+        last, self._last = self._last, None
+        if self._go_on and last is not None:
+            self._go_on = False
+            last[0].taken_back = True
+            return last
+        self._go_on = False
+        if self.quiet is not None:
+            self.quiet.reset()
+        return _Turn(position_ms=base_ms), []
 
     def _step(self, t: _Turn, frame: np.ndarray, pre_roll: deque[np.ndarray], kept: list[np.ndarray],
               emit: Callable[[Event], object], turn: int) -> bool:
@@ -213,6 +236,10 @@ class Endpointer:
         if t.position_ms + FRAME_MS - t.start_ms >= self.max_utterance_ms:
             return True
         t.state = State.SPEAKING if voiced else State.STOPPING
+        if t.taken_back:
+            t.taken_back = not voiced
+            if t.taken_back:
+                return t.silent_run_ms >= TAKEN_BACK_WAIT_MS
         if self.end_of_turn is not None:
             return self._decided_end(t, kept, emit, turn)
         if t.state is State.STOPPING and t.silent_run_ms >= self.end_silence_ms:
@@ -290,6 +317,7 @@ class Endpointer:
         emit(SpeechEnded(turn=turn, audio_ms=t.last_voiced_end_ms, speech_end_at_ms=t.last_voiced_at_ms))
         probability = self.end_of_turn.probability if self.end_of_turn is not None and t.judged else None
         tone = self.end_of_turn.tone() if self.end_of_turn is not None and t.judged else None
+        self._last = (t, kept)
         return Utterance(
             audio=audio,
             start_audio_ms=t.start_ms,

@@ -2,6 +2,8 @@
 
 With ears.speculative_reply the reply starts on the eager pause transcript during
 the end silence and is shown only once the end is confirmed on the same audio.
+When the person goes on after the end but before the voice starts, the end is taken
+back (turns.take_back): the reply is dropped and the same utterance is heard on.
 """
 
 from __future__ import annotations
@@ -9,9 +11,13 @@ from __future__ import annotations
 import asyncio
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from botson.audio import Audio
 from botson.conversation.result import TurnResult
 from botson.conversation.speculation import Speculator
+from botson.conversation.turns.take_back import TakeBack
+from botson.ears.bargein import ReplayedSource
 from botson.ears.base import AudioSource, Utterance
 from botson.ears.eager import EagerTranscriber
 from botson.events import ListeningStarted, StageError, Transcript, now_ms
@@ -39,25 +45,39 @@ class HalfDuplex:
             # the pause transcript must be ready before the end
             settings = robot.config.ears
             robot.ears.endpointer.hook_pauses_early(settings.pause_snapshot_ms, settings.pause_quiet_db)
+        self.take_back = can_take_back(robot)
+        """Takes an end back when the person goes on before the voice starts (None: never)."""
 
     async def hear_and_reply(self, no_speech_ms: int | None = None) -> TurnResult | None:
         """One spoken turn (the robot's turn lock held); with no_speech_ms, nobody speaking ends it silently."""
         robot = self.robot
         turn = await robot.begin_turn()
         robot.bus.emit(ListeningStarted(turn=turn))
-        speculator = Speculator(robot, turn) if self.speculative else None
-        try:
-            utterance = await self._listen(turn, speculator, no_speech_ms)
-            if utterance is None:
-                if no_speech_ms is None:
-                    await robot.speak_only(NOTHING_HEARD_TEXT, turn)
-                else:
-                    robot.turn -= 1  # nobody spoke: no turn was taken
-                return None
-            return await self.answer(utterance, turn, speculator)
-        finally:
-            if speculator:
-                await speculator.discard()
+        heard: list[np.ndarray] = []  # after an end taken back: the frames since it (the utterance goes on)
+        while True:
+            speculator = Speculator(robot, turn) if self.speculative else None
+            try:
+                utterance = await self._listen(turn, speculator, no_speech_ms, heard)
+                if utterance is None:
+                    if no_speech_ms is None:
+                        await robot.speak_only(NOTHING_HEARD_TEXT, turn)
+                    else:
+                        robot.turn -= 1  # nobody spoke: no turn was taken
+                    return None
+                if self.take_back is None or not self.mutes_mic:
+                    return await self.answer(utterance, turn, speculator)
+                result = await self.take_back.answer(self.answer(utterance, turn, speculator), turn)
+                if result is not None:
+                    return result
+                heard = self.take_back.heard
+            finally:
+                if speculator:
+                    await speculator.discard()
+
+    async def voice_may_start(self, turn: int) -> None:
+        """Awaited before a reply's first word: not while the person may be going on after the end (take_back)."""
+        if self.take_back is not None:
+            await self.take_back.voice_may_start(turn)
 
     async def close(self) -> None:
         """Nothing runs between turns."""
@@ -67,9 +87,10 @@ class HalfDuplex:
         assert self.robot.ears is not None
         return self.robot.ears.source
 
-    async def _listen(self, turn: int, speculator: Speculator | None,
-                      no_speech_ms: int | None = None) -> Utterance | None:
-        """The endpointer's next utterance; a speculator watches the eager pause transcripts meanwhile."""
+    async def _listen(self, turn: int, speculator: Speculator | None, no_speech_ms: int | None = None,
+                      heard: list[np.ndarray] | None = None) -> Utterance | None:
+        """The endpointer's next utterance (after a taken-back end: the same one, the frames heard since first);
+        a speculator watches the eager pause transcripts meanwhile."""
         ears = self.robot.ears
         assert ears is not None
         eager = ears.stt if isinstance(ears.stt, EagerTranscriber) else None
@@ -79,7 +100,9 @@ class HalfDuplex:
         if no_speech_ms is not None:
             ears.endpointer.no_speech_timeout_ms = no_speech_ms
         try:
-            return await ears.endpointer.listen(self.listening_source(), self.robot.bus.emit, turn)
+            source = self.listening_source()
+            source = ReplayedSource(source, heard) if heard else source
+            return await ears.endpointer.listen(source, self.robot.bus.emit, turn)
         finally:
             ears.endpointer.no_speech_timeout_ms = usual_ms
             if eager and speculator:
@@ -116,6 +139,17 @@ async def transcribe(robot: Robot, audio: Audio, turn: int) -> str:
     except Exception as exc:  # noqa: BLE001 - the conversation goes on
         robot.bus.emit(StageError(turn=turn, stage="ears", message=str(exc)))
         return ""
+
+
+def can_take_back(robot: Robot) -> TakeBack | None:
+    """The take-back of an end for spoken turns: ears.take_back_min_speech_ms > 0, an endpointer that can go on,
+    and not the paper's sequential profile."""
+    ears = robot.ears
+    min_speech_ms = robot.config.ears.take_back_min_speech_ms
+    if (ears is None or min_speech_ms <= 0 or not hasattr(ears.endpointer, "take_back")
+            or robot.profile.name in SEQUENTIAL_PROFILES):
+        return None
+    return TakeBack(robot, min_speech_ms)
 
 
 def can_speculate(robot: Robot) -> bool:
