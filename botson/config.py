@@ -155,6 +155,9 @@ class EarsConfig:
     (the transcript alone), 'silence' (the fixed end silence)."""
     max_end_silence_ms: int = 2000
     """With turn_engine 'model': the silence that ends a turn that is clearly unfinished."""
+    unsure_end_silence_ms: int = 0
+    """With turn_engine 'model': the silence that ends a turn the decision is unsure of (a level tone under
+    finished words, an opener said alone); 0: 1200 ms (end_of_turn.UNSURE_SILENCE_MS)."""
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""

@@ -53,7 +53,7 @@ def make_end_of_turn(config: EarsConfig, endpointer: Endpointer, wait: bool = Fa
     from botson.ears.end_of_turn import UNSURE_SILENCE_MS, EndOfTurn, TurnPolicy
     from botson.ears.turn import make_turn_engine
 
-    unsure_ms = max(endpointer.end_silence_ms, UNSURE_SILENCE_MS)
+    unsure_ms = config.unsure_end_silence_ms or max(endpointer.end_silence_ms, UNSURE_SILENCE_MS)
     policy = TurnPolicy(min_silence_ms=endpointer.short_end_silence_ms, end_silence_ms=unsure_ms,
                         max_silence_ms=max(config.max_end_silence_ms, unsure_ms))
     return EndOfTurn(make_turn_engine(config.turn_engine), policy, wait=wait)

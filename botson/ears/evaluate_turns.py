@@ -39,6 +39,9 @@ from botson.ears.turn import looped, words_verdict
 from botson.ears.turnset import HELD_PREFIX, held_out
 
 NEVER_MS = 10**9
+TAKE_BACK_WINDOW_MS = 400.0
+"""A split whose continuation comes within this long after the decision is taken back before the robot speaks
+(conversation/turns/take_back.py): about the decision-to-voice time through the loop (heard_turns)."""
 MAX_WAITING_SHARE = 0.4
 """The sweep's margin for the 300 ms median: at most this share of finished turns may wait the unsure silence
 (a share near one half passed on the tuning part and failed on the held-out part: 38 of 69 waited)."""
@@ -170,6 +173,8 @@ class Outcome:
     """Ended at a pause that was not the end."""
     delay_ms: float | None
     """Silence after the last word before the end was declared (None when split)."""
+    gap_ms: float = 0.0
+    """When split: from the decision to the person going on, milliseconds."""
 
 
 def replay(policy: TurnPolicy, observed: Observed, real: bool = True) -> Outcome:
@@ -177,7 +182,7 @@ def replay(policy: TurnPolicy, observed: Observed, real: bool = True) -> Outcome
     for pause in observed.pauses:
         ends = end_ms(policy, pause, real)
         if ends <= pause.length_ms:
-            return Outcome(split=not pause.final, delay_ms=ends if pause.final else None)
+            return Outcome(split=not pause.final, delay_ms=ends if pause.final else None, gap_ms=pause.length_ms - ends)
     return Outcome(split=False, delay_ms=None)
 
 
@@ -188,6 +193,7 @@ def score(policy: TurnPolicy, observed: list[Observed], real: bool = True) -> di
     every_end = [out.delay_ms for _o, out in outcomes if out.delay_ms is not None]
     return {
         "split_paused": sum(out.split for o, out in outcomes if o.paused),
+        "split_after_take_back": sum(out.split and out.gap_ms > TAKE_BACK_WINDOW_MS for o, out in outcomes if o.paused),
         "paused": sum(o.paused for o in observed),
         "cut_finished": sum(out.split for o, out in outcomes if not o.paused),
         "finished": sum(not o.paused for o in observed),
@@ -367,12 +373,12 @@ def _table(result: dict[str, Any]) -> str:
     """The report as text."""
     lines = ["end of turn on the turn set (delay: silence after the last word, ms, median / p95)",
              f"{'policy':<24} {'part':<5} {'condition':<9} {'split/paused':>12} {'cut/finished':>12} "
-             f"{'delay real':>14} {'delay ideal':>14} {'splits ideal':>12}"]
+             f"{'delay real':>14} {'delay ideal':>14} {'splits ideal':>12} {'left after take-back':>20}"]
     for r in result["rows"]:
         real, ideal = r["real"], r["ideal"]
         lines.append(f"{r['policy']:<24} {r['part']:<5} {r['condition']:<9} {real['split_paused']:>5}/{real['paused']:<6} "
                      f"{real['cut_finished']:>5}/{real['finished']:<6} {_fmt(real['finished_delay_ms']):>14} "
-                     f"{_fmt(ideal['finished_delay_ms']):>14} {ideal['split_paused']:>12}")
+                     f"{_fmt(ideal['finished_delay_ms']):>14} {ideal['split_paused']:>12} {real['split_after_take_back']:>20}")
     c = result["confusion_model_at_200ms"]
     lines.append("model alone at 200 ms of silence (p > 0.5 = complete):  complete  incomplete")
     lines += [f"  {truth:<12} {c[truth]['complete']:>40} {c[truth]['incomplete']:>11}" for truth in c]

@@ -171,3 +171,44 @@ async def test_the_paper_profile_never_takes_an_end_back(espeak: Any) -> None:
     robot, _mic, _events = _robot(StallingBackend(stall_s=0.0), espeak, profile="paper")
     assert robot.turn_taking.take_back is None  # type: ignore[attr-defined]
     await robot.close()
+
+
+async def test_the_endpointer_goes_on_with_the_utterance_whose_end_was_taken_back() -> None:
+    endpointer = Endpointer(WebrtcVad(2), END_SILENCE_MS, 150, 15000, 8000, 300)
+    mic = FakeMic(realtime=False)
+    mic.silence(300)
+    mic.play(_speech(FIRST))
+    mic.silence(PAUSE_MS)
+    mic.play(_speech("to hear a song?"))
+    mic.silence(1000)
+    kinds: list[str] = []
+    first = await endpointer.listen(mic, lambda e: kinds.append(e.kind))
+    assert first is not None and kinds == ["speech_started", "speech_ended"]
+    endpointer.take_back()
+    whole = await endpointer.listen(mic, lambda e: kinds.append(e.kind))
+    assert whole is not None and kinds[2:] == ["speech_ended"], "the same utterance: no new start"
+    assert np.array_equal(whole.audio.samples[: len(first.audio.samples)], first.audio.samples)
+    assert whole.audio.duration_ms > first.audio.duration_ms + PAUSE_MS
+    assert whole.start_audio_ms == first.start_audio_ms
+    again = Endpointer(WebrtcVad(2), END_SILENCE_MS, 150, 15000, 8000, 300)
+    mic.silence(300)
+    mic.play(_speech(FIRST))
+    mic.silence(1000)
+    assert (await again.listen(mic, lambda e: None)) is not None
+    fresh = await again.listen(mic, lambda e: None)
+    assert fresh is None, "without take_back() the next listen starts a new utterance"
+
+
+def test_eval_ears_counts_the_splits_a_take_back_cannot_catch() -> None:
+    from botson.ears.end_of_turn import TurnPolicy
+    from botson.ears.evaluate_turns import NEVER_MS, TAKE_BACK_WINDOW_MS, Observed, Pause, score
+    from botson.ears.testset import Item
+
+    def paused(length_ms: float) -> Observed:
+        item = Item("pause-x", "espeak", "I like pizza. And you?", [(0.0, 500.0), (1500.0, 2000.0)], 4000.0, {})
+        return Observed(item, "clean", [Pause(length_ms, False, 0.9, "I like pizza.", 0.0, 0.0),
+                                        Pause(NEVER_MS, True, 0.9, "I like pizza. And you?", 0.0, 0.0)])
+
+    # "I like pizza." ends at 200 ms of silence: going on 300 ms later is caught, 600 ms later is not.
+    result = score(TurnPolicy(), [paused(200 + TAKE_BACK_WINDOW_MS - 100), paused(200 + TAKE_BACK_WINDOW_MS + 200)])
+    assert result["split_paused"] == 2 and result["split_after_take_back"] == 1

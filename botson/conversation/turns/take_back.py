@@ -73,6 +73,11 @@ class EndWatch:
             await self._free.wait()
         self.voice_started = True
 
+    def end_stands(self) -> None:
+        """The watch is over without words (the reply ended, or the mic did): the voice never waits again."""
+        self.voice_started = True
+        self._free.set()
+
 
 class TakeBack:
     """Races one answer against the person going on; see the module doc."""
@@ -118,7 +123,7 @@ class TakeBack:
                 raise
             words = watching.result() if watching.done() and watching.exception() is None else None
             if words is None or replying.done():
-                watch.voice_started = True  # the watch ends at its next frame
+                watch.end_stands()  # the watch ends at its next frame
                 watching.cancel()
                 await asyncio.gather(watching, return_exceptions=True)
                 return await replying
