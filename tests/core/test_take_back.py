@@ -212,3 +212,20 @@ def test_eval_ears_counts_the_splits_a_take_back_cannot_catch() -> None:
     # "I like pizza." ends at 200 ms of silence: going on 300 ms later is caught, 600 ms later is not.
     result = score(TurnPolicy(), [paused(200 + TAKE_BACK_WINDOW_MS - 100), paused(200 + TAKE_BACK_WINDOW_MS + 200)])
     assert result["split_paused"] == 2 and result["split_after_take_back"] == 1
+
+
+async def test_the_thinking_glance_turns_back_when_the_end_is_taken_back() -> None:
+    from botson.conversation.glance import NECK_REST_DEG, Glance
+    from botson.events import EndTakenBack, SpeechEnded, ThinkingGlance
+
+    events: list = []
+    bus = EventBus()
+    bus.listen(events.append)
+    body = SimBody(bus, seed=1, time_scale=0.05)
+    glance = Glance(body, bus, 12.0)
+    bus.emit(SpeechEnded(turn=1))
+    await glance.settle()
+    bus.emit(EndTakenBack(turn=1))  # the person goes on: the robot looks back at them and listens
+    await glance.settle()
+    assert [e.reason for e in events if isinstance(e, ThinkingGlance)] == ["thinking", "back"]
+    assert body.angles()["neck"] == NECK_REST_DEG and not glance.aside
