@@ -33,6 +33,11 @@ from botson.ears.base import AudioSource
 from botson.ears.vad import make_vad
 from botson.events import BargeIn, EndTakenBack, now_ms
 
+FIRST_WORD_AFTER_END_MS = 200.0
+"""The voice never starts sooner than this after the end was decided. A reply ready at the end (the speculative one,
+after a long wait) would else start at once, before a person who goes on 40 ms later could be heard (a burst holds
+the voice after 60 ms of voiced, pitched speech). Measured: `python -m botson.conversation.heard_turns`."""
+
 if TYPE_CHECKING:
     from botson.conversation.robot import Robot
 
@@ -40,8 +45,10 @@ if TYPE_CHECKING:
 class EndWatch:
     """Reads the mic after the end of the turn until the voice starts: the person's words, or nothing."""
 
-    def __init__(self, detector: BargeInDetector) -> None:
+    def __init__(self, detector: BargeInDetector, earliest_voice_ms: float = 0.0) -> None:
         self.detector = detector
+        self.earliest_voice_ms = earliest_voice_ms
+        """now_ms before which the voice does not start."""
         self.frames: list[np.ndarray] = []
         """Every frame read since the end (the utterance goes on with them if the end is taken back)."""
         self.voice_started = False
@@ -64,11 +71,16 @@ class EndWatch:
                 elif verdict == RESUME:
                     self._free.set()
                 elif verdict == BARGE_IN:
+                    self._free.clear()  # for good: the reply is about to be dropped, its first word must not go out
                     return self.detector.detected
         return None
 
     async def voice_may_start(self) -> None:
-        """Wait while a pitched burst is undecided; from then on the end stands (the voice starts)."""
+        """Wait while a pitched burst is undecided (and until earliest_voice_ms); then the end stands (the voice
+        starts)."""
+        wait_s = (self.earliest_voice_ms - now_ms()) / 1000.0
+        if wait_s > 0:
+            await asyncio.sleep(wait_s)
         while not self._free.is_set():
             await self._free.wait()
         self.voice_started = True
@@ -110,7 +122,8 @@ class TakeBack:
             self._resting = None
         ended_at_ms = now_ms()
         exchanges = len(robot.brain.history.exchanges)
-        watch = self.current = EndWatch(BargeInDetector(self.vad, self.min_speech_ms))
+        watch = self.current = EndWatch(BargeInDetector(self.vad, self.min_speech_ms),
+                                        ended_at_ms + FIRST_WORD_AFTER_END_MS)
         replying = asyncio.create_task(answering)
         watching = asyncio.create_task(watch.watch(ears.source, turn))
         try:
