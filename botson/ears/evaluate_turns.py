@@ -300,6 +300,7 @@ POLICIES = {
     "words + tone + questions, openers (default)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS),
     "default + final rise 4.5 st": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, final_rise_st=4.5),
     "default, 15 dB gate": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, min_snr_db=15.0),
+    "default, unsure 900 ms": TurnPolicy(end_silence_ms=900),
 }
 """What is compared (the 'model' row reads the probability alone: the words are ignored by a policy that
 treats them as unknown, see _model_only). 's4' is session 4's default: the model vetoes below 0.5; 's5' session
