@@ -155,6 +155,9 @@ class EarsConfig:
     (the transcript alone), 'silence' (the fixed end silence)."""
     max_end_silence_ms: int = 2000
     """With turn_engine 'model': the silence that ends a turn that is clearly unfinished."""
+    unsure_end_silence_ms: int = 0
+    """With turn_engine 'model': the silence that ends a turn the decision is unsure of (a level tone under
+    finished words, an opener said alone); 0: 1200 ms (end_of_turn.UNSURE_SILENCE_MS)."""
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""
@@ -177,6 +180,9 @@ class EarsConfig:
     the recogniser hears over the robot: WebRTC ducks a new voice) or 'none'. Without one: half-duplex."""
     barge_in_min_speech_ms: int = 250
     """While Botson speaks, this much voiced, pitched speech counts as the person cutting in (shorter: a noise)."""
+    take_back_min_speech_ms: int = 200
+    """Half duplex: after the end of the turn, before the voice starts, this much voiced, pitched speech takes the
+    end back (the person only paused: the reply is dropped, the words join the utterance). 0: never."""
 
 
 @dataclass(frozen=True)
