@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -10,13 +11,22 @@ import pytest
 from botson.audio import Audio, write_wav
 from botson.cli.main import main
 from botson.ears.duplex_eval import evaluate_condition, table
-from botson.ears.duplex_script import person_phrase, robot_reply
+from botson.ears.duplex_script import REPLIES, at_level, person_phrase
 from botson.ears.room import Room, RoomAcoustics
+from botson.ears.testset import trim_silence
+from botson.voice.tts import EspeakTTS
+
+
+@functools.cache
+def _robot_said() -> Audio:
+    """Two of the robot's replies in espeak-ng's voice: deterministic, unlike piper's sampled voice, whose
+    draws (one per process) left this recording's person unheard in about 1 process of 10."""
+    return Audio.concat([at_level(trim_silence(EspeakTTS().synthesize(REPLIES[i]))) for i in (4, 5)])
 
 
 def _recording(folder: Path, with_person: bool) -> tuple[Path, Path]:
     """SPK.wav (what the robot played, at 22.05 kHz) and MIC.wav (the room heard it, maybe with the person)."""
-    played = Audio.concat([Audio.silence(300), robot_reply(4), robot_reply(5), Audio.silence(1500)])
+    played = Audio.concat([Audio.silence(300), _robot_said(), Audio.silence(1500)])
     room = Room(RoomAcoustics(delay_ms=40, gain=0.5, seed=8))
     room.play(played.samples, at=0)
     if with_person:
@@ -43,7 +53,7 @@ def test_a_recording_of_only_the_echo_yields_no_utterance(tmp_path: Path, capsys
 def test_the_person_over_the_echo_is_heard_with_end_detected_ms(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code, lines = _listen(*_recording(tmp_path, with_person=True), capsys)
     assert code == 0
-    onset_ms = 300 + robot_reply(4).duration_ms + robot_reply(5).duration_ms + 1500 - 2500
+    onset_ms = 300 + _robot_said().duration_ms + 1500 - 2500
     assert len(lines) == 1 and lines[0]["transcript"]  # the person, and nothing of the robot
     # Double-talk: the canceller eats part of the person's onset (100-900 ms, varying from run to run
     # here: not yet explained), so the start is checked to fall inside their phrase, not to the frame.
