@@ -9,21 +9,15 @@ import pytest
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain, reply_schema
 from botson.brain.gesture_field import read_gesture
-from botson.config import Config, VoiceConfig
+from botson.config import Config
 from botson.conversation import Robot
 from botson.events import EventBus, SentimentKnown
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
-from botson.voice.tts import make_tts
 
 from .fakes import ScriptedBackend
 
 NOD_REPLY = '{"Sentiment": "serious", "Gesture": "nod", "Response": "Yes, that is right. Water boils at 100 degrees."}'
-
-
-@pytest.fixture(scope="module")
-def espeak():
-    return make_tts(VoiceConfig(tts="espeak"), load_profile("paper"))
 
 
 def _robot(profile_name, raw, espeak, tmp_path):

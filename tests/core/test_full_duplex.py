@@ -8,7 +8,6 @@ recording speaker, so the person's words really arrive while the reply plays.
 from __future__ import annotations
 
 import asyncio
-import functools
 import json
 from typing import Any
 
@@ -30,22 +29,15 @@ from botson.profile import load_profile
 from botson.trigger.triggers import HandsFreeTrigger
 from botson.voice.speakers import RecordingSpeaker
 
+from .turn_audio import espeak_speech
+
 END_SILENCE_MS = 600
 LONG_REPLY = ("Rome was founded long ago on seven hills beside a river. It grew from a small town into a great "
               "empire. Its roads ran from Britain to Egypt. Its laws are still read by students today. "
               "Would you like to hear about its emperors?")
 
 
-@functools.cache
-def _speech(text: str) -> Audio:
-    """espeak-ng speech at 16 kHz, trimmed to the speech."""
-    from botson.ears.testset import trim_silence
-    from botson.voice.tts import EspeakTTS
-
-    return trim_silence(EspeakTTS("en-us", 160, 50).synthesize(text).resampled(SPEECH_RATE_HZ))
-
-
-class LengthSTT:
+class CountingSTT:
     """A recogniser that names each utterance by its length, and keeps the lengths it heard."""
 
     name = "length"
@@ -59,22 +51,14 @@ class LengthSTT:
         return f"utterance {len(self.heard_ms)}"
 
 
-@pytest.fixture(scope="module")
-def espeak() -> Any:
-    from botson.config import VoiceConfig
-    from botson.voice.tts import make_tts
-
-    return make_tts(VoiceConfig(tts="espeak"), load_profile("paper"))
-
-
 def _robot(espeak: Any, backend: ScriptedBackend, config: Config | None = None,
-           echo_free: bool = True) -> tuple[Robot, FakeMic, list, LengthSTT]:
+           echo_free: bool = True) -> tuple[Robot, FakeMic, list, CountingSTT]:
     """A full-duplex robot: real VAD and endpointer on a real-time echo-free fake mic, a paced speaker."""
     bus = EventBus()
     events: list = []
     bus.listen(events.append)
     mic = FakeMic(realtime=True, echo_free=echo_free)
-    stt = LengthSTT()
+    stt = CountingSTT()
     config = config or Config(ears=EarsConfig(speculative_reply=False, duplex="auto"))
     endpointer = Endpointer(make_vad(config.ears), END_SILENCE_MS, 150, 15000, 8000, 300)
     profile = load_profile("botson")
@@ -90,7 +74,7 @@ def _kinds(events: list) -> list[str]:
 
 
 async def test_talking_over_the_reply_cuts_it_and_the_new_utterance_is_heard_whole(espeak: Any) -> None:
-    first, second = _speech("Tell me about Rome."), _speech("Wait, what about Greece instead?")
+    first, second = espeak_speech("Tell me about Rome."), espeak_speech("Wait, what about Greece instead?")
     backend = ScriptedBackend().say(json.dumps({"Sentiment": "happy", "Response": LONG_REPLY}))
     backend.say(json.dumps({"Sentiment": "happy", "Response": "Greece it is."}))
     robot, mic, events, stt = _robot(espeak, backend)
@@ -123,8 +107,8 @@ async def test_talking_over_the_reply_cuts_it_and_the_new_utterance_is_heard_who
 
 
 async def test_a_cough_or_a_short_noise_does_not_stop_the_robot(espeak: Any) -> None:
-    first = _speech("Tell me about Rome.")
-    hum = Audio(_speech("Hmm, right.").samples[: SPEECH_RATE_HZ * 180 // 1000], SPEECH_RATE_HZ)
+    first = espeak_speech("Tell me about Rome.")
+    hum = Audio(espeak_speech("Hmm, right.").samples[: SPEECH_RATE_HZ * 180 // 1000], SPEECH_RATE_HZ)
     reply = "Rome was founded on seven hills. It grew into a great empire over many centuries."
     backend = ScriptedBackend().say(json.dumps({"Sentiment": "happy", "Response": reply}))
     robot, mic, events, _stt = _robot(espeak, backend)
@@ -142,7 +126,7 @@ async def test_a_cough_or_a_short_noise_does_not_stop_the_robot(espeak: Any) -> 
 
 
 async def test_words_said_while_the_robot_is_still_thinking_are_answered_together(espeak: Any) -> None:
-    first, more = _speech("Tell me about Rome."), _speech("and its emperors please.")
+    first, more = espeak_speech("Tell me about Rome."), espeak_speech("and its emperors please.")
     backend = ScriptedBackend().say(json.dumps({"Sentiment": "happy", "Response": "Too late."}), delay_s=0.5)
     backend.say(json.dumps({"Sentiment": "happy", "Response": "Augustus was the first."}))
     robot, mic, events, _stt = _robot(espeak, backend)
@@ -199,13 +183,13 @@ async def test_hands_free_starts_at_the_first_words_and_ends_quietly(espeak: Any
     started, done = Tally(robot.bus, "conversation_started"), Tally(robot.bus, "turn_done")
     trigger = HandsFreeTrigger(quiet_s=1.0)
     mic.silence(1500)  # nobody yet: nothing is said
-    mic.play(_speech("Hello robot."))
+    mic.play(espeak_speech("Hello robot."))
     run = asyncio.create_task(robot.run(trigger))
     try:
         async with asyncio.timeout(60):
             await done.reached(1)
             await started.reached(2)  # a second of quiet ended the first conversation
-            mic.play(_speech("Hello again."))
+            mic.play(espeak_speech("Hello again."))
             await done.reached(2)
     finally:
         trigger.close()

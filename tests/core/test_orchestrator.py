@@ -1,22 +1,15 @@
 """The turn loop with real voice and simulated body, and a scripted stand-in for the cloud model."""
 
-import pytest
 
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain
-from botson.config import Config, VoiceConfig
+from botson.config import Config
 from botson.conversation import Robot
 from botson.events import EventBus
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
-from botson.voice.tts import make_tts
 
 from .fakes import ScriptedBackend
-
-
-@pytest.fixture(scope="module")
-def espeak():
-    return make_tts(VoiceConfig(tts="espeak"), load_profile("paper"))
 
 
 def _robot(backends, espeak, tmp_path, gesture_mode="sentiment", body=None):

@@ -9,14 +9,11 @@ lasts. Every timing margin is over a second: the pause transcript is ready at
 from __future__ import annotations
 
 import asyncio
-import functools
 import json
 from collections.abc import AsyncIterator
 from typing import Any
 
-import pytest
-
-from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.audio import Audio
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain
 from botson.brain.scripted import ScriptedBackend
@@ -29,6 +26,8 @@ from botson.events import EventBus
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
 
+from .turn_audio import LengthSTT, espeak_speech
+
 END_SILENCE_MS = 2500
 PAUSE_MS = 1400
 """An in-turn pause: well past the pause hook (200 ms), well short of the end silence."""
@@ -36,28 +35,6 @@ FIRST = "Hello robot."
 WHOLE = "Hello robot. Please play some music."
 SPECULATIVE = {"Sentiment": "dance", "Response": "Dancing now! Here we go."}
 FINAL = {"Sentiment": "sad", "Response": "I am sorry to hear that. Let me play something calm."}
-
-
-@functools.cache
-def _speech(text: str) -> Audio:
-    """espeak-ng speech at 16 kHz, trimmed to the speech."""
-    from botson.ears.testset import trim_silence
-    from botson.voice.tts import EspeakTTS
-
-    return trim_silence(EspeakTTS("en-us", 160, 50).synthesize(text).resampled(SPEECH_RATE_HZ))
-
-
-class LengthSTT:
-    """A recogniser that reads the audio's length: up to split_ms it is FIRST, longer it is WHOLE."""
-
-    name = "length"
-
-    def __init__(self, split_ms: float) -> None:
-        self.split_ms = split_ms
-
-    def transcribe(self, audio: Audio) -> str:
-        """FIRST or WHOLE by duration."""
-        return FIRST if audio.duration_ms <= self.split_ms else WHOLE
 
 
 class RecordingTTS:
@@ -103,14 +80,6 @@ class ByTextBackend:
         """Nothing to free."""
 
 
-@pytest.fixture(scope="module")
-def espeak() -> Any:
-    from botson.config import VoiceConfig
-    from botson.voice.tts import make_tts
-
-    return make_tts(VoiceConfig(tts="espeak"), load_profile("paper"))
-
-
 def _robot(backends: list[Any], espeak: Any, split_ms: float, speculative: bool = True) -> tuple[Robot, FakeMic, list]:
     """A robot with real ears (webrtc VAD, endpointer, eager transcriber) on a real-time fake mic."""
     bus = EventBus()
@@ -118,7 +87,7 @@ def _robot(backends: list[Any], espeak: Any, split_ms: float, speculative: bool 
     bus.listen(events.append)
     mic = FakeMic(realtime=True)
     endpointer = Endpointer(WebrtcVad(2), END_SILENCE_MS, 150, 15000, 8000, 300)
-    eager = EagerTranscriber(LengthSTT(split_ms)).attach(endpointer)
+    eager = EagerTranscriber(LengthSTT(split_ms, FIRST, WHOLE)).attach(endpointer)
     profile = load_profile("botson")
     config = Config(ears=EarsConfig(speculative_reply=speculative))
     robot = Robot(config, profile, Brain(profile, backends), RecordingTTS(espeak), RecordingSpeaker(realtime=False),
@@ -137,7 +106,7 @@ def _index(events: list, kind: str) -> int:
 
 
 async def test_a_confirmed_end_uses_the_reply_started_in_the_silence(espeak: Any) -> None:
-    first = _speech(FIRST)
+    first = espeak_speech(FIRST)
     backend = ByTextBackend(delay_s=0.002)
     robot, mic, events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
     mic.silence(300)
@@ -163,27 +132,14 @@ async def test_a_confirmed_end_uses_the_reply_started_in_the_silence(espeak: Any
     await robot.close()
 
 
-class HeardSTT(LengthSTT):
-    """LengthSTT that notes how long each audio it was given is."""
-
-    def __init__(self, split_ms: float) -> None:
-        super().__init__(split_ms)
-        self.heard_ms: list[float] = []
-
-    def transcribe(self, audio: Audio) -> str:
-        """Note the length, then FIRST or WHOLE."""
-        self.heard_ms.append(audio.duration_ms)
-        return super().transcribe(audio)
-
-
 async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) -> None:
     # webrtc calls the first ~100 ms of silence after the speech voiced: the quiet cue's snapshot comes
     # inside that hangover, instead of the VAD's own 100 ms one; its reply is kept through the tail's.
-    first = _speech(FIRST)
+    first = espeak_speech(FIRST)
     backend = ByTextBackend(delay_s=0.002)
     robot, mic, _events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
     assert robot.ears is not None and isinstance(robot.ears.stt, EagerTranscriber)
-    stt = robot.ears.stt.stt = HeardSTT(first.duration_ms + 1000)
+    stt = robot.ears.stt.stt = LengthSTT(first.duration_ms + 1000, FIRST, WHOLE)
     mic.silence(300)
     mic.play(first)
     result = await robot.hear_and_reply()
@@ -194,8 +150,8 @@ async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) ->
     await robot.close()
 
 
-class UnpunctuatedFirstSTT(HeardSTT):
-    """HeardSTT whose first transcript of a pause lacks the final full stop (whisper on a quiet snapshot)."""
+class UnpunctuatedFirstSTT(LengthSTT):
+    """LengthSTT whose first transcript of a pause lacks the final full stop (whisper on a quiet snapshot)."""
 
     def transcribe(self, audio: Audio) -> str:
         """The words, the first call without its end mark."""
@@ -204,11 +160,11 @@ class UnpunctuatedFirstSTT(HeardSTT):
 
 
 async def test_a_tail_transcript_differing_only_in_punctuation_keeps_the_reply(espeak: Any) -> None:
-    first = _speech(FIRST)
+    first = espeak_speech(FIRST)
     backend = ByTextBackend(delay_s=0.002)
     robot, mic, _events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
     assert robot.ears is not None and isinstance(robot.ears.stt, EagerTranscriber)
-    stt = robot.ears.stt.stt = UnpunctuatedFirstSTT(first.duration_ms + 1000)
+    stt = robot.ears.stt.stt = UnpunctuatedFirstSTT(first.duration_ms + 1000, FIRST, WHOLE)
     mic.silence(300)
     mic.play(first)
     result = await robot.hear_and_reply()
@@ -219,7 +175,7 @@ async def test_a_tail_transcript_differing_only_in_punctuation_keeps_the_reply(e
 
 
 async def test_without_the_knob_the_reply_starts_after_the_end(espeak: Any) -> None:
-    first = _speech(FIRST)
+    first = espeak_speech(FIRST)
     robot, mic, events = _robot([ByTextBackend(delay_s=0.002)], espeak, first.duration_ms + 1000, speculative=False)
     mic.silence(300)
     mic.play(first)
@@ -230,7 +186,7 @@ async def test_without_the_knob_the_reply_starts_after_the_end(espeak: Any) -> N
 
 
 async def test_speaking_again_after_a_pause_drops_the_speculative_reply(espeak: Any) -> None:
-    first, second = _speech(FIRST), _speech("Please play some music.")
+    first, second = espeak_speech(FIRST), espeak_speech("Please play some music.")
     backend = ByTextBackend(delay_s=0.15)  # the speculative reply is still streaming when the person goes on
     robot, mic, events = _robot([backend], espeak, split_ms=300 + first.duration_ms + PAUSE_MS / 2)
     mic.silence(300)
@@ -257,7 +213,7 @@ async def test_speaking_again_after_a_pause_drops_the_speculative_reply(espeak: 
 
 
 async def test_going_on_after_a_gap_shorter_than_the_tail_drops_the_early_speculation(espeak: Any) -> None:
-    first, second = _speech(FIRST), _speech("Please play some music.")
+    first, second = espeak_speech(FIRST), espeak_speech("Please play some music.")
     backend = ByTextBackend(delay_s=0.15)
     robot, mic, events = _robot([backend], espeak, split_ms=300 + first.duration_ms + 400)
     assert robot.ears is not None and robot.ears.endpointer.pause_hook_ms == 100
@@ -277,7 +233,7 @@ async def test_going_on_after_a_gap_shorter_than_the_tail_drops_the_early_specul
 
 
 async def test_a_backend_failing_during_speculation_does_not_break_the_turn(espeak: Any) -> None:
-    first = _speech(FIRST)
+    first = espeak_speech(FIRST)
     backend = ScriptedBackend().fail("connection reset", transient=True).say(json.dumps(FINAL))
     robot, mic, events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
     mic.silence(300)

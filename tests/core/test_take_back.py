@@ -10,13 +10,11 @@ before the person goes on: every margin is over a second.
 from __future__ import annotations
 
 import asyncio
-import functools
 import json
 from collections.abc import AsyncIterator
 from typing import Any
 
 import numpy as np
-import pytest
 
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.body.sim import SimBody
@@ -30,6 +28,8 @@ from botson.events import EventBus
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
 
+from .turn_audio import LengthSTT, espeak_speech
+
 END_SILENCE_MS = 400
 """Any pause this long ends the turn (the decision's rules are not under test here)."""
 PAUSE_MS = 1000
@@ -37,30 +37,6 @@ FIRST = "Would you like"
 WHOLE = "Would you like to hear a song?"
 HALF = {"Sentiment": "happy", "Response": "I like many things."}
 FULL = {"Sentiment": "dance", "Response": "Yes please, sing me one."}
-
-
-@functools.cache
-def _speech(text: str) -> Audio:
-    """espeak-ng speech at 16 kHz, trimmed to the speech."""
-    from botson.ears.testset import trim_silence
-    from botson.voice.tts import EspeakTTS
-
-    return trim_silence(EspeakTTS("en-us", 160, 50).synthesize(text).resampled(SPEECH_RATE_HZ))
-
-
-class LengthSTT:
-    """Up to split_ms of audio it hears FIRST, longer WHOLE; notes each length it was given."""
-
-    name = "length"
-
-    def __init__(self, split_ms: float) -> None:
-        self.split_ms = split_ms
-        self.heard_ms: list[float] = []
-
-    def transcribe(self, audio: Audio) -> str:
-        """FIRST or WHOLE by duration."""
-        self.heard_ms.append(audio.duration_ms)
-        return FIRST if audio.duration_ms <= self.split_ms else WHOLE
 
 
 class StallingBackend:
@@ -93,14 +69,6 @@ class StallingBackend:
         """Nothing to free."""
 
 
-@pytest.fixture(scope="module")
-def espeak() -> Any:
-    from botson.config import VoiceConfig
-    from botson.voice.tts import make_tts
-
-    return make_tts(VoiceConfig(tts="espeak"), load_profile("paper"))
-
-
 def _robot(backend: StallingBackend, espeak: Any, profile: str = "botson") -> tuple[Robot, FakeMic, list]:
     """The robot on a real-time fake mic; every event is kept."""
     bus = EventBus()
@@ -108,7 +76,7 @@ def _robot(backend: StallingBackend, espeak: Any, profile: str = "botson") -> tu
     bus.listen(events.append)
     mic = FakeMic(realtime=True)
     endpointer = Endpointer(WebrtcVad(2), END_SILENCE_MS, 150, 15000, 8000, 300)
-    eager = EagerTranscriber(LengthSTT(_speech(FIRST).duration_ms + 700)).attach(endpointer)
+    eager = EagerTranscriber(LengthSTT(espeak_speech(FIRST).duration_ms + 700, FIRST, WHOLE)).attach(endpointer)
     brain_profile = load_profile(profile)
     robot = Robot(Config(ears=EarsConfig()), brain_profile, Brain(brain_profile, [backend]), espeak,
                   RecordingSpeaker(realtime=False), SimBody(bus, seed=1, time_scale=0.05), bus,
@@ -124,9 +92,9 @@ async def test_going_on_before_the_voice_starts_takes_the_end_back(espeak: Any) 
     backend = StallingBackend(stall_s=4.0)
     robot, mic, events = _robot(backend, espeak)
     mic.silence(300)
-    mic.play(_speech(FIRST))
+    mic.play(espeak_speech(FIRST))
     mic.silence(PAUSE_MS)
-    mic.play(_speech("to hear a song?"))
+    mic.play(espeak_speech("to hear a song?"))
     result = await asyncio.wait_for(robot.hear_and_reply(), 30)
     kinds = _kinds(events)
     # The end was decided in the pause, a reply to the first half started (its gesture too), and was taken back ...
@@ -142,7 +110,7 @@ async def test_going_on_before_the_voice_starts_takes_the_end_back(espeak: Any) 
     assert [m["content"] for m in robot.brain.history.exchanges[0]][0] == WHOLE
     assert len(robot.brain.history.exchanges) == 1
     stt = robot.ears.stt.stt  # type: ignore[union-attr]
-    assert max(stt.heard_ms) > _speech(FIRST).duration_ms + PAUSE_MS
+    assert max(stt.heard_ms) > espeak_speech(FIRST).duration_ms + PAUSE_MS
     assert result.turn == 1 and result.timings_ms["speech_end_detected"] >= 0
     await robot.close()
 
@@ -157,7 +125,7 @@ async def test_a_noise_after_the_end_does_not_take_it_back(espeak: Any) -> None:
     backend = StallingBackend(stall_s=1.5)
     robot, mic, events = _robot(backend, espeak)
     mic.silence(300)
-    mic.play(_speech(FIRST))
+    mic.play(espeak_speech(FIRST))
     mic.silence(END_SILENCE_MS + 300)
     mic.play(_cough(200))
     result = await asyncio.wait_for(robot.hear_and_reply(), 30)
@@ -177,9 +145,9 @@ async def test_the_endpointer_goes_on_with_the_utterance_whose_end_was_taken_bac
     endpointer = Endpointer(WebrtcVad(2), END_SILENCE_MS, 150, 15000, 8000, 300)
     mic = FakeMic(realtime=False)
     mic.silence(300)
-    mic.play(_speech(FIRST))
+    mic.play(espeak_speech(FIRST))
     mic.silence(PAUSE_MS)
-    mic.play(_speech("to hear a song?"))
+    mic.play(espeak_speech("to hear a song?"))
     mic.silence(1000)
     kinds: list[str] = []
     first = await endpointer.listen(mic, lambda e: kinds.append(e.kind))
@@ -192,7 +160,7 @@ async def test_the_endpointer_goes_on_with_the_utterance_whose_end_was_taken_bac
     assert whole.start_audio_ms == first.start_audio_ms
     again = Endpointer(WebrtcVad(2), END_SILENCE_MS, 150, 15000, 8000, 300)
     mic.silence(300)
-    mic.play(_speech(FIRST))
+    mic.play(espeak_speech(FIRST))
     mic.silence(1000)
     assert (await again.listen(mic, lambda e: None)) is not None
     fresh = await again.listen(mic, lambda e: None)

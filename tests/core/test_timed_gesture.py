@@ -5,28 +5,20 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 
-import pytest
-
 from botson.body.joints import REST_ANGLES, as_dict
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain
-from botson.config import BodyConfig, Config, VoiceConfig
+from botson.config import BodyConfig, Config
 from botson.conversation import Robot
 from botson.conversation.timed_gesture import MIN_PLAY_MS, SpeechTimedGesture
 from botson.events import AudioEnded, AudioStarted, EventBus, GestureDone, GestureStarted, TurnDone
 from botson.profile import load_profile
 from botson.voice.speakers import RecordingSpeaker
-from botson.voice.tts import make_tts
 
 from .fakes import ScriptedBackend
 
 LONG = '{"Sentiment": "greeting", "Response": "Hello there, my friend. It is good to see you again today."}'
 SHORT = '{"Sentiment": "dance", "Response": "Yes!"}'
-
-
-@pytest.fixture(scope="module")
-def espeak():
-    return make_tts(VoiceConfig(tts="espeak"), load_profile("paper"))
 
 
 def _robot(raw, espeak, tmp_path, timed=True, time_scale=1.0):
