@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-EVAL_TARGETS = {"brain": "botson.brain.evaluate", "ears": "botson.ears.evaluate", "duplex": "botson.ears.duplex_eval",
+EVAL_TARGETS = {"brain": "botson.brain.evaluate", "ears": "botson.ears.evaluate", "duplex": "botson.ears.duplex_cli",
                 "eyes": "botson.eyes.evaluate"}
 """Each target module defines add_arguments(parser) and run(args) -> int."""
 
