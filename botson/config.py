@@ -158,6 +158,9 @@ class EarsConfig:
     unsure_end_silence_ms: int = 0
     """With turn_engine 'model': the silence that ends a turn the decision is unsure of (a level tone under
     finished words, an opener said alone); 0: 1200 ms (end_of_turn.UNSURE_SILENCE_MS)."""
+    end_mark_min_p: float = 0.0
+    """With turn_engine 'model': finished-looking words whose final mark Whisper gave a lower probability of
+    ending the sentence wait the unsure silence; 0: off (measured: more finished turns wait than splits go)."""
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""

@@ -55,7 +55,7 @@ def make_end_of_turn(config: EarsConfig, endpointer: Endpointer, wait: bool = Fa
 
     unsure_ms = config.unsure_end_silence_ms or max(endpointer.end_silence_ms, UNSURE_SILENCE_MS)
     policy = TurnPolicy(min_silence_ms=endpointer.short_end_silence_ms, end_silence_ms=unsure_ms,
-                        max_silence_ms=max(config.max_end_silence_ms, unsure_ms))
+                        max_silence_ms=max(config.max_end_silence_ms, unsure_ms), end_mark_min_p=config.end_mark_min_p)
     return EndOfTurn(make_turn_engine(config.turn_engine), policy, wait=wait)
 
 

@@ -60,6 +60,9 @@ below this probability comes back (last session's rule)."""
 LOOPED_P = 0.9
 """Finished words whose transcript ended in Whisper's loop end the turn quickly only at or above this
 probability (else the unsure silence): chosen by `botson eval ears --turns` (docs/latency.md)."""
+END_MARK_MIN_P = 0.0
+"""Finished-looking words whose final mark Whisper gave a lower probability of ending the sentence
+(stt.Transcript.end_p) wait the unsure silence: chosen by `botson eval ears --turns` (docs/latency.md)."""
 MIN_SILENCE_MS = 200
 UNSURE_SILENCE_MS = 1200
 """Silence that ends a turn neither the words nor the model call finished: longer than the pauses of the set."""
@@ -103,6 +106,8 @@ class TurnPolicy:
     opener_waits: bool = True
     """A greeting, thanks or 'well' said alone ('Hello Botson.', 'Thank you.') waits the unsure silence: after its
     comma the person often goes on."""
+    end_mark_min_p: float = END_MARK_MIN_P
+    """Below this end-mark probability, finished-looking words wait the unsure silence (0: off)."""
     min_pitched_ms: float = MIN_PITCHED_MS
     min_snr_db: float = MIN_SNR_DB
     noisy_unfinished_p: float = NOISY_UNFINISHED_P
@@ -117,13 +122,17 @@ class TurnPolicy:
         return self.noisy_unfinished_p if pitch is not None and pitch.snr_db < self.min_snr_db else self.unfinished_p
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
-                          looped: bool = False, pitch: Contour | None = None, cues: frozenset[str] = frozenset()) -> int:
+                          looped: bool = False, pitch: Contour | None = None, cues: frozenset[str] = frozenset(),
+                          end_p: float | None = None) -> int:
         """The silence that ends the turn (probability None: the model has not answered yet).
 
         looped: the transcript ended in Whisper's looped tail (cut before words were judged).
         pitch: how the speech before the pause ended (None: not measured or too little pitched).
-        cues: what else the words say (word_cues: 'question', 'answer', 'opener')."""
+        cues: what else the words say (word_cues: 'question', 'answer', 'opener').
+        end_p: Whisper's probability that the last sentence ended at its final mark (None: not measured)."""
         if words is Verdict.COMPLETE and self.opener_waits and OPENER in cues:
+            return self.end_silence_ms
+        if words is Verdict.COMPLETE and end_p is not None and end_p < self.end_mark_min_p:
             return self.end_silence_ms
         vetoed = self.level_vetoes and self.tone(pitch) is Tone.LEVEL
         spared = (self.question_ends and QUESTION in cues) or (self.answers_end and ANSWER in cues)
@@ -224,7 +233,8 @@ class EndOfTurn:
         if text is None:
             return self.policy.silence_needed_ms(self.probability, None, False, pitch=self.pitch)
         verdict, looped_tail, cues = read_words(text)
-        return self.policy.silence_needed_ms(self.probability, verdict, True, looped_tail, self.pitch, cues)
+        return self.policy.silence_needed_ms(self.probability, verdict, True, looped_tail, self.pitch, cues,
+                                             getattr(text, "end_p", None))
 
     def tone(self) -> Tone | None:
         """How the pitch ended before the newest pause, read with the policy's thresholds."""

@@ -62,6 +62,8 @@ class Pause:
     pitch: Contour | None = None
     """The pitch contour before the pause (None: not measured)."""
     prosody_ms: float = 0.0
+    end_p: float | None = None
+    """Whisper's probability that the transcript's last sentence ended (stt.Transcript; None: not measured)."""
 
 
 @dataclass
@@ -146,7 +148,8 @@ def _pause(item: Item, voiced_ends: list[float], seen: tuple) -> Pause:
     later = [v for v in voiced_ends if v > at_ms]
     length = (later[0] - 20 - last_voiced) if later else NEVER_MS
     final = last_voiced >= item.phrases_ms[-1][1] - 150 or not later
-    return Pause(length, final, probability, text, model_ms, stt_ms, pitch, prosody_ms)
+    return Pause(length, final, probability, str(text), model_ms, stt_ms, pitch, prosody_ms,
+                 getattr(text, "end_p", None))
 
 
 def end_ms(policy: TurnPolicy, pause: Pause, real: bool) -> float:
@@ -159,7 +162,8 @@ def end_ms(policy: TurnPolicy, pause: Pause, real: bool) -> float:
         knows_words = begin >= words_at
         needed = policy.silence_needed_ms(pause.probability if begin >= model_at else None,
                                           verdict if knows_words else None, knows_words, loop and knows_words,
-                                          pause.pitch, cues if knows_words else frozenset())
+                                          pause.pitch, cues if knows_words else frozenset(),
+                                          pause.end_p if knows_words else None)
         if max(begin, needed) < finish:
             return max(begin, float(needed))
     return float(NEVER_MS)
@@ -332,12 +336,16 @@ async def observe_set(args: Any) -> list[Observed]:
     items = items[: args.limit] if args.limit else items
     model = SmartTurnModel()
     stt = make_stt(EarsConfig(whisper_model=args.whisper_model, whisper_short_input=args.whisper_window == "short"))
+    stt.score_end_mark = True  # type: ignore[attr-defined]  # the end-mark cue is replayed (evaluate_end_mark)
     conditions = [c for c in args.conditions.split(",") if c in CONDITIONS]
     return [await observe(folder, item, c, model, stt) for c in conditions for item in items]
 
 
 def report(observed: list[Observed]) -> dict[str, Any]:
-    """Each policy per part and condition (real and ideal timing), the confusion tables, the best sweep rows."""
+    """Each policy per part and condition (real and ideal timing), the confusion tables, the best sweep rows,
+    the end-mark cue's thresholds."""
+    from botson.ears.evaluate_end_mark import end_mark_report
+
     conditions = sorted({o.condition for o in observed}) + ["all"]
     rows = []
     for name, policy in POLICIES.items():
@@ -357,7 +365,7 @@ def report(observed: list[Observed]) -> dict[str, Any]:
                                       for part in PARTS},
             "by_group": {name: by_group(observed, POLICIES[name]) for name in (BEFORE_POLICY, DEFAULT_POLICY)},
             "sweep_best": best, "model_ms": _stats(timings[0]), "stt_ms": _stats(timings[1]),
-            "prosody_cpu_ms": _stats(timings[2])}
+            "prosody_cpu_ms": _stats(timings[2]), "end_mark": end_mark_report(observed, default)}
 
 
 def run_turns(args: Any) -> int:
@@ -389,9 +397,24 @@ def _table(result: dict[str, Any]) -> str:
             columns = list(next(iter(table.values())))
             lines.append(f"{title}, {part}: " + "  ".join(f"{c:>8}" for c in columns))
             lines += [f"  {truth:<12} " + "  ".join(f"{row[c]:>8}" for c in columns) for truth, row in table.items()]
+    lines += _end_mark_table(result["end_mark"])
     lines.append(f"model call ms {_fmt(result['model_ms'])}, whisper on the pause ms {_fmt(result['stt_ms'])}, "
                  f"pitch contour CPU ms {_fmt(result['prosody_cpu_ms'])}")
     return "\n".join(lines)
+
+
+def _end_mark_table(report: dict[str, Any]) -> list[str]:
+    """The end-mark cue's rows (all conditions) as text."""
+    lines = [f"end-mark cue (default policy; {report['pauses_scored']} of {report['pauses']} pauses scored; "
+             f"chosen on the tuning part: {report['chosen']}): threshold part  split  cut  finished waited  "
+             "ends waited  delay real"]
+    for r in report["rows"]:
+        if r["condition"] == "all":
+            real = r["real"]
+            lines.append(f"  {r['end_mark_min_p']:<4} {r['part']:<5} {real['split']:>3}/{real['paused']:<4} "
+                         f"{real['cut']:>3} {real['finished_waited']:>4}/{real['finished']:<4} "
+                         f"{real['ends_waited']:>4}/{real['ends']:<4} {_fmt(real['finished_delay_ms'])}")
+    return lines
 
 
 def _fmt(stats: dict[str, float | None]) -> str:

@@ -28,6 +28,25 @@ margin 10.8% word error and 2 loops on the clean set, 3 s 9.6% and 2, 5 s 8.5% a
 MAX_SHORT_MS = 28000
 TOKENS_PER_S = 6
 """More tokens a second than speech holds (about 3 words a second): past it, the decoder is looping."""
+END_MARKS = frozenset(".?!")
+"""The characters of a token that ends a sentence ('.', '?', '!', '?!'; not '...', which promises more)."""
+
+
+class Transcript(str):
+    """A transcript with Whisper's confidence that its last sentence ended (end_p, None: not measured).
+
+    end_p is the probability greedy decoding gave, at the final punctuation mark, to a mark that ends the
+    sentence rather than to going on (',', '...', a word) or stopping there; it is read from the decoder's
+    log-probs over the vocabulary at that one step. The end-of-turn decision reads a low one as doubt."""
+
+    end_p: float | None = None
+
+    @classmethod
+    def scored(cls, text: str, end_p: float | None) -> Transcript:
+        """The text carrying its end probability."""
+        heard = cls(text)
+        heard.end_p = end_p
+        return heard
 
 
 def _assemble_base() -> Path:
@@ -85,7 +104,7 @@ class WhisperSTT:
     name = "whisper"
 
     def __init__(self, model: str = "tiny.en", compute_type: str = "int8", threads: int = 2, language: str = "en",
-                 short_input: bool = True) -> None:
+                 short_input: bool = True, score_end_mark: bool = False) -> None:
         try:
             from faster_whisper import WhisperModel
         except ImportError:
@@ -102,6 +121,9 @@ class WhisperSTT:
         """Short-window transcripts that looped and were decoded again on the 30 s window (for measurement)."""
         self.loops_cut = 0
         """Transcripts whose broken-off looped tail was cut (for measurement)."""
+        self.score_end_mark = score_end_mark
+        """Read the decoder's log-probs at the final mark (Transcript.end_p) on short-window transcripts."""
+        self._end_ids: np.ndarray | None = None
 
     def transcribe(self, audio: Audio) -> str:
         """The words in the audio ('' for silence or audio too short to hold a word), Whisper's looped tail cut."""
@@ -150,11 +172,33 @@ class WhisperSTT:
         prompt = self._sot_prompt()
         most = int(TOKENS_PER_S * len(samples) / 16000) + 8
         result = self._model.model.generate(features, [prompt], beam_size=1, max_length=len(prompt) + most,
-                                            suppress_blank=True, return_scores=False)[0]
+                                            suppress_blank=True, return_logits_vocab=self.score_end_mark)[0]
         eot = self._model.hf_tokenizer.token_to_id("<|endoftext|>")
         ids = [t for t in result.sequences_ids[0] if t < eot]
         text = " ".join(self._model.hf_tokenizer.decode(ids).split())
-        return None if len(ids) >= most or repeats_a_sentence(text) else text
+        if len(ids) >= most or repeats_a_sentence(text):
+            return None
+        steps = result.logits[0] if result.logits else []
+        return Transcript.scored(text, self._end_probability(result.sequences_ids[0], steps))
+
+    def _end_probability(self, ids: list[int], steps: list[Any]) -> float | None:
+        """The probability of a sentence-ending mark at the last token, when that token is one (else None)."""
+        end_ids = self._end_mark_ids()
+        if not self.score_end_mark or not ids or ids[-1] not in end_ids or len(steps) < len(ids):
+            return None
+        logits = np.asarray(steps[len(ids) - 1], dtype=np.float64)
+        top = float(logits.max())
+        total = float(np.exp(logits - top).sum())
+        return float(np.exp(logits[end_ids] - top).sum() / total)
+
+    def _end_mark_ids(self) -> np.ndarray:
+        """The vocabulary's tokens that end a sentence (END_MARKS only, an optional leading space), found once."""
+        if self._end_ids is None:
+            tokenizer = self._model.hf_tokenizer
+            eot = tokenizer.token_to_id("<|endoftext|>")
+            marks = [i for i in range(eot) if _ends_sentence(tokenizer.id_to_token(i))]
+            self._end_ids = np.array(marks, dtype=np.int64)
+        return self._end_ids
 
     def _sot_prompt(self) -> list[int]:
         """Start of transcript, language and task (multilingual models), no timestamps."""
@@ -167,11 +211,17 @@ class WhisperSTT:
         return self._prompt
 
 
+def _ends_sentence(token: str | None) -> bool:
+    """True for a byte-level token made of sentence-ending marks ('.', '?', 'Ġ?', '?!'), not of dots only."""
+    mark = (token or "").removeprefix("\u0120")
+    return bool(mark) and set(mark) <= END_MARKS and not (len(mark) > 1 and set(mark) == {"."})
+
+
 def make_stt(config: EarsConfig) -> SpeechToText:
     """The recogniser named by ears.stt."""
     if config.stt == "whisper":
         return WhisperSTT(config.whisper_model, config.whisper_compute_type, config.whisper_threads,
-                          config.language, config.whisper_short_input)
+                          config.language, config.whisper_short_input, config.end_mark_min_p > 0)
     if config.stt == "google":
         from botson.ears.google import GoogleSTT
 

@@ -35,6 +35,33 @@ def test_policy_table(probability: float | None, words: Verdict | None, known: b
     assert POLICY.silence_needed_ms(probability, words, known) == needed_ms
 
 
+def test_finished_words_whisper_doubts_the_end_of_wait_the_unsure_silence() -> None:
+    policy = TurnPolicy(end_silence_ms=1200, end_mark_min_p=0.5)
+    needed = [policy.silence_needed_ms(0.5, Verdict.COMPLETE, True, end_p=p) for p in (0.3, 0.8, None)]
+    assert needed == [1200, 200, 200]  # a doubted mark waits; a sure one, or none measured, ends soon
+    assert policy.silence_needed_ms(0.5, Verdict.INCOMPLETE, True, end_p=0.9) == 2000  # open words still hold
+    assert TurnPolicy(end_silence_ms=1200, end_mark_min_p=0.0).silence_needed_ms(
+        0.5, Verdict.COMPLETE, True, end_p=0.01) == 200  # 0: the cue is off
+
+
+def test_the_decision_reads_the_end_mark_probability_the_transcript_carries() -> None:
+    from botson.ears.stt import Transcript
+    from botson.ears.turn import TurnJudgement
+
+    class Half:
+        name = "half"
+
+        def judge(self, samples, text):  # type: ignore[no-untyped-def]
+            return TurnJudgement.from_probability(0.5)
+
+    decision = EndOfTurn(Half(), TurnPolicy(end_silence_ms=1200, end_mark_min_p=0.5, level_vetoes=False), wait=True)
+    decision.pause(Audio.silence(500).samples)
+    for end_p, needed_ms in ((0.35, 1200), (0.9, 200)):
+        decision.words = lambda p=end_p: Transcript.scored("Could you please?", p)  # type: ignore[misc]
+        assert decision.silence_needed_ms() == needed_ms
+    decision.close()
+
+
 def test_without_a_transcript_the_model_alone_decides() -> None:
     class Fixed:
         name = "fixed"
@@ -130,6 +157,17 @@ def test_listen_json_reports_the_end_decision(tmp_path: Path, capsys: pytest.Cap
     row = json.loads(capsys.readouterr().out)
     assert row["end_detected_ms"] - row["speech_end_ms"] < 1200 and 0 <= row["turn_probability"] <= 1
     assert row["end_tone"] == "fallen"
+
+
+def test_the_end_mark_cue_is_a_config_key_off_by_default() -> None:
+    from botson.config import load_config
+    from botson.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="0 \\(off\\) to 1"):
+        load_config(overrides={"ears.end_mark_min_p": 1.5})
+    for value in (0.0, 0.5):
+        endpointer = make_endpointer(EarsConfig(end_mark_min_p=value), 800, 200)
+        assert endpointer.end_of_turn is not None and endpointer.end_of_turn.policy.end_mark_min_p == value
 
 
 def test_paper_profile_keeps_its_one_second_of_silence() -> None:

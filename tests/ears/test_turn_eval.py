@@ -52,6 +52,15 @@ def test_replay_splits_at_a_pause_the_policy_does_not_hold() -> None:
     assert not outcome.split and outcome.delay_ms == 300.0  # whisper answered 100 ms after the 200 ms mark
 
 
+def test_replay_holds_finished_words_whose_end_mark_whisper_doubted() -> None:
+    item = Item("x", "piper", "a b", [(0.0, 500.0), (1300.0, 2000.0)], 4000.0, {})
+    end = Pause(10**9, True, 0.9, "Could you please remind me?", 50.0, 100.0, end_p=0.9)
+    observed = Observed(item, "clean", [Pause(800.0, False, 0.9, "Could you please?", 50.0, 100.0, end_p=0.35), end])
+    assert replay(TurnPolicy(), observed).split  # the cue is off by default
+    outcome = replay(TurnPolicy(end_silence_ms=1200, end_mark_min_p=0.5), observed)
+    assert not outcome.split and outcome.delay_ms == 300.0
+
+
 def test_eval_ears_turns_reports_policies_and_the_confusion_table(
         turn_set: tuple[Path, list[Item]], capsys: pytest.CaptureFixture[str]) -> None:
     folder, _items = turn_set
@@ -70,3 +79,6 @@ def test_eval_ears_turns_reports_policies_and_the_confusion_table(
     tone, decision = report["confusion_tone"]["all"], report["confusion_decision"]["all"]
     assert sum(tone["end"].values()) == sum(decision["end"].values()) == sum(table["end"].values())
     assert report["prosody_cpu_ms"]["median"] is not None and report["sweep_best"]
+    marks = report["end_mark"]  # the end-mark cue replayed: every threshold per part, off among them
+    assert marks["pauses_scored"] > 0 and {0.0, 0.5} <= {r["end_mark_min_p"] for r in marks["rows"]}
+    assert marks["chosen"] in {row["end_mark_min_p"] for row in marks["tuning_cost"]}
