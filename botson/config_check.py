@@ -37,6 +37,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.max_end_silence_ms": (1, None, "more than 0"),
     "ears.unsure_end_silence_ms": (0, 5000, "0 (1200 ms) to 5000"),
     "ears.end_mark_min_p": (0, 1, "0 (off) to 1"),
+    "ears.sure_mark_p": (0, 1, "0 (off) to 1"),
     "ears.pause_snapshot_ms": (20, 200, "20 to 200"),
     "ears.pause_quiet_db": (0, 80, "0 (off) to 80"),
     "ears.barge_in_min_speech_ms": (20, 2000, "20 to 2000"),

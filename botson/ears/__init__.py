@@ -55,7 +55,8 @@ def make_end_of_turn(config: EarsConfig, endpointer: Endpointer, wait: bool = Fa
 
     unsure_ms = config.unsure_end_silence_ms or max(endpointer.end_silence_ms, UNSURE_SILENCE_MS)
     policy = TurnPolicy(min_silence_ms=endpointer.short_end_silence_ms, end_silence_ms=unsure_ms,
-                        max_silence_ms=max(config.max_end_silence_ms, unsure_ms), end_mark_min_p=config.end_mark_min_p)
+                        max_silence_ms=max(config.max_end_silence_ms, unsure_ms), end_mark_min_p=config.end_mark_min_p,
+                        sure_mark_p=config.sure_mark_p)
     return EndOfTurn(make_turn_engine(config.turn_engine), policy, wait=wait)
 
 
@@ -98,7 +99,8 @@ def make_hearing(config: EarsConfig, end_silence_ms: int, source: AudioSource | 
     from botson.ears.stt import make_stt
 
     endpointer = make_endpointer(config, end_silence_ms, short_end_silence_ms)
-    recogniser = stt or make_stt(config)
+    policy = getattr(endpointer.end_of_turn, "policy", None)
+    recogniser = stt or make_stt(config, score_end_mark=policy is not None and policy.reads_end_mark())
     if config.eager_transcribe:
         recogniser = EagerTranscriber(recogniser).attach(endpointer)
     heard = source or make_source(config, wav)

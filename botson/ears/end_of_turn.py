@@ -10,7 +10,8 @@ a few ms) vetoes finished-looking words whose pitch stayed level: Whisper punctu
 a held first half ('Could you please?'), the voice does not fall. Word cues temper
 that veto (word_cues): a whole question or a short answer said alone is not vetoed
 (a wh-question often ends level), an opener said alone ('Hello Botson.', 'Thank
-you.') waits the unsure silence whatever the pitch. A voiced frame starts a new pause.
+you.') waits the unsure silence whatever the pitch. A final mark Whisper was sure of (stt.Transcript.end_p
+at or above sure_mark_p) lifts the level tone's veto. A voiced frame starts a new pause.
 Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 """
 
@@ -63,6 +64,12 @@ probability (else the unsure silence): chosen by `botson eval ears --turns` (doc
 END_MARK_MIN_P = 0.0
 """Finished-looking words whose final mark Whisper gave a lower probability of ending the sentence
 (stt.Transcript.end_p) wait the unsure silence: chosen by `botson eval ears --turns` (docs/latency.md)."""
+SURE_MARK_P = 0.8
+"""At or above this end-mark probability, finished-looking words the level tone would make wait end at
+sure_mark_silence_ms instead (ears.sure_mark_p, the adaptive end's default; TurnPolicy's own default is off).
+Chosen by `botson eval ears --turns` (key end_mark.sure_mark) on the tuning part: all ends' waiting beyond the
+200 ms floor plus 3 s (three unsure waits) per split or cut fell 111.8 -> 105.8 s; held out 137.2 -> 125.2 s
+(18 ends no longer wait 1.2 s, 2 more splits). docs/latency.md, Session 8, 'A sure end mark'."""
 MIN_SILENCE_MS = 200
 UNSURE_SILENCE_MS = 1200
 """Silence that ends a turn neither the words nor the model call finished: longer than the pauses of the set."""
@@ -108,6 +115,13 @@ class TurnPolicy:
     comma the person often goes on."""
     end_mark_min_p: float = END_MARK_MIN_P
     """Below this end-mark probability, finished-looking words wait the unsure silence (0: off)."""
+    sure_mark_p: float = 0.0
+    """At or above this end-mark probability, the waits in sure_mark_rules end at sure_mark_silence_ms (0: off)."""
+    sure_mark_silence_ms: int = MIN_SILENCE_MS
+    sure_mark_rules: tuple[str, ...] = ("level",)
+    """Which waits a sure end mark overrules: 'level' (the level tone's veto), 'opener' (an opener said alone)."""
+    level_silence_ms: int | None = None
+    """The silence a level-toned finished-looking turn waits (None: the unsure end_silence_ms): a middle rung."""
     min_pitched_ms: float = MIN_PITCHED_MS
     min_snr_db: float = MIN_SNR_DB
     noisy_unfinished_p: float = NOISY_UNFINISHED_P
@@ -117,9 +131,22 @@ class TurnPolicy:
         return None if pitch is None else tone(pitch, self.level_low_st, self.risen_st, self.min_pitched_ms,
                                                self.min_snr_db, self.final_rise_st)
 
+    def reads_end_mark(self) -> bool:
+        """Whether a cue of this policy reads Whisper's end-mark probability (then the recogniser must score it)."""
+        return self.end_mark_min_p > 0 or self.sure_mark_p > 0
+
     def _veto_p(self, pitch: Contour | None) -> float:
         """The model's veto on finished words: NOISY_UNFINISHED_P where the noise hides the pitch."""
         return self.noisy_unfinished_p if pitch is not None and pitch.snr_db < self.min_snr_db else self.unfinished_p
+
+    def _rule_wait_ms(self, rule: str, end_p: float | None) -> int:
+        """The silence finished-looking words wait under the level tone's veto or the opener rule: shorter when
+        Whisper was sure of the final mark (sure_mark_p) or, for the level tone, on the middle rung."""
+        if end_p is not None and 0 < self.sure_mark_p <= end_p and rule in self.sure_mark_rules:
+            return self.sure_mark_silence_ms
+        if rule == LEVEL and self.level_silence_ms is not None:
+            return self.level_silence_ms
+        return self.end_silence_ms
 
     def silence_needed_ms(self, probability: float | None, words: Verdict | None, words_known: bool,
                           looped: bool = False, pitch: Contour | None = None, cues: frozenset[str] = frozenset(),
@@ -131,13 +158,13 @@ class TurnPolicy:
         cues: what else the words say (word_cues: 'question', 'answer', 'opener').
         end_p: Whisper's probability that the last sentence ended at its final mark (None: not measured)."""
         if words is Verdict.COMPLETE and self.opener_waits and OPENER in cues:
-            return self.end_silence_ms
+            return self._rule_wait_ms(OPENER, end_p)
         if words is Verdict.COMPLETE and end_p is not None and end_p < self.end_mark_min_p:
             return self.end_silence_ms
         vetoed = self.level_vetoes and self.tone(pitch) is Tone.LEVEL
         spared = (self.question_ends and QUESTION in cues) or (self.answers_end and ANSWER in cues)
         if words is Verdict.COMPLETE and vetoed and not spared:
-            return self.end_silence_ms
+            return self._rule_wait_ms(LEVEL, end_p)
         if looped and words is Verdict.COMPLETE:
             if probability is None:
                 return self.max_silence_ms  # the model must agree: wait for it
@@ -160,7 +187,7 @@ class TurnPolicy:
         return self.end_silence_ms
 
 
-QUESTION, OPENER, ANSWER = "question", "opener", "answer"
+QUESTION, OPENER, ANSWER, LEVEL = "question", "opener", "answer", "level"
 LOOPED_QUESTION_WORDS = 5
 
 

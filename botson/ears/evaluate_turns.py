@@ -27,6 +27,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.end_of_turn import (
     JUDGE_AT_MS,
+    SURE_MARK_P,
     UNSURE_SILENCE_MS,
     TurnPolicy,
     pause_contour,
@@ -305,6 +306,8 @@ POLICIES = {
     "default + final rise 4.5 st": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, final_rise_st=4.5),
     "default, 15 dB gate": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS, min_snr_db=15.0),
     "default, unsure 900 ms": TurnPolicy(end_silence_ms=900),
+    "default + sure end mark (s8, ears.sure_mark_p)": TurnPolicy(end_silence_ms=UNSURE_SILENCE_MS,
+                                                                sure_mark_p=SURE_MARK_P),
 }
 """What is compared (the 'model' row reads the probability alone: the words are ignored by a policy that
 treats them as unknown, see _model_only). 's4' is session 4's default: the model vetoes below 0.5; 's5' session

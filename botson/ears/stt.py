@@ -217,11 +217,12 @@ def _ends_sentence(token: str | None) -> bool:
     return bool(mark) and set(mark) <= END_MARKS and not (len(mark) > 1 and set(mark) == {"."})
 
 
-def make_stt(config: EarsConfig) -> SpeechToText:
+def make_stt(config: EarsConfig, score_end_mark: bool = False) -> SpeechToText:
     """The recogniser named by ears.stt."""
     if config.stt == "whisper":
         return WhisperSTT(config.whisper_model, config.whisper_compute_type, config.whisper_threads,
-                          config.language, config.whisper_short_input, config.end_mark_min_p > 0)
+                          config.language, config.whisper_short_input,
+                          score_end_mark or config.end_mark_min_p > 0)
     if config.stt == "google":
         from botson.ears.google import GoogleSTT
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,8 @@ from botson.audio import Audio, write_wav
 from botson.cli.main import main
 from botson.config import EarsConfig
 from botson.ears import make_endpointer, make_hearing
-from botson.ears.end_of_turn import EndOfTurn, TurnPolicy
+from botson.ears.end_of_turn import OPENER, EndOfTurn, TurnPolicy
+from botson.ears.prosody import Contour
 from botson.ears.sources import WavSource
 from botson.ears.turn import Verdict
 from botson.ears.turnset import espeak_ssml, longest_gap_ms, paused_piper
@@ -42,6 +44,29 @@ def test_finished_words_whisper_doubts_the_end_of_wait_the_unsure_silence() -> N
     assert policy.silence_needed_ms(0.5, Verdict.INCOMPLETE, True, end_p=0.9) == 2000  # open words still hold
     assert TurnPolicy(end_silence_ms=1200, end_mark_min_p=0.0).silence_needed_ms(
         0.5, Verdict.COMPLETE, True, end_p=0.01) == 200  # 0: the cue is off
+
+
+LEVEL_PITCH = Contour(end_st=0.2, slope_st_per_s=0.0, pitched_ms=600.0)
+
+
+def test_a_sure_end_mark_lifts_the_level_tone_veto() -> None:
+    sure = TurnPolicy(end_silence_ms=1200, sure_mark_p=0.8)
+    level = [sure.silence_needed_ms(0.5, Verdict.COMPLETE, True, pitch=LEVEL_PITCH, end_p=p) for p in (0.85, 0.6, None)]
+    assert level == [200, 1200, 1200]  # only a sure mark overrules the level tone
+    assert sure.silence_needed_ms(0.5, Verdict.COMPLETE, True, cues=frozenset({OPENER}), end_p=0.95) == 1200
+    assert sure.silence_needed_ms(0.5, Verdict.INCOMPLETE, True, pitch=LEVEL_PITCH, end_p=0.99) == 2000  # open words
+    both = replace(sure, sure_mark_silence_ms=700, sure_mark_rules=("level", "opener"))
+    assert both.silence_needed_ms(0.5, Verdict.COMPLETE, True, cues=frozenset({OPENER}), end_p=0.95) == 700
+    assert both.silence_needed_ms(0.5, Verdict.COMPLETE, True, pitch=LEVEL_PITCH, end_p=0.95) == 700
+    assert TurnPolicy(end_silence_ms=1200).silence_needed_ms(  # the policy's own default: off
+        0.5, Verdict.COMPLETE, True, pitch=LEVEL_PITCH, end_p=0.99) == 1200
+
+
+def test_the_middle_rung_shortens_only_the_level_tone_wait() -> None:
+    rung = TurnPolicy(end_silence_ms=1200, level_silence_ms=900)
+    assert rung.silence_needed_ms(0.5, Verdict.COMPLETE, True, pitch=LEVEL_PITCH) == 900
+    assert rung.silence_needed_ms(0.5, Verdict.COMPLETE, True, cues=frozenset({OPENER})) == 1200
+    assert rung.silence_needed_ms(0.5, None, True, pitch=LEVEL_PITCH) == 1200  # words saying neither: unsure
 
 
 def test_the_decision_reads_the_end_mark_probability_the_transcript_carries() -> None:
@@ -168,6 +193,25 @@ def test_the_end_mark_cue_is_a_config_key_off_by_default() -> None:
     for value in (0.0, 0.5):
         endpointer = make_endpointer(EarsConfig(end_mark_min_p=value), 800, 200)
         assert endpointer.end_of_turn is not None and endpointer.end_of_turn.policy.end_mark_min_p == value
+
+
+def test_the_sure_end_mark_is_on_with_the_adaptive_end_and_makes_whisper_score(tmp_path: Path) -> None:
+    from botson.config import load_config
+    from botson.ears.end_of_turn import SURE_MARK_P
+    from botson.errors import ConfigError
+    from botson.profile import load_profile
+
+    with pytest.raises(ConfigError, match="ears.sure_mark_p.*0 \\(off\\) to 1"):
+        load_config(overrides={"ears.sure_mark_p": 1.5})
+    paper, quiet = load_profile("paper"), write_wav(tmp_path / "quiet.wav", Audio.silence(300))
+    scored = {}
+    for name, config, short_ms in (("botson", EarsConfig(), 200), ("off", EarsConfig(sure_mark_p=0.0), 200),
+                                   ("paper", EarsConfig(), paper.short_end_silence_ms)):
+        hearing = make_hearing(config, 800, source=WavSource(quiet, realtime=False),
+                               short_end_silence_ms=short_ms)
+        policy = getattr(hearing.endpointer.end_of_turn, "policy", None)
+        scored[name] = (policy and policy.sure_mark_p, getattr(hearing.stt, "stt", hearing.stt).score_end_mark)
+    assert scored == {"botson": (SURE_MARK_P, True), "off": (0.0, False), "paper": (None, False)}
 
 
 def test_paper_profile_keeps_its_one_second_of_silence() -> None:

@@ -10,6 +10,7 @@ import pytest
 from botson.cli.main import main
 from botson.ears.end_of_turn import TurnPolicy
 from botson.ears.evaluate_turns import Observed, Pause, replay
+from botson.ears.prosody import Contour
 from botson.ears.testset import Item
 from botson.ears.turnset import CONDITIONS, PAUSE_RANGE_MS, build, held_out
 
@@ -61,6 +62,15 @@ def test_replay_holds_finished_words_whose_end_mark_whisper_doubted() -> None:
     assert not outcome.split and outcome.delay_ms == 300.0
 
 
+def test_replay_ends_a_level_toned_turn_whisper_was_sure_of_sooner() -> None:
+    item = Item("x", "espeak", "a", [(0.0, 900.0)], 3000.0, {})
+    level = Contour(end_st=0.2, slope_st_per_s=0.0, pitched_ms=600.0)
+    observed = Observed(item, "clean", [Pause(10**9, True, 0.5, "My sister is a doctor.", 50.0, 100.0, level,
+                                              end_p=0.95)])
+    assert replay(TurnPolicy(end_silence_ms=1200), observed).delay_ms == 1200.0  # off: the level tone waits
+    assert replay(TurnPolicy(end_silence_ms=1200, sure_mark_p=0.9), observed).delay_ms == 300.0  # with the words
+
+
 def test_eval_ears_turns_reports_policies_and_the_confusion_table(
         turn_set: tuple[Path, list[Item]], capsys: pytest.CaptureFixture[str]) -> None:
     folder, _items = turn_set
@@ -82,3 +92,7 @@ def test_eval_ears_turns_reports_policies_and_the_confusion_table(
     marks = report["end_mark"]  # the end-mark cue replayed: every threshold per part, off among them
     assert marks["pauses_scored"] > 0 and {0.0, 0.5} <= {r["end_mark_min_p"] for r in marks["rows"]}
     assert marks["chosen"] in {row["end_mark_min_p"] for row in marks["tuning_cost"]}
+    sure = marks["sure_mark"]  # the other direction: a sure mark (or a middle rung) shortening the level/opener wait
+    weighed = {w["rule"] for w in sure["weighed_s"]}
+    assert {"off", "level p>=0.8 at 200", "level+opener p>=0.9 at 700", "level rung 1000"} <= weighed
+    assert sure["chosen"] in weighed and {r["part"] for r in sure["rows"]} == {"tune", "held"}
