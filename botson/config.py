@@ -161,11 +161,12 @@ class EarsConfig:
     end_mark_min_p: float = 0.0
     """With turn_engine 'model': finished-looking words whose final mark Whisper gave a lower probability of
     ending the sentence wait the unsure silence; 0: off (measured: more finished turns wait than splits go)."""
-    sure_mark_p: float = 0.8
+    sure_mark_p: float = 0.0
     """With turn_engine 'model' and the profile's adaptive end: finished-looking words whose pitch ended level end
     at the short silence when Whisper gave their final mark at least this probability of ending the sentence
-    (the recogniser then scores it); 0: off, they wait the unsure silence. 0.8 is end_of_turn.SURE_MARK_P, chosen by
-    `botson eval ears --turns` (docs/latency.md, Session 8)."""
+    (the recogniser then scores it). 0 (the default): off, they wait the unsure silence. On, 0.8 is the best
+    threshold (end_of_turn.SURE_MARK_P): 18 of 70 long waits go, for 2 more splits in 102 paused sentences, so
+    it stays off while the target is no split (`botson eval ears --turns`, docs/latency.md, Session 8)."""
     speculative_reply: bool = True
     """Start the reply on the eager pause transcript during the end silence, shown only once the end
     is confirmed on the same audio (needs eager_transcribe; never with the paper profile). See docs/latency.md."""

@@ -11,7 +11,7 @@ a held first half ('Could you please?'), the voice does not fall. Word cues temp
 that veto (word_cues): a whole question or a short answer said alone is not vetoed
 (a wh-question often ends level), an opener said alone ('Hello Botson.', 'Thank
 you.') waits the unsure silence whatever the pitch. A final mark Whisper was sure of (stt.Transcript.end_p
-at or above sure_mark_p) lifts the level tone's veto. A voiced frame starts a new pause.
+at or above sure_mark_p, off by default) may lift the level tone's veto. A voiced frame starts a new pause.
 Thresholds: by measurement, `botson eval ears` (docs/latency.md, "End of turn").
 """
 
@@ -66,7 +66,7 @@ END_MARK_MIN_P = 0.0
 (stt.Transcript.end_p) wait the unsure silence: chosen by `botson eval ears --turns` (docs/latency.md)."""
 SURE_MARK_P = 0.8
 """At or above this end-mark probability, finished-looking words the level tone would make wait end at
-sure_mark_silence_ms instead (ears.sure_mark_p, the adaptive end's default; TurnPolicy's own default is off).
+sure_mark_silence_ms instead, when ears.sure_mark_p turns it on (off by default: it adds splits).
 Chosen by `botson eval ears --turns` (key end_mark.sure_mark) on the tuning part: all ends' waiting beyond the
 200 ms floor plus 3 s (three unsure waits) per split or cut fell 111.8 -> 105.8 s; held out 137.2 -> 125.2 s
 (18 ends no longer wait 1.2 s, 2 more splits). docs/latency.md, Session 8, 'A sure end mark'."""

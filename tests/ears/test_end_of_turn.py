@@ -195,7 +195,7 @@ def test_the_end_mark_cue_is_a_config_key_off_by_default() -> None:
         assert endpointer.end_of_turn is not None and endpointer.end_of_turn.policy.end_mark_min_p == value
 
 
-def test_the_sure_end_mark_is_on_with_the_adaptive_end_and_makes_whisper_score(tmp_path: Path) -> None:
+def test_the_sure_end_mark_is_off_by_default_and_when_on_makes_whisper_score(tmp_path: Path) -> None:
     from botson.config import load_config
     from botson.ears.end_of_turn import SURE_MARK_P
     from botson.errors import ConfigError
@@ -205,13 +205,13 @@ def test_the_sure_end_mark_is_on_with_the_adaptive_end_and_makes_whisper_score(t
         load_config(overrides={"ears.sure_mark_p": 1.5})
     paper, quiet = load_profile("paper"), write_wav(tmp_path / "quiet.wav", Audio.silence(300))
     scored = {}
-    for name, config, short_ms in (("botson", EarsConfig(), 200), ("off", EarsConfig(sure_mark_p=0.0), 200),
-                                   ("paper", EarsConfig(), paper.short_end_silence_ms)):
+    for name, config, short_ms in (("on", EarsConfig(sure_mark_p=SURE_MARK_P), 200), ("default", EarsConfig(), 200),
+                                   ("paper", EarsConfig(sure_mark_p=SURE_MARK_P), paper.short_end_silence_ms)):
         hearing = make_hearing(config, 800, source=WavSource(quiet, realtime=False),
                                short_end_silence_ms=short_ms)
         policy = getattr(hearing.endpointer.end_of_turn, "policy", None)
         scored[name] = (policy and policy.sure_mark_p, getattr(hearing.stt, "stt", hearing.stt).score_end_mark)
-    assert scored == {"botson": (SURE_MARK_P, True), "off": (0.0, False), "paper": (None, False)}
+    assert scored == {"on": (SURE_MARK_P, True), "default": (0.0, False), "paper": (None, False)}
 
 
 def test_paper_profile_keeps_its_one_second_of_silence() -> None:
