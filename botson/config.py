@@ -104,6 +104,10 @@ class BrainConfig:
     """Who answers a short ask-back ("What's my name?"): 'rules' answer from the kept fact with no model
     call; 'model': the model does, with the facts in a system note; 'auto': the rules for a small model
     (under 2B parameters by name, e.g. the embedded SmolLM2), the model for a capable one (docs/brain.md)."""
+    reply_format: Literal["auto", "json", "tagged"] = "auto"
+    """How the model writes its reply: 'tagged' (the sentiment, a bar, the text: `sad|Oh no.`, about 6 tokens
+    fewer before the first word), 'json' (the paper's fields), 'auto' (tagged where measured to pay). Profiles
+    the tagged form cannot carry (paper, a Gesture or memory field) always get JSON (docs/latency.md)."""
 
 
 @dataclass(frozen=True)

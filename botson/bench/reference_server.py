@@ -3,7 +3,8 @@
 Benchmarks need a cloud model whose speed does not change from run to run, so
 this one answers after a fixed time to first token and streams at a fixed
 token rate (defaults: 250 ms and 60 tokens/s, about what GPT-4o-class APIs
-give). Replies are realistic JSON chosen from the person's words (replies.py).
+give). Replies are realistic, chosen from the person's words, in the form the
+request asks: JSON, or the tagged `sentiment|text` (replies.py).
 It runs in a thread, so it costs the benchmarked event loop nothing.
 
     with ReferenceServer(ttft_ms=250, tokens_per_s=60) as server:
@@ -25,7 +26,7 @@ import uuid
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
-from botson.bench.replies import reply_json, tokenize
+from botson.bench.replies import asked_format, reply_text, tokenize
 
 DEFAULT_TTFT_MS = 250.0
 DEFAULT_TOKENS_PER_S = 60.0
@@ -126,7 +127,7 @@ class ReferenceServer:
         """The tokens of the reply to one request (max_tokens honoured)."""
         self.requests.append(body)
         self.images.extend(_image_types(body.get("messages", [])))
-        tokens = tokenize(reply_json(_last_user_text(body.get("messages", []))))
+        tokens = tokenize(reply_text(_last_user_text(body.get("messages", [])), asked_format(body)))
         limit = body.get("max_tokens") or body.get("max_completion_tokens")
         return tokens[: int(limit)] if limit else tokens
 

@@ -1,13 +1,17 @@
 """Canned replies for the reference cloud model: a small table keyed on the words the person used.
 
 Each reply is what a good chat model answers under the botson pre-prompt: the
-paper's JSON, Sentiment first, one or two short sentences.
+paper's JSON, Sentiment first, or the tagged form (`sad|I am so sorry.`) when
+the request asks for it, one or two short sentences. The form is read from the
+request, as a model would: a response_format means JSON; else the example and
+history replies show the form; with none, the system prompt's words.
 """
 
 from __future__ import annotations
 
 import json
 import re
+from typing import Any
 
 REPLY_TABLE: tuple[tuple[tuple[str, ...], str, str], ...] = (
     (("dance", "dancing", "music", "song", "boogie"), "dance",
@@ -28,6 +32,10 @@ REPLY_TABLE: tuple[tuple[tuple[str, ...], str, str], ...] = (
 """(key words or phrases, sentiment, response), tried in order; the first match wins."""
 
 DEFAULT_REPLY = ("serious", "I see. Could you tell me a little more, so I can help you better?")
+
+_TAGGED = re.compile(r"^\s*[A-Za-z]{1,20}\s*\|")
+_ASKS_TAGGED = re.compile(r"sentiment\b[^.\n]{0,80}\|", re.IGNORECASE)
+"""A system prompt asking for the sentiment then a bar ("... its sentiment, one of ..., then |, then ...")."""
 
 TOKEN_CHARS = 4
 """Characters per streamed token, roughly what a BPE tokenizer gives for English."""
@@ -51,6 +59,26 @@ def reply_json(user_text: str) -> str:
     """The whole reply as the model would write it: Sentiment first, then Response."""
     sentiment, response = choose_reply(user_text)
     return json.dumps({"Sentiment": sentiment, "Response": response})
+
+
+def asked_format(body: dict[str, Any]) -> str:
+    """'json' or 'tagged': the reply form this chat-completions request asks for."""
+    if body.get("response_format"):
+        return "json"
+    messages = [m for m in body.get("messages", []) if isinstance(m, dict)]
+    replies = [str(m.get("content", "")) for m in messages if m.get("role") == "assistant"]
+    if replies:
+        return "tagged" if _TAGGED.match(replies[-1]) else "json"
+    system = " ".join(str(m.get("content", "")) for m in messages if m.get("role") == "system")
+    return "tagged" if _ASKS_TAGGED.search(system) else "json"
+
+
+def reply_text(user_text: str, reply_format: str = "json") -> str:
+    """The whole reply in the form asked: JSON (reply_json) or tagged (`sentiment|response`)."""
+    if reply_format != "tagged":
+        return reply_json(user_text)
+    sentiment, response = choose_reply(user_text)
+    return f"{sentiment}|{response}"
 
 
 def tokenize(text: str, token_chars: int = TOKEN_CHARS) -> list[str]:

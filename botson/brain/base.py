@@ -36,3 +36,15 @@ class ChatBackend(Protocol):
     def close(self) -> None:
         """Free the model or the connection."""
         ...
+
+
+class GrammarBackend(ChatBackend, Protocol):
+    """A backend whose stream also takes a GBNF grammar (llama.cpp); it says so with accepts_grammar = True."""
+
+    accepts_grammar: bool
+
+    def stream(
+        self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int, grammar: str = ""
+    ) -> AsyncIterator[str]:
+        """Text deltas of the reply, held to the grammar when one is given."""
+        ...

@@ -1,7 +1,7 @@
 """The brain: the paper's single inference (reply + sentiment) with the whole dialogue as history.
 
-Each reply streams: the sentiment event as soon as its value is complete (the
-schema puts it first), then the text sentence by sentence, held to the
+Each reply streams: the sentiment event as soon as it is known (the tagged
+form and the schema put it first), then the text sentence by sentence, held to the
 profile's word budget (see budget.py; the events are made in reply_events.py).
 Backends are tried in order; one that fails before saying anything hands over
 to the next, one that fails mid-reply has what it said finished. When every
@@ -20,15 +20,15 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from collections.abc import AsyncGenerator, AsyncIterator, Callable
-from typing import Any
+from typing import Any, cast
 
-from botson.brain.base import BackendError, ChatBackend, Message
+from botson.brain.base import BackendError, ChatBackend, GrammarBackend, Message
 from botson.brain.budget import WordBudget, asks_for_more, word_count
 from botson.brain.discover import is_small_model
 from botson.brain.history import History, approx_tokens
 from botson.brain.memory import Memory, with_note
 from botson.brain.pending import PendingReply
-from botson.brain.prompt import prompt_messages
+from botson.brain.prompt import prompt_messages, split_preprompt
 from botson.brain.redact import redact
 from botson.brain.repeats import RecentSentences, sentence_key
 from botson.brain.reply_events import APOLOGY_TEXT, FOREIGN_NOTE, ReplyEvents
@@ -37,6 +37,7 @@ from botson.brain.reply_state import HeldText, ReplyState
 from botson.brain.sentiment_cues import open_sentiments
 from botson.brain.stream import ReplyStream
 from botson.brain.summary import Summariser
+from botson.brain.tagged import REPLY_FORMATS, tagged_grammar, tagged_messages
 from botson.events import Event, FirstToken, StageError
 from botson.profile import Profile
 
@@ -44,13 +45,17 @@ __all__ = ["APOLOGY_TEXT", "Brain", "PendingReply", "reply_schema", "reply_token
 
 REPLY_TIMEOUT_S = 30.0
 """Default longest wait for one backend's whole reply, seconds."""
+EMBEDDED_AUTO_FORMAT = "tagged"
+"""brain.reply_format = "auto" for the in-process model (by measurement: docs/latency.md, "Session 8")."""
 
 
 class Brain:
     """Holds the conversation and asks the backends, in order, for each reply."""
 
     def __init__(self, profile: Profile, backends: list[ChatBackend], reply_timeout_s: float = REPLY_TIMEOUT_S,
-                 memory: str = "conversation", memory_answers: str = "auto") -> None:
+                 memory: str = "conversation", memory_answers: str = "auto", reply_format: str = "auto") -> None:
+        if reply_format not in REPLY_FORMATS:
+            raise ValueError(f"brain.reply_format = {reply_format!r}: allowed values are {', '.join(REPLY_FORMATS)}")
         self.profile = profile
         self.backends = backends
         self.reply_timeout_s = reply_timeout_s
@@ -71,6 +76,12 @@ class Brain:
         self.memory_answers = memory_answers
         """Who answers an ask-back: 'rules', 'model', or 'auto' (the rules for a small model; brain.memory_answers)."""
         self.schema = reply_schema(profile, remember=self.memory_mode != "off")
+        self.reply_format = reply_format
+        """brain.reply_format: 'auto', 'json' or 'tagged' (see reply_format_for)."""
+        self.tagged_fits = set(self.schema["properties"]) == {"Sentiment", "Response"} and \
+            bool(split_preprompt(profile.preprompt)[1])
+        """The tagged form can carry this profile's replies: no Gesture or memory field, and example turns to
+        show it (the paper's profile has none: it keeps the paper's JSON)."""
         self.events = ReplyEvents(profile, self.schema)
         """Makes the reply's events from what the model streams."""
         self.summariser = Summariser()
@@ -91,17 +102,29 @@ class Brain:
         self.memory = Memory(facts or ()) if participant else Memory()
         self._keeper = keep if participant else None
 
-    def messages_for(self, text: str, context_tokens: int = 2048, facts: bool = False) -> list[Message]:
+    def reply_format_for(self, backend: ChatBackend) -> str:
+        """'tagged' or 'json' for this backend's replies: brain.reply_format where the profile fits the tagged
+        form (else JSON), and with 'auto' tagged for remote models and EMBEDDED_AUTO_FORMAT in process."""
+        if self.reply_format == "json" or not self.tagged_fits:
+            return "json"
+        if self.reply_format == "tagged" or not backend.name.startswith("embedded"):
+            return "tagged"
+        return EMBEDDED_AUTO_FORMAT
+
+    def messages_for(self, text: str, context_tokens: int = 2048, facts: bool = False,
+                     reply_format: str = "json") -> list[Message]:
         """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance.
 
-        The note goes with the profile's memory_note, or with `facts` (a model that answers ask-backs itself)."""
+        The note goes with the profile's memory_note, or with `facts` (a model that answers ask-backs itself).
+        The history is kept as JSON; with reply_format 'tagged' the replies are sent in the tagged form."""
         user: Message = {"role": "user", "content": text}
         noted = self.memory_mode != "off" and (self.profile.memory_note or facts)
         note = self.memory.note() if noted else ""
         if self.history.summary:
             note = f"{note} Earlier in this conversation: {self.history.summary}".strip()
         room = context_tokens - (approx_tokens({"content": note}) if note else 0)
-        return with_note(self.history.fit(self.prompt, user, room, reply_tokens(self.profile)), note)
+        messages = with_note(self.history.fit(self.prompt, user, room, reply_tokens(self.profile)), note)
+        return tagged_messages(messages, self.profile.sentiment_names) if reply_format == "tagged" else messages
 
     async def respond(self, text: str, turn: int = 0) -> AsyncIterator[Event]:
         """Events of one reply: FirstToken, SentimentKnown, ReplySentence..., ReplyDone. Never raises.
@@ -154,7 +177,8 @@ class Brain:
         prefill = getattr(backend, "prefill", None)
         if backend is None or prefill is None:
             return
-        messages = self.messages_for("", backend.context_tokens, facts=not self.rules_answer(backend))
+        messages = self.messages_for("", backend.context_tokens, facts=not self.rules_answer(backend),
+                                     reply_format=self.reply_format_for(backend))
         prefill(messages[:-1])  # everything but the (empty) new words
 
     async def _respond(self, text: str, turn: int, reply: ReplyState) -> AsyncIterator[Event]:
@@ -207,10 +231,20 @@ class Brain:
         sentiment = {**self.schema["properties"]["Sentiment"], "enum": open_sentiments(text, self.profile)}
         return {**self.schema, "properties": {**self.schema["properties"], "Sentiment": sentiment}}
 
-    async def _deltas(self, backend: ChatBackend, messages: list[Message],
-                      schema: dict[str, Any]) -> AsyncGenerator[str, None]:
+    def open_stream(self, backend: ChatBackend, messages: list[Message], text: str,
+                    max_tokens: int) -> AsyncIterator[str]:
+        """The backend's stream held to this turn's reply format: the JSON schema, or for the tagged form no
+        schema and, for a backend that takes one (llama.cpp), a grammar with the sentiments left open."""
+        if self.reply_format_for(backend) == "json":
+            return backend.stream(messages, self.schema_for(text), max_tokens)
+        if getattr(backend, "accepts_grammar", False):
+            names = self.schema_for(text)["properties"]["Sentiment"]["enum"]
+            return cast(GrammarBackend, backend).stream(messages, None, max_tokens, grammar=tagged_grammar(names))
+        return backend.stream(messages, None, max_tokens)
+
+    async def _deltas(self, backend: ChatBackend, messages: list[Message], text: str) -> AsyncGenerator[str, None]:
         """The backend's deltas, cut off with a BackendError when the reply takes too long."""
-        stream = backend.stream(messages, schema, reply_tokens(self.profile))
+        stream = self.open_stream(backend, messages, text, reply_tokens(self.profile))
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.reply_timeout_s
         try:
@@ -230,9 +264,10 @@ class Brain:
     async def _stream_one(self, backend: ChatBackend, text: str, reader: ReplyStream, reply: ReplyState,
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
-        messages = self.messages_for(text, backend.context_tokens, facts=not self.rules_answer(backend))
+        messages = self.messages_for(text, backend.context_tokens, facts=not self.rules_answer(backend),
+                                     reply_format=self.reply_format_for(backend))
         messages = self._with_sight(messages, backend)
-        async with contextlib.aclosing(self._deltas(backend, messages, self.schema_for(text))) as deltas:
+        async with contextlib.aclosing(self._deltas(backend, messages, text)) as deltas:
             async for delta in deltas:
                 if not reply.first_token:
                     reply.first_token = True

@@ -189,7 +189,10 @@ def release_server(holder: list[Any]) -> threading.Event:
 
 
 class EmbeddedBackend:
-    """llama.cpp in this process: no network, JSON-schema constrained output."""
+    """llama.cpp in this process: no network, output held to a JSON schema or a GBNF grammar."""
+
+    accepts_grammar = True
+    """stream() takes a GBNF grammar (the tagged reply form, brain/tagged.py)."""
 
     def __init__(self, model_path: Path | None = None, context_tokens: int = 2048, threads: int = 1,
                  temperature: float = 0.3, seed: int = -1, repeat_penalty: float = 1.0,
@@ -240,26 +243,31 @@ class EmbeddedBackend:
         threading.Thread(target=work, name="llama-prefill", daemon=True).start()
         return done
 
-    def _request(self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int) -> dict[str, Any]:
-        """The chat-completions request body."""
+    def _request(self, messages: list[Message], schema: dict[str, Any] | None, max_tokens: int,
+                 grammar: str = "") -> dict[str, Any]:
+        """The chat-completions request body (llama.cpp reads `grammar` itself)."""
         body: dict[str, Any] = {"messages": messages, "max_tokens": max_tokens, "stream": True,
                                 "temperature": self.temperature}
         if self.seed >= 0:
             body["seed"] = self.seed
         if self.repeat_penalty != 1.0:
             body["repeat_penalty"] = self.repeat_penalty
-        if schema:
+        if grammar:
+            body["grammar"] = grammar
+        elif schema:
             body["response_format"] = {"type": "json_schema", "json_schema": {"name": "reply", "schema": schema}}
         return body
 
     async def stream(self, messages: list[Message], schema: dict[str, Any] | None,
-                     max_tokens: int) -> AsyncIterator[str]:
-        """Run the blocking llama.cpp call in a thread and yield its deltas; closing stops generation."""
+                     max_tokens: int, grammar: str = "") -> AsyncIterator[str]:
+        """Run the blocking llama.cpp call in a thread and yield its deltas; closing stops generation.
+
+        With a GBNF `grammar` the reply follows it instead of the schema."""
         if self._server is None:
             raise BackendError("embedded model is closed")
         loop = asyncio.get_running_loop()
         queue: asyncio.Queue[tuple[str, Any]] = asyncio.Queue()
-        request = self._request(messages, schema, max_tokens)
+        request = self._request(messages, schema, max_tokens, grammar)
         self._asked += 1  # a prefill still waiting for the model is not needed now
         self.timings = {}
         stop = threading.Event()

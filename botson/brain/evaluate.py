@@ -1,4 +1,4 @@
-"""Measure the brain on 32 utterances with expected sentiments: JSON validity, agreement, length, latency.
+"""Measure the brain on 32 utterances with expected sentiments: format validity, agreement, length, latency.
 
 Each utterance is asked in a fresh conversation (so one confused reply doesn't
 colour the next), with the configured model or --model, and the configured
@@ -22,7 +22,7 @@ from botson.brain.dialogue_eval import (
     format_dialogue_report,
     load_dialogues,
 )
-from botson.brain.parse import is_clean_json
+from botson.brain.parse import is_clean_json, is_clean_reply
 from botson.events import FirstToken, ReplyDone, StageError
 
 
@@ -45,6 +45,7 @@ class CaseResult:
     reply: str
     raw: str
     valid_json: bool
+    """Clean in the format asked (JSON, or the tagged form) before any repair; the name is kept for old reports."""
     words: int
     first_token_ms: float | None
     total_ms: float
@@ -59,11 +60,14 @@ class Report:
     model: str
     cases: int
     json_valid_pct: float
+    """Replies clean in the format asked (reply_format), before repair."""
     sentiment_agreement_pct: float
     mean_words: float
     median_first_token_ms: float | None
     total_s: float
     results: list[CaseResult] = field(default_factory=list)
+    reply_format: str = "json"
+    """The format the model was asked for (brain.reply_format, as the brain chose it for this model)."""
 
     def to_dict(self, with_results: bool = True) -> dict[str, Any]:
         """JSON-ready form."""
@@ -95,13 +99,17 @@ async def run_case(brain: Brain, case: Case) -> CaseResult:
             done = event
     total_ms = time.monotonic_ns() / 1e6 - started_ms
     assert done is not None  # Brain.respond always ends with ReplyDone
-    return CaseResult(case.text, case.sentiment, done.sentiment, done.text, done.raw, _valid_json(done),
+    valid = _valid_reply(done, brain)
+    return CaseResult(case.text, case.sentiment, done.sentiment, done.text, done.raw, valid,
                       len(done.text.split()), first_ms, total_ms, errors)
 
 
-def _valid_json(done: ReplyDone) -> bool:
-    """JSON validity before repair; a reply the brain stopped early (text held) is judged as closed there."""
-    if is_clean_json(done.raw):
+def _valid_reply(done: ReplyDone, brain: Brain) -> bool:
+    """Validity in the format asked, before repair; a JSON reply the brain stopped early (text held) is judged
+    as closed there (a tagged one needs no closing)."""
+    reply_format = brain.reply_format_for(brain.backends[0]) if brain.backends else "json"
+    if reply_format == "tagged" or is_clean_json(done.raw):
+        return is_clean_reply(done.raw, brain.profile, reply_format)
         return True
     stopped = any(r.startswith("held ") for r in done.repaired)
     return stopped and (is_clean_json(done.raw + '"}') or is_clean_json(done.raw + "}"))
@@ -122,14 +130,16 @@ def summarise(profile: str, model: str, results: list[CaseResult]) -> Report:
 async def evaluate(brain: Brain, cases: list[Case], model: str) -> Report:
     """Run every case through the brain and summarise."""
     results = [await run_case(brain, case) for case in cases]
-    return summarise(brain.profile.name, model, results)
+    report = summarise(brain.profile.name, model, results)
+    report.reply_format = brain.reply_format_for(brain.backends[0]) if brain.backends else "json"
+    return report
 
 
 def format_report(report: Report, verbose: bool = False) -> str:
     """The report as a few readable lines (and one line per case when verbose)."""
     first = "n/a" if report.median_first_token_ms is None else f"{report.median_first_token_ms:.0f} ms"
     lines = [f"brain eval: profile {report.profile}, model {report.model}, {report.cases} utterances",
-             f"  JSON valid before repair  {report.json_valid_pct:5.1f} %",
+             f"  {report.reply_format.upper() + ' valid before repair':<26}{report.json_valid_pct:5.1f} %",
              f"  sentiment agreement       {report.sentiment_agreement_pct:5.1f} %",
              f"  mean words per reply      {report.mean_words:5.1f}",
              f"  time to first token       {first} (median)",

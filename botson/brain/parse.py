@@ -1,6 +1,6 @@
 """Turn whatever a model returned into a speakable reply and a valid sentiment, noting each repair.
 
-Order of attempts: strip code fences; find the first {...} object and read it as
+Order of attempts: strip code fences; a tagged reply (`sad|Oh no.`, tagged.py) is read by its tag; find the first {...} object and read it as
 JSON, repairing trailing commas, bare keys, single quotes or a cut-off end; else
 read `Response: ...` / `Sentiment: ...` fields by pattern; else take the text as
 the reply. The sentiment may be a name, a letter, 'B)', 'b (happy)', a synonym, or
@@ -18,6 +18,7 @@ from typing import Any
 from botson.brain.lenient import fields_by_pattern, loads_lenient, object_span, strip_fences
 from botson.brain.sentiment import glued_letter, read_sentiment
 from botson.brain.speakable import has_words, is_placeholder, speakable
+from botson.brain.tagged import is_clean_tagged, read_tag
 from botson.profile import Profile
 
 EMPTY_REPLY_TEXT = "Sorry, I didn't catch that. Could you say it again?"
@@ -101,7 +102,10 @@ def _nested(response: str, repaired: list[str]) -> tuple[str, Any]:
 
 
 def _fields(text: str, repaired: list[str]) -> tuple[str | None, Any, str]:
-    """Response and sentiment of the reply: from its JSON, from key patterns, or the text itself."""
+    """Response and sentiment of the reply: from its tag, its JSON, key patterns, or the text itself."""
+    tag = read_tag(text)
+    if tag is not None:  # JSON after the tag is unwrapped by _nested
+        return text[tag.text_start:].replace("\n", " ").replace("|", " "), tag.word, ""
     data, outside = _read_object(text, repaired)
     if data is not None:
         response = _as_text(_pick(data, RESPONSE_KEYS, repaired))
@@ -167,6 +171,14 @@ def parse_reply(raw: str, profile: Profile) -> ParsedReply:
         return _parse(raw, profile)
     except Exception as exc:  # noqa: BLE001 - a model's reply must never break a turn
         return ParsedReply(EMPTY_REPLY_TEXT, profile.fallback_sentiment, [f"parser failed: {type(exc).__name__}"])
+
+
+def is_clean_reply(raw: str, profile: Profile, reply_format: str = "json") -> bool:
+    """True when the raw reply is clean in the format asked: one JSON object with both fields, or one tagged
+    line whose tag is one of the profile's sentiments."""
+    if reply_format == "tagged":
+        return is_clean_tagged(raw, profile.sentiment_names)
+    return is_clean_json(raw)
 
 
 def is_clean_json(raw: str) -> bool:

@@ -74,8 +74,9 @@ class ReplyEvents:
         """Whatever the stream did not already say, then ReplyDone; the exchange is noted for the history."""
         out: list[Event] = []
         dropped: list[str] = []
-        for item in reader.finish():  # the stream stopped inside the Response text
-            if reply.started and isinstance(item, StreamedSentence) and not item.text.endswith(SENTENCE_ENDS):
+        for item in reader.finish():  # the stream stopped inside the Response text (a tagged text ends there)
+            cut = not reader.tagged and not item.text.endswith(SENTENCE_ENDS) if isinstance(item, StreamedSentence) else False
+            if reply.started and cut:
                 dropped = ["unfinished sentence dropped"]
                 continue
             out += self.emit(item, reply, turn)

@@ -12,14 +12,19 @@ from botson.brain.base import BackendError, Message
 class ScriptedBackend:
     """Streams the replies it was told to say, in order, a few characters at a time."""
 
-    def __init__(self, name: str = "scripted", context_tokens: int = 2048, chunk_chars: int = 4) -> None:
+    def __init__(self, name: str = "scripted", context_tokens: int = 2048, chunk_chars: int = 4,
+                 accepts_grammar: bool = False) -> None:
         self.name = name
+        self.accepts_grammar = accepts_grammar
+        """Take a GBNF grammar as llama.cpp does (recorded, not enforced: the script is said as written)."""
         self.context_tokens = context_tokens
         self.chunk_chars = chunk_chars
         self.requests: list[list[Message]] = []
         """The messages of every request, for tests to inspect."""
         self.schemas: list[dict[str, Any] | None] = []
         """The reply schema of every request."""
+        self.grammars: list[str] = []
+        """The grammar of every request ('' for none)."""
         self._script: list[tuple[str, BackendError | None, float]] = []
 
     def say(self, raw: str, delay_s: float = 0.0) -> ScriptedBackend:
@@ -33,10 +38,11 @@ class ScriptedBackend:
         return self
 
     async def stream(self, messages: list[Message], schema: dict[str, Any] | None,
-                     max_tokens: int) -> AsyncIterator[str]:
+                     max_tokens: int, grammar: str = "") -> AsyncIterator[str]:
         """The next scripted reply, chunk by chunk."""
         self.requests.append(list(messages))
         self.schemas.append(schema)
+        self.grammars.append(grammar)
         if not self._script:
             raise BackendError(f"{self.name}: nothing left to say")
         raw, error, delay_s = self._script.pop(0)

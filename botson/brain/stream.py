@@ -1,6 +1,7 @@
-"""Read a JSON reply while it streams: the sentiment the moment its value closes, the text sentence by sentence.
+"""Read a reply while it streams: the sentiment the moment it is known, the text sentence by sentence.
 
-Works whichever field comes first. Sentences are cleaned for speech as they
+A tagged reply (`sad|Oh no.`, tagged.py) gives its sentiment at the bar and its text after it; a JSON
+reply gives the sentiment when its value closes, and works whichever field comes first. Sentences are cleaned for speech as they
 come; a reply whose Response holds nested JSON is left to the final parse.
 The paper's sentiment letter glued to the end of the text is cut off the last
 sentence. The final parse (parse_reply) still has the last word on the sentiment
@@ -17,6 +18,7 @@ from botson.brain.gesture_field import read_gesture
 from botson.brain.sentences import SentenceSplitter
 from botson.brain.sentiment import glued_letter, read_sentiment
 from botson.brain.speakable import has_words, is_placeholder, speakable
+from botson.brain.tagged import may_become_tag, read_tag
 from botson.profile import Profile
 
 _RESPONSE_OPEN = re.compile(r"[\"']?\bresponse\b[\"']?\s*:\s*([\"'])", re.IGNORECASE)
@@ -72,7 +74,7 @@ def decode_partial(body: str, quote: str = '"') -> tuple[str, bool]:
 
 
 class ReplyStream:
-    """Incremental reader of a JSON reply."""
+    """Incremental reader of a reply, tagged or JSON (told apart by its first characters)."""
 
     def __init__(self, profile: Profile) -> None:
         self.profile = profile
@@ -85,11 +87,22 @@ class ReplyStream:
         self.gesture: str | None = None
         """The Gesture field's value once complete (profiles with gesture_field)."""
         self._announced = False
+        self._text_start: int | None = None
+        """Tagged replies: where the spoken text starts in raw (None: not tagged, or not known yet)."""
+        self._untagged = False
+        """The reply's start is not a tag: it is read as JSON (or left to the final parse)."""
+
+    @property
+    def tagged(self) -> bool:
+        """True once the reply read as tagged: its text has no closing mark, the end of the stream closes it."""
+        return self._text_start is not None
 
     def feed(self, delta: str) -> list[StreamedSentiment | StreamedSentence]:
         """Add a delta; return what became known."""
         self.raw += delta
-        if self.sentiment is None:
+        if not self.tagged and not self._untagged:
+            self._tag()
+        if self.sentiment is None and self._untagged:
             self._sentiment()
         found = self._announce()
         found.extend(self._new_sentences())
@@ -108,12 +121,22 @@ class ReplyStream:
 
     def finish(self) -> list[StreamedSentiment | StreamedSentence]:
         """The stream ended: whatever sentence was still open (a cut-off reply) comes out."""
-        if self.response_closed or self._nested or not _RESPONSE_OPEN.search(self.raw):
+        if self.response_closed or self._nested or not (self.tagged or _RESPONSE_OPEN.search(self.raw)):
             return []
         self.response_closed = True
         found: list[StreamedSentiment | StreamedSentence] = [
             StreamedSentence(s) for s in self._clean(self._splitter.flush(), last=True)]
         return found + self._announce(finished=True)
+
+    def _tag(self) -> None:
+        """A tagged reply's sentiment once its bar has arrived (an unknown word: the fallback, at once, so the
+        gesture still leads the voice); a start that cannot be a tag makes the reply JSON (or plain text)."""
+        tag = read_tag(self.raw)
+        if tag is None:
+            self._untagged = not may_become_tag(self.raw)
+            return
+        self._text_start = tag.text_start
+        self.sentiment = read_sentiment(tag.word, self.profile)[0] or self.profile.fallback_sentiment
 
     def _sentiment(self) -> None:
         """The sentiment, once its value's closing quote has arrived."""
@@ -125,10 +148,13 @@ class ReplyStream:
         """Sentences of the Response field completed since the last call (the first clause marked as one)."""
         if self.response_closed or self._nested:
             return []
-        opened = _RESPONSE_OPEN.search(self.raw)
-        if not opened:
-            return []
-        text, closed = decode_partial(self.raw[opened.end():], opened.group(1))
+        if self._text_start is not None:
+            text, closed = _tagged_text(self.raw[self._text_start:]), False
+        else:
+            opened = _RESPONSE_OPEN.search(self.raw) if self._untagged else None
+            if not opened:
+                return []
+            text, closed = decode_partial(self.raw[opened.end():], opened.group(1))
         if text.lstrip().startswith("{"):
             self._nested = True  # JSON inside the Response string: the final parse unwraps it
             return []
@@ -161,6 +187,11 @@ class ReplyStream:
         bare = text.strip(" .!()[]").lower()
         found = self.profile.sentiment(bare) if len(bare) == 1 else None
         return found.name if found else None
+
+
+def _tagged_text(text: str) -> str:
+    """A tagged reply's text as speech: line breaks and stray bars are spaces."""
+    return text.replace("\n", " ").replace("|", " ")
 
 
 def _with_clause_comma(text: str, piece: str) -> str:

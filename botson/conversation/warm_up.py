@@ -49,13 +49,12 @@ def warm_up_engines(tts: TextToSpeech, stt: SpeechToText | None, backends: Seque
 
 async def warm_local_models(brain: Brain, profile: Profile) -> None:
     """One constrained token from each in-process model, so its pre-prompt is already in the KV cache."""
-    from botson.brain.brain import reply_schema
-
     for backend in brain.backends:
         if backend.name.startswith("embedded"):
-            hello = brain.messages_for(WARM_UP_TEXT, backend.context_tokens)  # caches the pre-prompt
+            hello = brain.messages_for(WARM_UP_TEXT, backend.context_tokens,  # caches the pre-prompt
+                                       reply_format=brain.reply_format_for(backend))
             with contextlib.suppress(Exception):
-                await asyncio.wait_for(_first_delta(backend.stream(hello, reply_schema(profile), 1)),
+                await asyncio.wait_for(_first_delta(brain.open_stream(backend, hello, WARM_UP_TEXT, 1)),
                                        timeout=WARM_UP_LLM_S)
 
 

@@ -50,7 +50,7 @@ async def test_history_grows_and_new_conversation_resets():
     brain.new_conversation()
     await _events(brain, "hi")
     assert not any(m["content"] == "hello" for m in backend.requests[2])
-    assert backend.requests[2][: len(brain.prompt)] == brain.prompt
+    assert backend.requests[2][: len(brain.prompt)] == brain.messages_for("", reply_format="tagged")[: len(brain.prompt)]
 
 
 async def test_long_reply_is_held_and_offered_next_turn():

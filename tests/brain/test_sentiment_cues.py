@@ -34,7 +34,7 @@ async def test_the_small_model_profile_sends_the_narrowed_enum_and_paper_the_who
     reply = json.dumps({"Sentiment": "greeting", "Response": "Hello!"})
     for profile, expected in ((BOTSON, ["greeting"]), (load_profile("paper"), load_profile("paper").sentiment_names)):
         backend = ScriptedBackend().say(reply)
-        brain = Brain(profile, [backend])
+        brain = Brain(profile, [backend], reply_format="json")  # the tagged form's grammar: test_tagged_reply
         async for _ in brain.respond("Hello there, robot.", 1):
             pass
         schema = backend.schemas[0]
