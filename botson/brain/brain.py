@@ -45,8 +45,9 @@ __all__ = ["APOLOGY_TEXT", "Brain", "PendingReply", "reply_schema", "reply_token
 
 REPLY_TIMEOUT_S = 30.0
 """Default longest wait for one backend's whole reply, seconds."""
-EMBEDDED_AUTO_FORMAT = "tagged"
-"""brain.reply_format = "auto" for the in-process model (by measurement: docs/latency.md, "Session 8")."""
+EMBEDDED_AUTO_FORMAT = "json"
+"""brain.reply_format = "auto" for the in-process model: JSON, by measurement (`botson eval brain --model embedded`:
+SmolLM2 tagged said "serious" to 6 of 6 happy utterances; sentiment agreement 90.6 -> 78.1 %; docs/latency.md)."""
 
 
 class Brain:

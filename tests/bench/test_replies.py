@@ -7,8 +7,9 @@ import json
 from hypothesis import given
 from hypothesis import strategies as st
 
-from botson.bench.replies import choose_reply, reply_json, tokenize
+from botson.bench.replies import asked_format, choose_reply, reply_json, reply_text, tokenize
 from botson.bench.utterances import BENCH_UTTERANCES
+from botson.brain.tagged import format_line
 from botson.profile import load_profile
 
 
@@ -37,3 +38,16 @@ def test_tokens_join_back_to_the_text(text: str) -> None:
     tokens = tokenize(text)
     assert "".join(tokens) == text
     assert all(1 <= len(t) <= 4 for t in tokens)
+
+
+def test_the_form_is_read_from_the_request_never_fixed() -> None:
+    """response_format: JSON; else the last example or history reply's form; else the system prompt's words."""
+    system = {"role": "system", "content": "You are Botson. " + format_line(["happy", "sad"])}
+    tagged = {"role": "assistant", "content": "sad|Oh no."}
+    as_json = {"role": "assistant", "content": '{"Sentiment":"sad","Response":"Oh no."}'}
+    assert asked_format({"messages": [system]}) == "tagged"
+    assert asked_format({"messages": [{"role": "system", "content": "You are Botson."}]}) == "json"
+    assert asked_format({"messages": [system, as_json]}) == "json"
+    assert asked_format({"messages": [{"role": "system", "content": "Hi."}, tagged]}) == "tagged"
+    assert asked_format({"messages": [system, tagged], "response_format": {"type": "json_object"}}) == "json"
+    assert reply_text("my cat is sick", "tagged") == "sad|" + json.loads(reply_json("my cat is sick"))["Response"]

@@ -133,6 +133,18 @@ async def test_json_stays_a_choice_and_a_wrong_value_is_one_line(tmp_path: Any) 
     assert "\n" not in str(err.value)
 
 
+async def test_auto_asks_a_cloud_model_tagged_and_its_embedded_fallback_json() -> None:
+    """One conversation, two forms: the cloud model fails before a word, the fallback answers in JSON."""
+    cloud = ScriptedBackend("openai:gpt-4o").fail("503", transient=False)
+    local = ScriptedBackend("embedded:SmolLM2", accepts_grammar=True).say('{"Sentiment":"sad","Response":"Oh no."}')
+    brain = Brain(BOTSON, [cloud, local])
+    events = await _turn(brain, "My phone broke.")
+    assert [brain.reply_format_for(b) for b in (cloud, local)] == ["tagged", "json"]
+    assert cloud.schemas == [None] and local.schemas[0] is not None and local.grammars == [""]
+    assert _gesture_first(events) and _said(events) == ["Oh no."]
+    assert local.requests[0][2]["content"].startswith('{"Sentiment":"dance"'), "the examples stay JSON for it"
+
+
 async def test_a_grammar_holds_the_in_process_model_to_the_open_sentiments() -> None:
     model = ScriptedBackend("embedded:SmolLM2", accepts_grammar=True).say("greeting|Hello Sam!")
     events = await _turn(Brain(BOTSON, [model], reply_format="tagged"), "Hi, I'm Sam.")
