@@ -26,9 +26,12 @@ async def test_figures_from_scripted_replies():
     cases = load_cases()[:2]  # two greetings
     backend = ScriptedBackend().say('{"Sentiment": "greeting", "Response": "Hello there, friend!"}').say(
         "```json\n{\"Sentiment\": \"happy\", \"Response\": \"Hi!\"}\n```")
-    report = await evaluate(Brain(load_profile("botson"), [backend]), cases, "scripted")
+    report = await evaluate(Brain(load_profile("botson"), [backend], reply_format="json"), cases, "scripted")
     assert report.cases == 2 and report.sentiment_agreement_pct == 50.0 and report.json_valid_pct == 50.0
     assert report.mean_words == 2.0 and report.median_first_token_ms is not None
+    tagged = ScriptedBackend().say("greeting|Hello there, friend!").say('{"Sentiment": "greeting", "Response": "Hi!"}')
+    report = await evaluate(Brain(load_profile("botson"), [tagged], reply_format="tagged"), cases, "scripted")
+    assert (report.reply_format, report.json_valid_pct, report.sentiment_agreement_pct) == ("tagged", 50.0, 100.0)
 
 
 def test_cli_json_on_the_embedded_model():
