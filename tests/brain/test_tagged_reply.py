@@ -9,6 +9,8 @@ from typing import Any
 import pytest
 
 from botson.bench.reference_server import ReferenceServer
+from botson.bench.replies import reply_text, tokenize
+from botson.bench.utterances import BENCH_UTTERANCES
 from botson.brain.brain import Brain
 from botson.brain.parse import is_clean_reply, parse_reply
 from botson.brain.remote import RemoteBackend, RemoteSettings
@@ -179,3 +181,37 @@ async def test_llama_cpp_follows_the_tagged_grammar(embedded: Any) -> None:
     assert isinstance(done, ReplyDone) and done.model.startswith("embedded") and _gesture_first(events)
     assert is_clean_reply(done.raw, BOTSON, "tagged"), done.raw
     assert done.raw.split("|")[0] == done.sentiment in ("happy", "sad", "serious"), "sentiment_cues: hospital is no greeting"
+
+
+class _CountingModel:
+    """The reference server's tokens of one reply, counted as they are read."""
+
+    name = "openai:botson-reference"
+    context_tokens = 16384
+
+    def __init__(self, tokens: list[str]) -> None:
+        self.tokens, self.read = tokens, 0
+
+    async def stream(self, messages: Any, schema: Any, max_tokens: int) -> Any:
+        for token in self.tokens:
+            self.read += 1
+            yield token
+
+    def close(self) -> None:
+        """Nothing to free."""
+
+
+async def _tokens_to_first_piece(text: str, reply_format: str) -> int:
+    """How many of the reference model's 4-character tokens arrive before the voice gets its first piece."""
+    model = _CountingModel(tokenize(reply_text(text, reply_format)))
+    async for event in Brain(BOTSON, [model], reply_format=reply_format).respond(text, 1):
+        if isinstance(event, ReplySentence):
+            return model.read
+    raise AssertionError("no sentence")
+
+
+async def test_the_first_piece_comes_seven_tokens_sooner_on_the_bench_turns() -> None:
+    """The bench's utterances: 11-16 tokens before the first piece in JSON, 3-8 tagged (docs/latency.md)."""
+    saved = [await _tokens_to_first_piece(text, "json") - await _tokens_to_first_piece(text, "tagged")
+             for text in BENCH_UTTERANCES]
+    assert min(saved) >= 7, saved
