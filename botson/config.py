@@ -106,8 +106,8 @@ class BrainConfig:
     (under 2B parameters by name, e.g. the embedded SmolLM2), the model for a capable one (docs/brain.md)."""
     reply_format: Literal["auto", "json", "tagged"] = "auto"
     """How the model writes its reply: 'tagged' (the sentiment, a bar, the text: `sad|Oh no.`, about 6 tokens
-    fewer before the first word), 'json' (the paper's fields), 'auto' (tagged for remote models, JSON for the
-    embedded SmolLM2, whose sentiments were worse tagged). Profiles
+    fewer before the first word), 'json' (the paper's fields), 'auto' (tagged for a capable model, JSON for a
+    small one: the embedded SmolLM2, whose sentiments were worse tagged, or one under 2B by name). Profiles
     the tagged form cannot carry (paper, a Gesture or memory field) always get JSON (docs/latency.md)."""
 
 

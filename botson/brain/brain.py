@@ -45,9 +45,10 @@ __all__ = ["APOLOGY_TEXT", "Brain", "PendingReply", "reply_schema", "reply_token
 
 REPLY_TIMEOUT_S = 30.0
 """Default longest wait for one backend's whole reply, seconds."""
-EMBEDDED_AUTO_FORMAT = "json"
-"""brain.reply_format = "auto" for the in-process model: JSON, by measurement (`botson eval brain --model embedded`:
-SmolLM2 tagged said "serious" to 6 of 6 happy utterances; sentiment agreement 90.6 -> 78.1 %; docs/latency.md)."""
+SMALL_MODEL_AUTO_FORMAT = "json"
+"""brain.reply_format = "auto" for a small model (discover.is_small_model: the in-process one, or under 2B by name on
+a server): JSON under its schema, by measurement (`botson eval brain --model embedded`: SmolLM2 tagged said
+"serious" to 6 of 6 happy utterances; sentiment agreement 90.6 -> 78.1 %; docs/latency.md)."""
 
 
 class Brain:
@@ -105,12 +106,12 @@ class Brain:
 
     def reply_format_for(self, backend: ChatBackend) -> str:
         """'tagged' or 'json' for this backend's replies: brain.reply_format where the profile fits the tagged
-        form (else JSON), and with 'auto' tagged for remote models and EMBEDDED_AUTO_FORMAT in process."""
+        form (else JSON), and with 'auto' tagged for a capable model, SMALL_MODEL_AUTO_FORMAT for a small one."""
         if self.reply_format == "json" or not self.tagged_fits:
             return "json"
-        if self.reply_format == "tagged" or not backend.name.startswith("embedded"):
+        if self.reply_format == "tagged" or not is_small_model(backend.name):
             return "tagged"
-        return EMBEDDED_AUTO_FORMAT
+        return SMALL_MODEL_AUTO_FORMAT
 
     def messages_for(self, text: str, context_tokens: int = 2048, facts: bool = False,
                      reply_format: str = "json") -> list[Message]:

@@ -147,6 +147,13 @@ async def test_auto_asks_a_cloud_model_tagged_and_its_embedded_fallback_json() -
     assert local.requests[0][2]["content"].startswith('{"Sentiment":"dance"'), "the examples stay JSON for it"
 
 
+def test_auto_keeps_a_small_server_model_on_its_json_schema() -> None:
+    """A small model behind Ollama is as small as the embedded one: JSON, the schema holding it."""
+    brain = Brain(BOTSON, [ScriptedBackend("embedded:SmolLM2")])
+    names = ("ollama:qwen2.5:0.5b", "ollama:llama3.2:1b", "ollama:llama3.1:8b", "azure:gpt-4o", "embedded:SmolLM2")
+    assert [brain.reply_format_for(ScriptedBackend(n)) for n in names] == ["json", "json", "tagged", "tagged", "json"]
+
+
 async def test_a_grammar_holds_the_in_process_model_to_the_open_sentiments() -> None:
     model = ScriptedBackend("embedded:SmolLM2", accepts_grammar=True).say("greeting|Hello Sam!")
     events = await _turn(Brain(BOTSON, [model], reply_format="tagged"), "Hi, I'm Sam.")
