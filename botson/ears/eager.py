@@ -16,7 +16,11 @@ speaks again after a pause. Both are called on the endpointer's (event loop's) t
 
 End of turn: attached to an endpointer with an end_of_turn decision, pause_text()
 gives it the newest pause transcript to read the last words of: with an early pause hook, the
-snapshot at TAIL_MS (taken as the decision starts), so its words come when they always did.
+snapshot at TAIL_MS (taken as the decision starts), unless an early snapshot of the same pause is
+ready, reads as a finished turn and the speech stands clear of the room (EARLY_WORDS_MIN_SNR_DB). Then the
+words are known before TAIL_MS (what follows the early snapshot is silence or the VAD's hangover), the turn
+ends at the policy's silence instead of some 100-170 ms later when the tail's transcript arrives, and the
+tail's snapshot is not transcribed at all.
 Adaptive end (words only): attached to an endpointer with a short end silence, turn_finished()
 tells it whether the newest pause transcript reads as a finished turn
 (looks_finished), so the turn can end before the full end silence.
@@ -34,6 +38,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.ears.base import SpeechToText
 from botson.ears.endpoint import HANGOVER_MAX_MS, TAIL_MS, Endpointer
+from botson.ears.prosody import snr_db
 from botson.ears.transcript import without_looped_tail
 from botson.ears.turn import Verdict, words_verdict
 
@@ -41,6 +46,11 @@ WORKERS = 2
 """Snapshots that may run at once (the newest must not wait for a stale one)."""
 MIN_REST_MS = 300
 """A remainder shorter than this after a reused prefix holds no words: skip it."""
+EARLY_WORDS_MIN_SNR_DB = 20.0
+"""The early snapshot's finished words decide only when the speech stands this far above the pause after it
+(prosody.snr_db over the tail's TAIL_MS of silence). In noise, 100 ms more silence changes Whisper's words
+('Do you know?' against 'You know'). Chosen on the tuning part of the turn set (`botson eval ears --turns`):
+the lowest gate that added no split there; docs/latency.md, "Session 8"."""
 
 
 class PauseWatcher(Protocol):
@@ -94,15 +104,16 @@ class EagerTranscriber:
 
     def pause_text(self) -> str | None:
         """The newest pause transcript as Whisper wrote it (a looped tail kept: the decision reads it as doubt),
-        or None while it is not ready (waits for it with wait_for_text)."""
+        or None while it is not ready (waits for it with wait_for_text). While it runs, an earlier snapshot of
+        the same pause that is ready and reads as a finished turn answers (finished_before)."""
         with self._lock:
-            newest = self._snapshots[-1] if self._snapshots else None
-        if newest is None or newest.future.cancelled() or not (newest.future.done() or self.wait_for_text):
+            snapshots = list(self._snapshots)
+        newest = snapshots[-1] if snapshots else None
+        if newest is None or newest.future.cancelled():
             return None
-        try:
-            return newest.future.result()
-        except Exception:  # noqa: BLE001 - a failed pause transcript just means: no words to judge by
-            return None
+        if newest.future.done() or self.wait_for_text:
+            return _text(newest)
+        return finished_before(snapshots)
 
     def turn_finished(self) -> bool:
         """True when the newest pause transcript is ready and reads as a finished turn."""
@@ -123,6 +134,8 @@ class EagerTranscriber:
         with self._lock:
             if self._snapshots and not _is_prefix(self._snapshots[-1].samples, samples):
                 self._snapshots.clear()
+            if self._snapshots and _finished_and_covers(self._snapshots[-1], samples) and clear_of_room(samples):
+                return  # the words are known and only silence came since: nothing new to transcribe
             for old in self._snapshots:
                 old.future.cancel()
             self._snapshots = [s for s in self._snapshots if not s.future.cancelled()]
@@ -156,11 +169,13 @@ class EagerTranscriber:
         return self.stt.transcribe(audio)
 
     def _best_snapshot(self, samples: np.ndarray) -> _Snapshot | None:
-        """The longest usable snapshot that is a prefix of these samples."""
+        """The longest usable snapshot that is a prefix of these samples; of those that are these samples (or
+        them less their silent tail), the longest already transcribed, rather than wait for a longer one."""
         with self._lock:
             usable = [s for s in self._snapshots if not s.future.cancelled() and _is_prefix(s.samples, samples)]
             self._snapshots = []
-        return max(usable, key=lambda s: len(s.samples)) if usable else None
+        ready = [s for s in usable if s.future.done() and _covers(s, samples)]
+        return max(ready or usable, key=lambda s: len(s.samples)) if usable else None
 
     def close(self) -> None:
         """Stop the worker thread."""
@@ -186,6 +201,48 @@ def _persons_words(raw: concurrent.futures.Future[str]) -> concurrent.futures.Fu
 
     raw.add_done_callback(done)
     return words
+
+
+def finished_before(snapshots: list[_Snapshot]) -> str | None:
+    """The transcript of an earlier snapshot than the newest, in the same pause and ready, that reads as a
+    finished turn, when the speech is clear of the room (None if none is): the newest adds silence (or the
+    VAD's hangover) to it, so its words are the utterance's. An unfinished-looking one is not taken: the quiet snapshot's "...for happy" is
+    the tail's "...for happy?"."""
+    newest = snapshots[-1].samples
+    if not clear_of_room(newest):
+        return None
+    for snapshot in reversed(snapshots[:-1]):
+        if _finished_and_covers(snapshot, newest):
+            return _text(snapshot)
+    return None
+
+
+def clear_of_room(samples: np.ndarray) -> bool:
+    """True when the speech in these samples, which end in TAIL_MS of silence, stands EARLY_WORDS_MIN_SNR_DB
+    above that silence (the end-of-turn decision's pause_contour measures the same)."""
+    tail = TAIL_MS * SPEECH_RATE_HZ // 1000
+    return len(samples) > tail and snr_db(samples[:-tail], samples[-tail:]) >= EARLY_WORDS_MIN_SNR_DB
+
+
+def _finished_and_covers(snapshot: _Snapshot, samples: np.ndarray) -> bool:
+    """The snapshot is transcribed, reads as a finished turn, and these samples add only its silent tail."""
+    if not (snapshot.future.done() and _covers(snapshot, samples)):
+        return False
+    text = _text(snapshot)
+    return text is not None and looks_finished(text)
+
+
+def _covers(snapshot: _Snapshot, samples: np.ndarray) -> bool:
+    """These samples are the snapshot's, or the snapshot's and the rest of its silent tail."""
+    return len(snapshot.samples) == len(samples) or _only_silence_after(snapshot, samples)
+
+
+def _text(snapshot: _Snapshot) -> str | None:
+    """A snapshot's transcript (waiting for it), or None when it failed or was cancelled."""
+    try:
+        return snapshot.future.result()
+    except Exception:  # noqa: BLE001 - a failed pause transcript just means: no words to judge by
+        return None
 
 
 def _only_silence_after(snapshot: _Snapshot, samples: np.ndarray) -> bool:

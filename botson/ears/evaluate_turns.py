@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio
+from botson.ears.eager import EARLY_WORDS_MIN_SNR_DB
 from botson.ears.end_of_turn import (
     JUDGE_AT_MS,
     SURE_MARK_P,
@@ -36,7 +37,7 @@ from botson.ears.end_of_turn import (
 from botson.ears.metrics import percentile
 from botson.ears.prosody import Contour
 from botson.ears.testset import Item
-from botson.ears.turn import looped, words_verdict
+from botson.ears.turn import Verdict, looped, words_verdict
 from botson.ears.turnset import HELD_PREFIX, held_out
 
 NEVER_MS = 10**9
@@ -65,6 +66,13 @@ class Pause:
     prosody_ms: float = 0.0
     end_p: float | None = None
     """Whisper's probability that the transcript's last sentence ended (stt.Transcript; None: not measured)."""
+    early_text: str = ""
+    """The transcript of the pause's early snapshot (the loop's quiet cue, before JUDGE_AT_MS; '': none)."""
+    early_at_ms: float = 0.0
+    """When that snapshot was taken, on the same scale as JUDGE_AT_MS (silence after the last voiced frame)."""
+    early_stt_ms: float = 0.0
+    early_end_p: float | None = None
+    """The early transcript's end_p."""
 
 
 @dataclass
@@ -86,7 +94,9 @@ class _Observer:
 
     def __init__(self, model: Any, stt: Any, clock_ms: Any) -> None:
         self.model, self.stt, self.clock_ms = model, stt, clock_ms
-        self.seen: list[tuple[float, float, str, float, float, Contour, float]] = []
+        self.seen: list[tuple[float, float, str, float, float, Contour, float, tuple[str, float, float]]] = []
+        self.snapshots: list[tuple[float, np.ndarray]] = []
+        """The endpointer's pause snapshots since the last voiced frame: (clock, samples)."""
         self.probability: float | None = None
         self.words = None
 
@@ -96,13 +106,37 @@ class _Observer:
         probability = self.model.probability(samples.astype(np.float32) / 32768.0)
         model_ms = (time.perf_counter() - start) * 1000
         start = time.perf_counter()
-        transcribe = getattr(self.stt, "transcribe_raw", None) or getattr(self.stt, "transcribe", None)
-        text = transcribe(Audio(samples, SPEECH_RATE_HZ)) if transcribe is not None else ""
-        stt_ms = (time.perf_counter() - start) * 1000
+        text, stt_ms = self._transcribe(samples)
         start = time.process_time()
         pitch = pause_contour(samples.astype(np.float32) / 32768.0)
         prosody_ms = (time.process_time() - start) * 1000
-        self.seen.append((self.clock_ms(), probability, text, model_ms, stt_ms, pitch, prosody_ms))
+        self.seen.append((self.clock_ms(), probability, text, model_ms, stt_ms, pitch, prosody_ms, self._early()))
+
+    def _transcribe(self, samples: np.ndarray) -> tuple[str, float]:
+        """The recogniser's raw transcript and how long it took, milliseconds."""
+        start = time.perf_counter()
+        transcribe = getattr(self.stt, "transcribe_raw", None) or getattr(self.stt, "transcribe", None)
+        text = transcribe(Audio(samples, SPEECH_RATE_HZ)) if transcribe is not None else ""
+        return text, (time.perf_counter() - start) * 1000
+
+    def _early(self) -> tuple[str, float, float]:
+        """This pause's early snapshot (the one before the tail's, taken at this clock): its transcript, when it
+        was taken on JUDGE_AT_MS's scale, and the recogniser's time; ('', 0, 0) when there was none."""
+        now = self.clock_ms()
+        early = [(at, samples) for at, samples in self.snapshots if at < now]
+        if not early:
+            return "", 0.0, 0.0
+        at, samples = early[-1]
+        text, stt_ms = self._transcribe(samples)
+        return text, JUDGE_AT_MS - (now - at), stt_ms
+
+    def snapshot(self, audio: Audio) -> None:
+        """The endpointer's on_pause: keep the snapshot with its clock."""
+        self.snapshots.append((self.clock_ms(), audio.samples))
+
+    def spoke_again(self) -> None:
+        """The endpointer's on_resume: the pause's snapshots are stale."""
+        self.snapshots.clear()
 
     def resume(self) -> None:
         """Nothing to undo."""
@@ -123,12 +157,15 @@ async def observe(folder: Path, item: Item, condition: str, model: Any, stt: Any
     from botson.ears.sources import WavSource
 
     source = WavSource(folder / item.files[condition], realtime=False)
-    endpointer = make_endpointer(EarsConfig(max_utterance_ms=60000), NEVER_MS)
+    config = EarsConfig(max_utterance_ms=60000)
+    endpointer = make_endpointer(config, NEVER_MS)
+    endpointer.hook_pauses_early(config.pause_snapshot_ms, config.pause_quiet_db)  # as the turn loop does
     voiced_ends: list[float] = []
     original = endpointer.vad.is_speech
     position = [float(getattr(source, "position_ms", 0.0))]
     observer = _Observer(model, stt, lambda: position[0])
     endpointer.end_of_turn = observer  # type: ignore[assignment]
+    endpointer.on_pause, endpointer.on_resume = observer.snapshot, observer.spoke_again
 
     def tracking(frame: np.ndarray) -> bool:
         voiced = original(frame)
@@ -144,27 +181,37 @@ async def observe(folder: Path, item: Item, condition: str, model: Any, stt: Any
 
 def _pause(item: Item, voiced_ends: list[float], seen: tuple) -> Pause:
     """A Pause from the observer's record: its real length from the voiced frames around it."""
-    at_ms, probability, text, model_ms, stt_ms, pitch, prosody_ms = seen
+    at_ms, probability, text, model_ms, stt_ms, pitch, prosody_ms, (early_text, early_at, early_stt_ms) = seen
     last_voiced = at_ms - JUDGE_AT_MS
     later = [v for v in voiced_ends if v > at_ms]
     length = (later[0] - 20 - last_voiced) if later else NEVER_MS
     final = last_voiced >= item.phrases_ms[-1][1] - 150 or not later
     return Pause(length, final, probability, str(text), model_ms, stt_ms, pitch, prosody_ms,
-                 getattr(text, "end_p", None))
+                 getattr(text, "end_p", None), str(early_text), early_at, early_stt_ms,
+                 getattr(early_text, "end_p", None))
 
 
 def end_ms(policy: TurnPolicy, pause: Pause, real: bool) -> float:
-    """Silence after which the policy ends the turn at this pause (model and words arrive when measured)."""
+    """Silence after which the policy ends the turn at this pause (model and words arrive when measured).
+
+    The words are the tail snapshot's once its transcript is ready; before that, the early snapshot's when it
+    is ready and reads as finished, and the speech is clear of the room (the eager transcriber's pause_text)."""
     model_at = JUDGE_AT_MS + (pause.model_ms if real else 0.0)
     words_at = JUDGE_AT_MS + (pause.stt_ms if real else 0.0)
-    verdict, loop, cues = words_verdict(pause.text), looped(pause.text), word_cues(pause.text)
-    moments = sorted({float(JUDGE_AT_MS), model_at, words_at}) + [float(NEVER_MS)]
+    early_at = pause.early_at_ms + (pause.early_stt_ms if real else 0.0)
+    clear = pause.pitch is not None and pause.pitch.snr_db >= EARLY_WORDS_MIN_SNR_DB
+    early = clear and bool(pause.early_text) and words_verdict(pause.early_text) is Verdict.COMPLETE \
+        and early_at < words_at
+    moments = sorted({float(JUDGE_AT_MS), model_at, words_at} | ({max(early_at, float(JUDGE_AT_MS))} if early
+                                                                 else set())) + [float(NEVER_MS)]
     for begin, finish in zip(moments, moments[1:], strict=False):
-        knows_words = begin >= words_at
+        text, end_p = ((pause.text, pause.end_p) if begin >= words_at else
+                       (pause.early_text, pause.early_end_p) if early and begin >= early_at else (None, None))
+        knows_words = text is not None
+        verdict, loop, cues = (words_verdict(text), looped(text), word_cues(text)) if text is not None else \
+            (None, False, frozenset())
         needed = policy.silence_needed_ms(pause.probability if begin >= model_at else None,
-                                          verdict if knows_words else None, knows_words, loop and knows_words,
-                                          pause.pitch, cues if knows_words else frozenset(),
-                                          pause.end_p if knows_words else None)
+                                          verdict, knows_words, loop, pause.pitch, cues, end_p)
         if max(begin, needed) < finish:
             return max(begin, float(needed))
     return float(NEVER_MS)
@@ -320,7 +367,8 @@ PARTS = ("tune", "held", "all")
 
 def _model_only(observed: list[Observed]) -> list[Observed]:
     """The same pauses with no words and no pitch, so only the model's probability decides."""
-    return [replace(o, pauses=[replace(p, text="", stt_ms=0.0, pitch=None) for p in o.pauses]) for o in observed]
+    return [replace(o, pauses=[replace(p, text="", stt_ms=0.0, pitch=None, early_text="") for p in o.pauses])
+            for o in observed]
 
 
 def _part(observed: list[Observed], part: str) -> list[Observed]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -69,6 +70,18 @@ def test_replay_ends_a_level_toned_turn_whisper_was_sure_of_sooner() -> None:
                                               end_p=0.95)])
     assert replay(TurnPolicy(end_silence_ms=1200), observed).delay_ms == 1200.0  # off: the level tone waits
     assert replay(TurnPolicy(end_silence_ms=1200, sure_mark_p=0.9), observed).delay_ms == 300.0  # with the words
+
+
+def test_the_early_snapshots_finished_words_end_the_turn_before_the_tails_arrive() -> None:
+    item = Item("x", "espeak", "a b", [(0.0, 500.0)], 4000.0, {})
+    early = Pause(10**9, True, 0.9, "Why is the sky blue?", 50.0, 150.0, Contour(-2.0, -5.0, 800.0, 40.0),
+                  early_text="Why is the sky blue?", early_at_ms=40.0, early_stt_ms=110.0)
+    assert replay(TurnPolicy(), Observed(item, "clean", [early])).delay_ms == 200.0, "known at 150 ms"
+    late = replace(early, early_stt_ms=200.0)
+    assert replay(TurnPolicy(), Observed(item, "clean", [late])).delay_ms == 240.0, "known at 240 ms"
+    for tail_decides in (replace(early, early_text="Why is the sky"), replace(early, pitch=Contour(-2.0, -5.0, 800.0, 12.0))):
+        assert replay(TurnPolicy(), Observed(item, "clean", [tail_decides])).delay_ms == 350.0, \
+            "unfinished early words, or speech in noise: the tail's words decide"
 
 
 def test_eval_ears_turns_reports_policies_and_the_confusion_table(
