@@ -197,6 +197,11 @@ class EarsConfig:
     take_back_min_speech_ms: int = 200
     """Half duplex: after the end of the turn, before the voice starts, this much voiced, pitched speech takes the
     end back (the person only paused: the reply is dropped, the words join the utterance). 0: never."""
+    first_word_after_end_ms: int = 200
+    """Half duplex with the take-back: the voice never starts sooner than this after the end of the turn. A reply
+    ready at the end (the speculative one, after a long wait) would else start at once, before a person who goes on
+    40 ms later could be heard (a burst holds the voice after 60 ms of voiced, pitched speech). Measured with
+    `python -m botson.conversation.heard_turns` (docs/latency.md, "Session 8")."""
 
 
 @dataclass(frozen=True)

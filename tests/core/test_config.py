@@ -97,6 +97,7 @@ def test_sentiment_lookup_by_letter_or_name():
     ("trigger.gpio_pin", 40, "0 to 27 (BCM numbering)"),
     ("ears.pause_snapshot_ms", 300, "20 to 200"),
     ("ears.pause_quiet_db", -5, "0 (off) to 80"),
+    ("ears.first_word_after_end_ms", -1, "0 to 2000"),
 ])
 def test_numbers_out_of_range_are_refused(key, value, allowed):
     with pytest.raises(ConfigError) as error:

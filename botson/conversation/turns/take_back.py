@@ -33,11 +33,6 @@ from botson.ears.base import AudioSource
 from botson.ears.vad import make_vad
 from botson.events import BargeIn, EndTakenBack, now_ms
 
-FIRST_WORD_AFTER_END_MS = 200.0
-"""The voice never starts sooner than this after the end was decided. A reply ready at the end (the speculative one,
-after a long wait) would else start at once, before a person who goes on 40 ms later could be heard (a burst holds
-the voice after 60 ms of voiced, pitched speech). Measured: `python -m botson.conversation.heard_turns`."""
-
 if TYPE_CHECKING:
     from botson.conversation.robot import Robot
 
@@ -97,6 +92,7 @@ class TakeBack:
     def __init__(self, robot: Robot, min_speech_ms: int) -> None:
         self.robot = robot
         self.min_speech_ms = min_speech_ms
+        self.first_word_after_end_ms = float(robot.config.ears.first_word_after_end_ms)
         self.current: EndWatch | None = None
         """The watch of the answer in flight (None between answers)."""
         self.heard: list[np.ndarray] = []
@@ -123,7 +119,7 @@ class TakeBack:
         ended_at_ms = now_ms()
         exchanges = len(robot.brain.history.exchanges)
         watch = self.current = EndWatch(BargeInDetector(self.vad, self.min_speech_ms),
-                                        ended_at_ms + FIRST_WORD_AFTER_END_MS)
+                                        ended_at_ms + self.first_word_after_end_ms)
         replying = asyncio.create_task(answering)
         watching = asyncio.create_task(watch.watch(ears.source, turn))
         try:
