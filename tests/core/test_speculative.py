@@ -20,7 +20,7 @@ from botson.brain.scripted import ScriptedBackend
 from botson.config import Config, EarsConfig
 from botson.conversation import Ears, Robot
 from botson.ears.eager import EagerTranscriber
-from botson.ears.endpoint import Endpointer, WebrtcVad
+from botson.ears.endpoint import TAIL_MS, Endpointer, WebrtcVad
 from botson.ears.sources import FakeMic
 from botson.events import EventBus
 from botson.profile import load_profile
@@ -134,7 +134,8 @@ async def test_a_confirmed_end_uses_the_reply_started_in_the_silence(espeak: Any
 
 async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) -> None:
     # webrtc calls the first ~100 ms of silence after the speech voiced: the quiet cue's snapshot comes
-    # inside that hangover, instead of the VAD's own 100 ms one; its reply is kept through the tail's.
+    # inside that hangover, instead of the VAD's own 100 ms one; its reply is kept through the tail's. Its
+    # words read as finished and the speech is clear of the room, so the tail's snapshot is not transcribed.
     first = espeak_speech(FIRST)
     backend = ByTextBackend(delay_s=0.002)
     robot, mic, _events = _robot([backend], espeak, split_ms=first.duration_ms + 1000)
@@ -145,8 +146,9 @@ async def test_the_reply_started_as_the_voice_goes_quiet_is_used(espeak: Any) ->
     result = await robot.hear_and_reply()
     assert result is not None and result.speculation == "used" and result.transcript == FIRST
     assert len(backend.requests) == 1, "the reply started on the quiet snapshot was the one used"
-    quiet, tail = stt.heard_ms[-2:]
-    assert tail - quiet > 100, "the quiet snapshot came before the VAD's 100 ms of silence (tail: 200 ms)"
+    assert len(stt.heard_ms) == 1, "the quiet snapshot's finished words stood for the tail's"
+    pre_roll_ms = robot.ears.endpointer.pre_roll_ms
+    assert stt.heard_ms[0] < pre_roll_ms + first.duration_ms + TAIL_MS - 50, "it came well before the tail's 200 ms"
     await robot.close()
 
 
