@@ -67,11 +67,14 @@ def at_level(audio: Audio, level_db: float = LEVEL_DB) -> Audio:
 
 
 @functools.cache
-def robot_reply(index: int) -> Audio:
-    """The index-th reply in the robot's voice (piper), trimmed and levelled."""
+def robot_reply(index: int, voice: str = "piper") -> Audio:
+    """The index-th reply in the robot's voice, trimmed and levelled: piper, or with voice 'espeak' espeak-ng's,
+    which is the same in every process (piper's voice is sampled: what it drew before changes its next reply)."""
     from botson.ears.testset import trim_silence
+    from botson.voice.tts import EspeakTTS
 
-    return at_level(trim_silence(_piper().synthesize(REPLIES[index % len(REPLIES)])))  # type: ignore[attr-defined]
+    tts = _piper() if voice == "piper" else EspeakTTS()
+    return at_level(trim_silence(tts.synthesize(REPLIES[index % len(REPLIES)])))  # type: ignore[attr-defined]
 
 
 @functools.cache

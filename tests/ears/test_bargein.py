@@ -92,7 +92,7 @@ def test_reset_starts_over_for_the_next_reply() -> None:
 async def _watch_room(gain: float, with_person: bool) -> tuple[BargeIn | None, BargeInDetector, EchoCancelledSource]:
     """A first reply teaches the canceller the room; over the second the person maybe cuts in at 1.5 s;
     watch() on the echo-cancelled mic during the second."""
-    warm, reply = robot_reply(3), robot_reply(2)
+    warm, reply = robot_reply(3, "espeak"), robot_reply(2, "espeak")  # piper's draws depend on earlier tests
     reply_at_ms = warm.duration_ms + 500
     room = Room(RoomAcoustics(delay_ms=30, gain=gain, seed=2))
     room.play(warm.samples, at=0)
@@ -150,7 +150,7 @@ async def test_the_robots_own_echo_never_barges_in(gain: float) -> None:
 async def test_the_person_over_the_robot_barges_in_and_is_heard_from_the_first_syllable() -> None:
     event, detector, stage = await _watch_room(0.25, with_person=True)
     assert event is not None and event is detector.detected
-    reply_at_ms = robot_reply(3).duration_ms + 500
+    reply_at_ms = robot_reply(3, "espeak").duration_ms + 500
     assert reply_at_ms + 1400 <= event.audio_ms <= reply_at_ms + 2200
     endpointer = Endpointer(make_vad(EarsConfig()), end_silence_ms=500)
     utterance = await endpointer.listen(detector.replay(stage), lambda _e: None)
@@ -201,7 +201,7 @@ async def test_replay_gives_the_cancellers_output_before_its_gate_so_the_first_s
 def _ducked_verdicts(detector: BargeInDetector, person: Audio, with_linear: bool, ducked_ms: int = 400) -> list[str]:
     """The robot's echo (as loud as the person) with the person 400 ms in: WebRTC's frames hold nothing for
     ducked_ms of the person, then the person; the linear canceller's keep the person and 30 dB of echo residue."""
-    echo = robot_reply(0).samples.astype(np.int32)
+    echo = robot_reply(0, "espeak").samples.astype(np.int32)
     near = _pad(person).samples.astype(np.int32) if len(person.samples) else np.zeros(len(echo), np.int32)
     count = min(len(echo), len(near)) // 320 * 320
     raw, linear = echo[:count] + near[:count], echo[:count] // 32 + near[:count]

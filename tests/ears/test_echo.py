@@ -92,7 +92,7 @@ def _frames(audio: Audio) -> list[np.ndarray]:
 
 
 def test_webrtc_removes_most_of_the_robots_echo_in_a_room() -> None:
-    reply = robot_reply(0)
+    reply = robot_reply(0, "espeak")
     room = Room(RoomAcoustics(delay_ms=40, gain=1.0, seed=3))
     room.play(reply.samples, at=0)
     mic = Audio(room.hear(0, len(reply.samples)), SPEECH_RATE_HZ)
@@ -107,7 +107,7 @@ def test_webrtc_removes_most_of_the_robots_echo_in_a_room() -> None:
 
 
 async def test_stage_on_a_fake_mic_hears_the_person_and_not_the_echo() -> None:
-    reply = robot_reply(1)
+    reply = robot_reply(1, "espeak")
     room = Room(RoomAcoustics(delay_ms=20, gain=0.5, seed=4))
     room.play(reply.samples, at=0)
     mic = FakeMic()

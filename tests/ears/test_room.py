@@ -59,7 +59,7 @@ async def _session(person_at_s: float | None, speaker_rate_hz: int = 16000) -> t
         if stage.last_input is not None:
             loudest["db"] = max(loudest["db"], frame_level_db(stage.last_input))
 
-    first, second = robot_reply(3).resampled(speaker_rate_hz), robot_reply(0).resampled(speaker_rate_hz)
+    first, second = robot_reply(3, "espeak").resampled(speaker_rate_hz), robot_reply(0, "espeak").resampled(speaker_rate_hz)
     watch = asyncio.create_task(detector.watch(_Observed(stage, note_level)))
     await asyncio.sleep(0.3)
     for _ in range(3):  # the canceller learns the room (it is silenced until then)
