@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from botson.ears.testset import build
 
     if args.turns:
-        from botson.ears.evaluate_turns import run_turns
+        from botson.ears.turns_report import run_turns
 
         return run_turns(args)
 

@@ -38,7 +38,7 @@ from botson.ears.metrics import percentile
 from botson.ears.prosody import Contour
 from botson.ears.testset import Item
 from botson.ears.turn import Verdict, looped, words_verdict
-from botson.ears.turnset import HELD_PREFIX, held_out
+from botson.ears.turnset import held_out
 
 NEVER_MS = 10**9
 TAKE_BACK_WINDOW_MS = 400.0
@@ -249,69 +249,17 @@ def score(policy: TurnPolicy, observed: list[Observed], real: bool = True) -> di
         "paused": sum(o.paused for o in observed),
         "cut_finished": sum(out.split for o, out in outcomes if not o.paused),
         "finished": sum(not o.paused for o in observed),
-        "finished_delay_ms": _stats(finished),
-        "all_delay_ms": _stats(every_end),
+        "finished_delay_ms": median_p95(finished),
+        "all_delay_ms": median_p95(every_end),
     }
 
 
-def _stats(values: list[float]) -> dict[str, float | None]:
+def median_p95(values: list[float]) -> dict[str, float | None]:
     """Median and p95."""
     if not values:
         return {"median": None, "p95": None}
     p95 = percentile(values, 95)
     return {"median": round(statistics.median(values), 1), "p95": None if p95 is None else round(p95, 1)}
-
-
-def confusion(observed: list[Observed], threshold: float = 0.5) -> dict[str, dict[str, int]]:
-    """The model alone at 200 ms of silence: the turn's truth (end / mid-sentence pause) against its verdict."""
-    table = {"end": {"complete": 0, "incomplete": 0}, "mid-sentence": {"complete": 0, "incomplete": 0}}
-    for o in observed:
-        for pause in o.pauses:
-            row = table["end" if pause.final else "mid-sentence"]
-            row["complete" if pause.probability > threshold else "incomplete"] += 1
-    return table
-
-
-def tone_confusion(observed: list[Observed], policy: TurnPolicy) -> dict[str, dict[str, int]]:
-    """The pitch at the end of the speech, every pause: truth (end / mid-sentence) against the tone read."""
-    table: dict[str, dict[str, int]] = {truth: {"fallen": 0, "level": 0, "risen": 0, "unknown": 0}
-                                        for truth in ("end", "mid-sentence")}
-    for o in observed:
-        for pause in o.pauses:
-            read = policy.tone(pause.pitch)
-            table["end" if pause.final else "mid-sentence"][read.value if read else "unknown"] += 1
-    return table
-
-
-def decision_confusion(observed: list[Observed], policy: TurnPolicy) -> dict[str, dict[str, int]]:
-    """The whole decision, every pause (instant engines): truth against the silence it asked for."""
-    names = {policy.min_silence_ms: "end soon", policy.end_silence_ms: "unsure", policy.max_silence_ms: "hold"}
-    table: dict[str, dict[str, int]] = {truth: dict.fromkeys(names.values(), 0) for truth in ("end", "mid-sentence")}
-    for o in observed:
-        for pause in o.pauses:
-            needed = int(end_ms(policy, pause, real=False))
-            table["end" if pause.final else "mid-sentence"][names.get(needed, "unsure")] += 1
-    return table
-
-
-def item_group(item_id: str) -> str:
-    """The kind of item: 'pause', 'comma-pause', 'done', 'short' or 'ask' (v3's questions), held out or not."""
-    stem = item_id.removeprefix(HELD_PREFIX)
-    return "comma-pause" if stem.startswith("comma-") else stem.split("-")[0]
-
-
-def by_group(observed: list[Observed], policy: TurnPolicy) -> dict[str, dict[str, int]]:
-    """Per part and kind of item (instant engines): splits or cuts, and finished turns that waited the unsure
-    silence or longer."""
-    table: dict[str, dict[str, int]] = {}
-    for o in observed:
-        row = table.setdefault(("held " if held_out(o.item.id) else "tune ") + item_group(o.item.id),
-                               {"items": 0, "split": 0, "waited": 0})
-        outcome = replay(policy, o, real=False)
-        row["items"] += 1
-        row["split"] += outcome.split
-        row["waited"] += not o.paused and (outcome.delay_ms or 0) >= policy.end_silence_ms
-    return dict(sorted(table.items()))
 
 
 def sweep(observed: list[Observed], base: TurnPolicy) -> list[tuple[TurnPolicy, dict[str, Any]]]:
@@ -357,7 +305,7 @@ POLICIES = {
                                                                 sure_mark_p=SURE_MARK_P),
 }
 """What is compared (the 'model' row reads the probability alone: the words are ignored by a policy that
-treats them as unknown, see _model_only). 's4' is session 4's default: the model vetoes below 0.5; 's5' session
+treats them as unknown, see model_only). 's4' is session 4's default: the model vetoes below 0.5; 's5' session
 5's: the level pitch vetoes every finished-looking transcript, questions and openers ('Thank you.') alike."""
 DEFAULT_POLICY = "words + tone + questions, openers (default)"
 BEFORE_POLICY = "words + tone (s5)"
@@ -365,13 +313,13 @@ PARTS = ("tune", "held", "all")
 """The tuning part, the held-out part (never used to choose a threshold), both."""
 
 
-def _model_only(observed: list[Observed]) -> list[Observed]:
+def model_only(observed: list[Observed]) -> list[Observed]:
     """The same pauses with no words and no pitch, so only the model's probability decides."""
     return [replace(o, pauses=[replace(p, text="", stt_ms=0.0, pitch=None, early_text="") for p in o.pauses])
             for o in observed]
 
 
-def _part(observed: list[Observed], part: str) -> list[Observed]:
+def in_part(observed: list[Observed], part: str) -> list[Observed]:
     """The tuning part, the held-out part or all."""
     return [o for o in observed if part == "all" or held_out(o.item.id) == (part == "held")]
 
@@ -390,84 +338,3 @@ async def observe_set(args: Any) -> list[Observed]:
     stt.score_end_mark = True  # type: ignore[attr-defined]  # the end-mark cue is replayed (evaluate_end_mark)
     conditions = [c for c in args.conditions.split(",") if c in CONDITIONS]
     return [await observe(folder, item, c, model, stt) for c in conditions for item in items]
-
-
-def report(observed: list[Observed]) -> dict[str, Any]:
-    """Each policy per part and condition (real and ideal timing), the confusion tables, the best sweep rows,
-    the end-mark cue's thresholds."""
-    from botson.ears.evaluate_end_mark import end_mark_report
-
-    conditions = sorted({o.condition for o in observed}) + ["all"]
-    rows = []
-    for name, policy in POLICIES.items():
-        for part, condition in itertools.product(PARTS, conditions):
-            subset = [o for o in _part(observed, part) if condition in ("all", o.condition)]
-            subset = _model_only(subset) if name in ("model", "silence 800 ms") else subset
-            if subset:
-                rows.append({"policy": name, "part": part, "condition": condition, "real": score(policy, subset),
-                             "ideal": score(policy, subset, real=False)})
-    default = POLICIES[DEFAULT_POLICY]
-    best = [{"policy": p.__dict__, **s} for p, s in sweep(observed, default)[:5]]
-    timings = [[getattr(p, key) for o in observed for p in o.pauses] for key in ("model_ms", "stt_ms", "prosody_ms")]
-    return {"rows": rows, "confusion_model_at_200ms": confusion(observed),
-            "confusion_tone": {part: tone_confusion(_part(observed, part), default) for part in PARTS},
-            "confusion_decision": {part: decision_confusion(_part(observed, part), default) for part in PARTS},
-            "confusion_decision_s5": {part: decision_confusion(_part(observed, part), POLICIES[BEFORE_POLICY])
-                                      for part in PARTS},
-            "by_group": {name: by_group(observed, POLICIES[name]) for name in (BEFORE_POLICY, DEFAULT_POLICY)},
-            "sweep_best": best, "model_ms": _stats(timings[0]), "stt_ms": _stats(timings[1]),
-            "prosody_cpu_ms": _stats(timings[2]), "end_mark": end_mark_report(observed, default)}
-
-
-def run_turns(args: Any) -> int:
-    """`botson eval ears --turns`: observe the set, replay the policies, print the report."""
-    import asyncio
-    import json
-
-    result = report(asyncio.run(observe_set(args)))
-    print(json.dumps(result, indent=1) if args.json else _table(result))
-    return 0
-
-
-def _table(result: dict[str, Any]) -> str:
-    """The report as text."""
-    lines = ["end of turn on the turn set (delay: silence after the last word, ms, median / p95)",
-             f"{'policy':<24} {'part':<5} {'condition':<9} {'split/paused':>12} {'cut/finished':>12} "
-             f"{'delay real':>14} {'delay ideal':>14} {'splits ideal':>12} {'left after take-back':>20}"]
-    for r in result["rows"]:
-        real, ideal = r["real"], r["ideal"]
-        lines.append(f"{r['policy']:<24} {r['part']:<5} {r['condition']:<9} {real['split_paused']:>5}/{real['paused']:<6} "
-                     f"{real['cut_finished']:>5}/{real['finished']:<6} {_fmt(real['finished_delay_ms']):>14} "
-                     f"{_fmt(ideal['finished_delay_ms']):>14} {ideal['split_paused']:>12} {real['split_after_take_back']:>20}")
-    c = result["confusion_model_at_200ms"]
-    lines.append("model alone at 200 ms of silence (p > 0.5 = complete):  complete  incomplete")
-    lines += [f"  {truth:<12} {c[truth]['complete']:>40} {c[truth]['incomplete']:>11}" for truth in c]
-    for title, key in (("pitch at the end of the speech", "confusion_tone"),
-                       (f"decision of '{DEFAULT_POLICY}' at each pause", "confusion_decision")):
-        for part, table in result[key].items():
-            columns = list(next(iter(table.values())))
-            lines.append(f"{title}, {part}: " + "  ".join(f"{c:>8}" for c in columns))
-            lines += [f"  {truth:<12} " + "  ".join(f"{row[c]:>8}" for c in columns) for truth, row in table.items()]
-    lines += _end_mark_table(result["end_mark"])
-    lines.append(f"model call ms {_fmt(result['model_ms'])}, whisper on the pause ms {_fmt(result['stt_ms'])}, "
-                 f"pitch contour CPU ms {_fmt(result['prosody_cpu_ms'])}")
-    return "\n".join(lines)
-
-
-def _end_mark_table(report: dict[str, Any]) -> list[str]:
-    """The end-mark cue's rows (all conditions) as text."""
-    lines = [f"end-mark cue (default policy; {report['pauses_scored']} of {report['pauses']} pauses scored; "
-             f"chosen on the tuning part: {report['chosen']}): threshold part  split  cut  finished waited  "
-             "ends waited  delay real"]
-    for r in report["rows"]:
-        if r["condition"] == "all":
-            real = r["real"]
-            lines.append(f"  {r['end_mark_min_p']:<4} {r['part']:<5} {real['split']:>3}/{real['paused']:<4} "
-                         f"{real['cut']:>3} {real['finished_waited']:>4}/{real['finished']:<4} "
-                         f"{real['ends_waited']:>4}/{real['ends']:<4} {_fmt(real['finished_delay_ms'])}")
-    return lines
-
-
-def _fmt(stats: dict[str, float | None]) -> str:
-    """'median / p95' or '-'."""
-    return "-" if stats["median"] is None else f"{stats['median']:.0f} / {stats['p95']:.0f}"
