@@ -73,6 +73,14 @@ class _Snapshot:
     future: concurrent.futures.Future[str]
     spoken_after: bool = False
     """The person spoke again after this snapshot (it is a prefix of the utterance, not the utterance)."""
+    room_clear: bool | None = None
+    """clear_of_room(samples), computed once (None: not yet): the decision asks at every silent frame."""
+
+    def clear_of_room(self) -> bool:
+        """Whether this snapshot's speech stands clear of the pause after it (cached: the samples never change)."""
+        if self.room_clear is None:
+            self.room_clear = clear_of_room(self.samples)
+        return self.room_clear
 
 
 class EagerTranscriber:
@@ -208,11 +216,11 @@ def finished_before(snapshots: list[_Snapshot]) -> str | None:
     finished turn, when the speech is clear of the room (None if none is): the newest adds silence (or the
     VAD's hangover) to it, so its words are the utterance's. An unfinished-looking one is not taken: the quiet snapshot's "...for happy" is
     the tail's "...for happy?"."""
-    newest = snapshots[-1].samples
-    if not clear_of_room(newest):
+    newest = snapshots[-1]
+    if not newest.clear_of_room():
         return None
     for snapshot in reversed(snapshots[:-1]):
-        if _finished_and_covers(snapshot, newest):
+        if _finished_and_covers(snapshot, newest.samples):
             return _text(snapshot)
     return None
 

@@ -131,3 +131,13 @@ def test_only_a_finished_earlier_transcript_of_the_same_pause_in_a_quiet_room_an
     assert finished_before([tail]) is None
     noisy = _heard(-32.0)  # the speech 9 dB above the pause's noise: Whisper's words change with the tail
     assert finished_before([_snapshot(noisy[: 2060 * 16], asked), _snapshot(noisy, None)]) is None
+
+
+def test_the_room_is_measured_once_per_snapshot_not_at_every_silent_frame() -> None:
+    heard, asked = _heard(-70.0), "Why is the sky blue?"
+    tail = _snapshot(heard, None)
+    assert tail.room_clear is None
+    assert finished_before([_snapshot(heard[: 2060 * 16], asked), tail]) == asked
+    assert tail.room_clear is True, "the tail's SNR is kept on the snapshot"
+    tail.samples = np.zeros_like(heard)  # what a second measurement would read as not clear
+    assert finished_before([_snapshot(heard[: 2060 * 16], asked), tail]) == asked, "the kept answer is used"
