@@ -200,7 +200,8 @@ class EarsConfig:
     first_word_after_end_ms: int = 200
     """Half duplex with the take-back: the voice never starts sooner than this after the end of the turn. A reply
     ready at the end (the speculative one, after a long wait) would else start at once, before a person who goes on
-    40 ms later could be heard (a burst holds the voice after 60 ms of voiced, pitched speech). Measured with
+    40 ms later could be heard (a burst holds the voice after 60 ms of voiced, pitched speech). Never past 1.12 s
+    of silence (take_back.HELD_PAUSE_MS): after the unsure 1.2 s wait the voice starts when ready. Measured with
     `python -m botson.conversation.heard_turns` (docs/latency.md, "Session 8")."""
 
 

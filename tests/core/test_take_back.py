@@ -21,6 +21,7 @@ from botson.body.sim import SimBody
 from botson.brain.brain import Brain
 from botson.config import Config, EarsConfig
 from botson.conversation import Ears, Robot
+from botson.conversation.turns.take_back import HELD_PAUSE_MS
 from botson.ears.eager import EagerTranscriber
 from botson.ears.endpoint import Endpointer, WebrtcVad
 from botson.ears.sources import FakeMic
@@ -138,6 +139,21 @@ async def test_a_noise_after_the_end_does_not_take_it_back(espeak: Any) -> None:
 async def test_the_paper_profile_never_takes_an_end_back(espeak: Any) -> None:
     robot, _mic, _events = _robot(StallingBackend(stall_s=0.0), espeak, profile="paper")
     assert robot.turn_taking.take_back is None  # type: ignore[attr-defined]
+    await robot.close()
+
+
+async def test_the_first_word_floor_holds_a_pause_of_up_to_a_second_not_an_unsure_wait(espeak: Any) -> None:
+    robot, _mic, _events = _robot(StallingBackend(stall_s=0.0), espeak)
+    take_back = robot.turn_taking.take_back  # type: ignore[attr-defined]
+    voiced_at = 10_000.0  # the person's last voiced frame
+    assert take_back.earliest_voice_ms(voiced_at + 200, voiced_at) == voiced_at + 400, \
+        "an end at 200 ms of silence: the voice waits first_word_after_end_ms (200) more"
+    assert take_back.earliest_voice_ms(voiced_at + 700, voiced_at) == voiced_at + 900
+    assert take_back.earliest_voice_ms(voiced_at + 950, voiced_at) == voiced_at + HELD_PAUSE_MS > voiced_at + 1000, \
+        "the floor covers pauses of up to a second"
+    assert take_back.earliest_voice_ms(voiced_at + 1200, voiced_at) == voiced_at + HELD_PAUSE_MS, \
+        "after the unsure 1.2 s wait the floor is already past: the voice starts when ready"
+    assert take_back.earliest_voice_ms(voiced_at + 1200, None) == voiced_at + 1400, "no voiced time: the plain floor"
     await robot.close()
 
 

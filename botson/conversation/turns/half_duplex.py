@@ -66,7 +66,8 @@ class HalfDuplex:
                     return None
                 if self.take_back is None or not self.mutes_mic:
                     return await self.answer(utterance, turn, speculator)
-                result = await self.take_back.answer(self.answer(utterance, turn, speculator), turn)
+                result = await self.take_back.answer(self.answer(utterance, turn, speculator), turn,
+                                                     utterance.speech_end_at_ms)
                 if result is not None:
                     return result
                 heard = self.take_back.heard

@@ -28,10 +28,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from botson.conversation.result import TurnClock, TurnResult
-from botson.ears.bargein import BARGE_IN, PAUSE, RESUME, BargeInDetector
+from botson.ears.bargein import BARGE_IN, PAUSE, PAUSE_AFTER_MS, RESUME, BargeInDetector
 from botson.ears.base import AudioSource
 from botson.ears.vad import make_vad
 from botson.events import BargeIn, EndTakenBack, now_ms
+
+HELD_PAUSE_MS = 1000 + 2 * PAUSE_AFTER_MS
+"""The longest silence the first-word floor holds the voice for: issue 12's mid-sentence pauses of up to 1 s, and
+the voiced frames (bargein.PAUSE_AFTER_MS) that then hold the voice, twice. An end decided after a longer silence
+(the unsure 1.2 s wait, a quarter of finished turns) starts the voice as soon as it is ready, rather than
+first_word_after_end_ms later: nobody in the turn set pauses that long inside a sentence."""
 
 if TYPE_CHECKING:
     from botson.conversation.robot import Robot
@@ -108,8 +114,16 @@ class TakeBack:
         if watch is not None and turn == self.robot.turn:
             await watch.voice_may_start()
 
-    async def answer(self, answering: Coroutine[Any, Any, TurnResult], turn: int) -> TurnResult | None:
-        """The answer's result; None when the person went on first (the answer was dropped, self.heard set)."""
+    def earliest_voice_ms(self, ended_at_ms: float, speech_end_at_ms: float | None) -> float:
+        """now_ms before which the first word waits: first_word_after_end_ms after the end, but never past
+        HELD_PAUSE_MS of silence after the person's last voiced frame (speech_end_at_ms; None: no such cap)."""
+        floor_ms = ended_at_ms + self.first_word_after_end_ms
+        return floor_ms if speech_end_at_ms is None else min(floor_ms, speech_end_at_ms + HELD_PAUSE_MS)
+
+    async def answer(self, answering: Coroutine[Any, Any, TurnResult], turn: int,
+                     speech_end_at_ms: float | None = None) -> TurnResult | None:
+        """The answer's result; None when the person went on first (the answer was dropped, self.heard set).
+        speech_end_at_ms: when the person's last voiced frame arrived (caps the first-word floor)."""
         robot = self.robot
         ears = robot.ears
         assert ears is not None
@@ -119,7 +133,7 @@ class TakeBack:
         ended_at_ms = now_ms()
         exchanges = len(robot.brain.history.exchanges)
         watch = self.current = EndWatch(BargeInDetector(self.vad, self.min_speech_ms),
-                                        ended_at_ms + self.first_word_after_end_ms)
+                                        self.earliest_voice_ms(ended_at_ms, speech_end_at_ms))
         replying = asyncio.create_task(answering)
         watching = asyncio.create_task(watch.watch(ears.source, turn))
         try:
