@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from botson.audio import Audio, read_wav, write_wav
-from botson.config import VoiceConfig, data_dir
+from botson.config import data_dir
 
 DEMO_UTTERANCES = (
     "Hello Botson! My name is Sam.",
@@ -32,8 +32,8 @@ LEAD_SILENCE_MS = 400
 
 
 def utterance_dir() -> Path:
-    """Where the demo's recorded questions are cached."""
-    return data_dir() / "demo" / "utterances"
+    """Where the demo's recorded questions are cached (v2: by the seeded voice, the same on every machine)."""
+    return data_dir() / "demo" / "utterances-v2"
 
 
 def ensure_utterances(folder: Path | None = None) -> list[Path]:
@@ -47,15 +47,15 @@ def ensure_interruption(folder: Path | None = None) -> list[Path]:
 
 
 def synthesize_person(texts: tuple[str, ...], folder: Path, stem: str) -> list[Path]:
-    """WAVs of a person saying each text (piper, after a short pause), cached: only missing ones are made."""
+    """WAVs of a person saying each text (piper, after a short pause), cached. When any is missing, all are made
+    again, in order, by one seeded voice (tts.person_piper): piper's draws depend on what it said before, so only
+    then is each recording the same on every machine."""
     paths = [folder / f"{stem}-{i + 1:02d}.wav" for i in range(len(texts))]
-    missing = [(path, text) for path, text in zip(paths, texts, strict=True) if not path.is_file()]
-    if missing:
-        from botson.profile import load_profile
-        from botson.voice.tts import make_tts
+    if not all(path.is_file() for path in paths):
+        from botson.voice.tts import person_piper
 
-        tts = make_tts(VoiceConfig(tts="piper"), load_profile("botson"))
-        for path, text in missing:
+        tts = person_piper()
+        for path, text in zip(paths, texts, strict=True):
             speech = tts.synthesize(text).resampled(16000)
             write_wav(path, Audio.concat([Audio.silence(LEAD_SILENCE_MS), speech]))
     return paths

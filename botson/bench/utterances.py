@@ -1,4 +1,4 @@
-"""The benchmark's recorded person: eight different questions, synthesised once with piper and cached.
+"""The benchmark's recorded person: eight different questions, synthesised once with seeded piper and cached.
 
 Each one hits a different row of the reference model's reply table, so every
 sentiment (and gesture) is exercised.
@@ -25,8 +25,9 @@ BENCH_UTTERANCES = (
 """What the person says, one utterance a turn, in this order (repeated for more turns)."""
 
 def bench_utterance_dir() -> Path:
-    """Where the recordings are cached (DATA_DIR/bench/utterances)."""
-    return data_dir() / "bench" / "utterances"
+    """Where the recordings are cached (DATA_DIR/bench/utterances-v2; v2: by the seeded voice, the same on every
+    machine, tts.PERSON_VOICE_SEED)."""
+    return data_dir() / "bench" / "utterances-v2"
 
 
 def ensure_bench_utterances(folder: Path | None = None) -> list[tuple[str, Path]]:

@@ -174,7 +174,7 @@ async def run(args: argparse.Namespace) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     """Command line: the items chosen, both modes, a JSON report."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dir", default="", help="turn set folder (default: $BOTSON_HOME/testsets/turns-v3)")
+    parser.add_argument("--dir", default="", help="turn set folder (default: $BOTSON_HOME/testsets/turns-v4)")
     parser.add_argument("--condition", default="snr20", choices=("clean", "snr20", "snr10"))
     parser.add_argument("--paused-filter", default="", help="only paused items whose id holds this")
     parser.add_argument("--finished-every", type=int, default=3, help="every Nth finished item (0: none)")

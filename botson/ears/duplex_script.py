@@ -68,21 +68,13 @@ def at_level(audio: Audio, level_db: float = LEVEL_DB) -> Audio:
 
 @functools.cache
 def robot_reply(index: int, voice: str = "piper") -> Audio:
-    """The index-th reply in the robot's voice, trimmed and levelled: piper, or with voice 'espeak' espeak-ng's,
-    which is the same in every process (piper's voice is sampled: what it drew before changes its next reply)."""
+    """The index-th reply in the robot's voice, trimmed and levelled: piper (a seeded voice of its own, so the reply
+    is the same whatever was synthesised before it, in every process), or with voice 'espeak' espeak-ng's."""
     from botson.ears.testset import trim_silence
-    from botson.voice.tts import EspeakTTS
+    from botson.voice.tts import EspeakTTS, person_piper
 
-    tts = _piper() if voice == "piper" else EspeakTTS()
+    tts = person_piper() if voice == "piper" else EspeakTTS()
     return at_level(trim_silence(tts.synthesize(REPLIES[index % len(REPLIES)])))  # type: ignore[attr-defined]
-
-
-@functools.cache
-def _piper() -> object:
-    """Piper, loaded once."""
-    from botson.voice.tts import PiperTTS
-
-    return PiperTTS()
 
 
 @functools.cache

@@ -54,7 +54,7 @@ class Trial:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `botson eval ears`."""
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
-    parser.add_argument("--dir", help="test set folder (default: $BOTSON_HOME/testsets/ears-v1; built if missing)")
+    parser.add_argument("--dir", help="test set folder (default: $BOTSON_HOME/testsets/ears-v2; built if missing)")
     parser.add_argument("--end-silence-ms", default="300,500,600,700,800,1000",
                         help="end silences to sweep for endpointing, comma-separated")
     parser.add_argument("--transcribe-at", default="800,1000",

@@ -1,7 +1,7 @@
 """The hearing test set: synthetic utterances with known speech boundaries, clean and in noise.
 
 `python -m botson.ears.testset [OUT_DIR]` writes WAVs and manifest.json (default
-OUT_DIR: $BOTSON_HOME/testsets/ears-v1). Each utterance is one to three phrases
+OUT_DIR: $BOTSON_HOME/testsets/ears-v2). Each utterance is one to three phrases
 spoken by piper or espeak-ng (several rates and pitches), joined by internal
 pauses of 300-700 ms, with leading and trailing silence. Every utterance exists
 in three conditions: clean, pink noise at 20 dB SNR and at 10 dB SNR. The
@@ -21,7 +21,7 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ, Audio, float_to_int16, write_wav
 from botson.config import data_dir
 
-VERSION = "ears-v1"
+VERSION = "ears-v2"
 CONDITIONS = {"clean": None, "snr20": 20.0, "snr10": 10.0}
 """Condition name → signal-to-noise ratio in dB (None: no noise)."""
 TRAILING_SILENCE_MS = 2500
@@ -119,11 +119,11 @@ class _Voices:
 
     def _load(self, name: str) -> object:
         """Build one named voice."""
-        from botson.voice.tts import EspeakTTS, PiperTTS
+        from botson.voice.tts import EspeakTTS, person_piper
 
         for piper_name, scale in PIPER_VOICES:
             if piper_name == name:
-                return PiperTTS(length_scale=scale)
+                return person_piper(length_scale=scale)
         _, voice, rate, pitch = next(v for v in ESPEAK_VOICES if v[0] == name)
         return EspeakTTS(voice, rate, pitch)
 
@@ -161,7 +161,7 @@ def build_utterance(tts: object, phrases: tuple[str, ...], rng: np.random.Genera
 
 
 def default_dir() -> Path:
-    """Where the set is cached: $BOTSON_HOME/testsets/ears-v1."""
+    """Where the set is cached: $BOTSON_HOME/testsets/ears-v2."""
     return data_dir() / "testsets" / VERSION
 
 

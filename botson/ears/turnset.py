@@ -11,7 +11,7 @@ both engines: questions, statements and short answers ('Yes.', 'No thanks.').
 A held-out part (ids 'held-...': other sentences, other espeak voices) is never
 used to choose a threshold; `botson eval ears --turns` reports it apart. Every
 item exists clean and with pink noise at 20 and at 10 dB SNR. `python -m
-botson.ears.turnset [OUT_DIR]` builds it (default $BOTSON_HOME/testsets/turns-v3);
+botson.ears.turnset [OUT_DIR]` builds it (default $BOTSON_HOME/testsets/turns-v4);
 the manifest is the testset's format. The v1 and v2 items come first and are unchanged;
 v3 adds finished questions of both kinds (yes/no, which a person ends rising;
 wh-questions, falling or level) and pauses after a greeting, thanks or a name
@@ -32,7 +32,7 @@ from botson.audio import SPEECH_RATE_HZ, Audio, write_wav
 from botson.config import data_dir
 from botson.ears.testset import Item, add_noise, load_manifest, trim_silence
 
-VERSION = "turns-v3"
+VERSION = "turns-v4"
 CONDITIONS = {"clean": None, "snr20": 20.0, "snr10": 10.0}
 LEAD_MS, TRAIL_MS = 600, 2600
 """Silence before the speech, and after it (more than the longest end silence)."""
@@ -173,16 +173,16 @@ def _placed(speech: Audio, bounds: list) -> tuple[Audio, list[tuple[float, float
 
 
 def default_dir() -> Path:
-    """Where the set is cached: $BOTSON_HOME/testsets/turns-v3."""
+    """Where the set is cached: $BOTSON_HOME/testsets/turns-v4."""
     return data_dir() / "testsets" / VERSION
 
 
 def _speeches(limit: int) -> list[tuple[str, str, str, Audio, list]]:
     """(id, voice, text, speech, bounds) for every item: the v1 paused and finished ones, short answers, held out;
     then v3's questions and comma pauses, tuning part then held out."""
-    from botson.voice.tts import PiperTTS
+    from botson.voice.tts import person_piper
 
-    rng, piper = np.random.default_rng(20261216), PiperTTS()
+    rng, piper = np.random.default_rng(20261216), person_piper()
     few = max(1, limit // 2)
     out = _paused(PAUSED[:limit] if limit else PAUSED, "", ESPEAK_VOICES, piper, rng)
     out += _finished(FINISHED[:limit] if limit else FINISHED, "done", ESPEAK_VOICES, piper)
