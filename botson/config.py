@@ -109,6 +109,11 @@ class BrainConfig:
     fewer before the first word), 'json' (the paper's fields), 'auto' (tagged for a capable model, JSON for a
     small one: the embedded SmolLM2, whose sentiments were worse tagged, or one under 2B by name). Profiles
     the tagged form cannot carry (paper, a Gesture or memory field) always get JSON (docs/latency.md)."""
+    cut_replies: Literal["auto", "marked", "dropped"] = "auto"
+    """How the model is shown a reply the person cut by talking over it (the record always keeps the words they
+    heard): 'marked' (those words, then "[the person interrupted here]"), 'dropped' (that exchange left out of
+    the prompt), 'auto' (dropped for a small model, which said the heard fragment again as its next reply;
+    marked for a capable one; docs/brain.md)."""
 
 
 @dataclass(frozen=True)

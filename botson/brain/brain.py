@@ -25,7 +25,7 @@ from typing import Any, cast
 from botson.brain.base import BackendError, ChatBackend, GrammarBackend, Message
 from botson.brain.budget import WordBudget, asks_for_more, word_count
 from botson.brain.discover import is_small_model
-from botson.brain.history import History, approx_tokens
+from botson.brain.history import CUT_REPLIES, History, approx_tokens, cut_marked
 from botson.brain.memory import Memory, with_note
 from botson.brain.pending import PendingReply
 from botson.brain.prompt import prompt_messages, split_preprompt
@@ -55,9 +55,12 @@ class Brain:
     """Holds the conversation and asks the backends, in order, for each reply."""
 
     def __init__(self, profile: Profile, backends: list[ChatBackend], reply_timeout_s: float = REPLY_TIMEOUT_S,
-                 memory: str = "conversation", memory_answers: str = "auto", reply_format: str = "auto") -> None:
+                 memory: str = "conversation", memory_answers: str = "auto", reply_format: str = "auto",
+                 cut_replies: str = "auto") -> None:
         if reply_format not in REPLY_FORMATS:
             raise ValueError(f"brain.reply_format = {reply_format!r}: allowed values are {', '.join(REPLY_FORMATS)}")
+        if cut_replies not in CUT_REPLIES:
+            raise ValueError(f"brain.cut_replies = {cut_replies!r}: allowed values are {', '.join(CUT_REPLIES)}")
         self.profile = profile
         self.backends = backends
         self.reply_timeout_s = reply_timeout_s
@@ -80,6 +83,8 @@ class Brain:
         self.schema = reply_schema(profile, remember=self.memory_mode != "off")
         self.reply_format = reply_format
         """brain.reply_format: 'auto', 'json' or 'tagged' (see reply_format_for)."""
+        self.cut_replies = cut_replies
+        """brain.cut_replies: 'auto', 'marked' or 'dropped' (see cut_replies_for)."""
         self.tagged_fits = set(self.schema["properties"]) == {"Sentiment", "Response"} and \
             bool(split_preprompt(profile.preprompt)[1])
         """The tagged form can carry this profile's replies: no Gesture or memory field, and example turns to
@@ -113,19 +118,29 @@ class Brain:
             return "tagged"
         return SMALL_MODEL_AUTO_FORMAT
 
+    def cut_replies_for(self, backend: ChatBackend) -> str:
+        """'marked' or 'dropped': how this backend is shown a reply the person cut. brain.cut_replies, and with
+        'auto' dropped for a small model (SmolLM2 said the heard fragment again as its next reply, marked or not:
+        docs/brain.md, "A reply the person cut"), marked for a capable one."""
+        if self.cut_replies != "auto":
+            return self.cut_replies
+        return "dropped" if is_small_model(backend.name) else "marked"
+
     def messages_for(self, text: str, context_tokens: int = 2048, facts: bool = False,
-                     reply_format: str = "json") -> list[Message]:
+                     reply_format: str = "json", cut_replies: str = "marked") -> list[Message]:
         """Pre-prompt, as much of the dialogue as fits the context window, the memory note, the new utterance.
 
         The note goes with the profile's memory_note, or with `facts` (a model that answers ask-backs itself).
-        The history is kept as JSON; with reply_format 'tagged' the replies are sent in the tagged form."""
+        The history is kept as JSON; with reply_format 'tagged' the replies are sent in the tagged form.
+        A reply the person cut is shown as cut_replies says (cut_replies_for)."""
         user: Message = {"role": "user", "content": text}
         noted = self.memory_mode != "off" and (self.profile.memory_note or facts)
         note = self.memory.note() if noted else ""
         if self.history.summary:
             note = f"{note} Earlier in this conversation: {self.history.summary}".strip()
         room = context_tokens - (approx_tokens({"content": note}) if note else 0)
-        messages = with_note(self.history.fit(self.prompt, user, room, reply_tokens(self.profile)), note)
+        fitted = self.history.fit(self.prompt, user, room, reply_tokens(self.profile), cut_replies)
+        messages = with_note(fitted, note)
         return tagged_messages(messages, self.profile.sentiment_names) if reply_format == "tagged" else messages
 
     async def respond(self, text: str, turn: int = 0) -> AsyncIterator[Event]:
@@ -162,14 +177,16 @@ class Brain:
                 self.summariser.maybe_start(self.backends[0], self.history, self.prompt, reply_tokens(self.profile))
 
     def note_interrupted(self, turn: int, text: str, spoken: str, sentiment: str) -> None:
-        """The person cut this turn's reply: the history keeps only what they heard of it.
+        """The person cut this turn's reply: the history keeps only what they heard of it, and a model is shown
+        it marked as cut there, or not at all (cut_replies_for).
 
         Nothing heard: the exchange is left out (the turn loop answers these words with the next ones)."""
         self._held = None
         if not spoken:
             self.history.drop_turn(turn)
             return
-        self.history.amend_or_add(turn, text, reply_json(sentiment, spoken))
+        self.history.amend_or_add(turn, text, reply_json(sentiment, spoken),
+                                  marked_text=reply_json(sentiment, cut_marked(spoken)))
         self.prefill_next()
 
     def prefill_next(self) -> None:
@@ -180,7 +197,8 @@ class Brain:
         if backend is None or prefill is None:
             return
         messages = self.messages_for("", backend.context_tokens, facts=not self.rules_answer(backend),
-                                     reply_format=self.reply_format_for(backend))
+                                     reply_format=self.reply_format_for(backend),
+                                     cut_replies=self.cut_replies_for(backend))
         prefill(messages[:-1])  # everything but the (empty) new words
 
     async def _respond(self, text: str, turn: int, reply: ReplyState) -> AsyncIterator[Event]:
@@ -267,7 +285,8 @@ class Brain:
                           turn: int) -> AsyncIterator[Event]:
         """Stream one backend's reply as events."""
         messages = self.messages_for(text, backend.context_tokens, facts=not self.rules_answer(backend),
-                                     reply_format=self.reply_format_for(backend))
+                                     reply_format=self.reply_format_for(backend),
+                                     cut_replies=self.cut_replies_for(backend))
         messages = self._with_sight(messages, backend)
         async with contextlib.aclosing(self._deltas(backend, messages, text)) as deltas:
             async for delta in deltas:

@@ -156,4 +156,4 @@ def make_brain(config: Config, profile: Profile) -> Brain:
     """The Brain for this config and profile, with its chain of backends."""
     return Brain(profile, make_backends(config.brain), reply_timeout_s=config.brain.timeout_s,
                  memory=config.brain.memory, memory_answers=config.brain.memory_answers,
-                 reply_format=config.brain.reply_format)
+                 reply_format=config.brain.reply_format, cut_replies=config.brain.cut_replies)

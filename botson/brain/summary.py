@@ -45,7 +45,7 @@ def overflow(history: History, prompt: list[Message], context_tokens: int, reply
 def summary_request(history: History, count: int) -> list[Message]:
     """The messages asking for a summary of the earlier summary and the oldest `count` exchanges."""
     lines = [f"Earlier: {history.summary}"] if history.summary else []
-    for user_msg, reply_msg in history.exchanges[:count]:
+    for user_msg, reply_msg in history.shown("marked")[:count]:  # a cut reply marked as cut, one for one
         lines += [f"Person: {user_msg['content']}", f"Botson: {_said(reply_msg['content'])}"]
     return [{"role": "system", "content": _SYSTEM}, {"role": "user", "content": "\n".join(lines)}]
 

@@ -26,7 +26,7 @@ async def _reply(brain: Brain, text: str) -> None:
 
 async def test_a_reply_is_prefilled_so_the_next_turn_evaluates_only_the_new_words(embedded):
     short = replace(load_profile("botson"), preprompt="You are Botson, a small friendly robot. Reply in one sentence.")
-    brain = Brain(short, [embedded], memory="off")
+    brain = Brain(short, [embedded], memory="off", cut_replies="marked")  # the heard reply is shown (marked)
     await _reply(brain, "Hello robot, my name is Sam and I like gardening.")
     # What the person heard differs from what the model wrote: the cache alone would miss from there.
     brain.note_interrupted(0, "Hello robot, my name is Sam and I like gardening.",
@@ -35,7 +35,8 @@ async def test_a_reply_is_prefilled_so_the_next_turn_evaluates_only_the_new_word
     prefill = embedded.prefilled[-1]
     assert prefill["prompt_n"] > 0  # the heard reply was evaluated then, between turns
 
-    messages = brain.messages_for("Tomatoes.", embedded.context_tokens)  # what the next turn sends
+    messages = brain.messages_for("Tomatoes.", embedded.context_tokens,  # what the next turn sends
+                                  cut_replies=brain.cut_replies_for(embedded))
     assert [d async for d in embedded.stream(messages, None, 4)]  # ends at max_tokens: its timings come
     timings = embedded.timings
     assert timings["cache_n"] >= prefill["cache_n"] + prefill["prompt_n"] - 2

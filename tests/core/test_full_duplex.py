@@ -16,6 +16,7 @@ import pytest
 from botson.audio import SPEECH_RATE_HZ, Audio
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain
+from botson.brain.history import CUT_NOTE, cut_marked
 from botson.brain.scripted import ScriptedBackend
 from botson.config import Config, EarsConfig
 from botson.conversation import Ears, Robot
@@ -103,6 +104,8 @@ async def test_talking_over_the_reply_cuts_it_and_the_new_utterance_is_heard_who
     assert answer is not None and not answer.interrupted and answer.reply == "Greece it is."
     assert stt.heard_ms[-1] >= second.duration_ms - 60
     assert [u["content"] for u, _ in robot.brain.history.exchanges] == ["utterance 1", "utterance 2"]
+    shown = backend.requests[1][-2]["content"]  # the next request: a capable model saw where it was cut
+    assert shown == f"happy|{cut_marked(cut.reply)}" and shown.endswith(CUT_NOTE)
     await robot.close()
 
 

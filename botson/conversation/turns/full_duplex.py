@@ -3,7 +3,8 @@
 Needs an echo-free mic (an echo canceller between the mic and the voice detector);
 without one, the robot falls back to half duplex. The barge-in's audio, from just
 before its onset, is replayed into the next listen, so the new utterance is heard
-whole. What the history keeps of a cut reply is what the person heard of it; a
+whole. What the history keeps of a cut reply is what the person heard of it (a
+model is shown it marked as cut, or a small one not at all: brain.cut_replies); a
 reply cut before its first word leaves the person's words to be answered with the
 next utterance.
 """
