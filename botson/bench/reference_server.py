@@ -81,10 +81,13 @@ class ReferenceServer:
     """The server: start() or `with`, then point an OpenAI client at base_url."""
 
     def __init__(self, ttft_ms: float = DEFAULT_TTFT_MS, tokens_per_s: float = DEFAULT_TOKENS_PER_S,
-                 host: str = "127.0.0.1", port: int = 0, reasoning: bool = False) -> None:
-        if ttft_ms < 0 or tokens_per_s <= 0:
-            raise ValueError("ttft_ms must be >= 0 and tokens_per_s > 0")
+                 host: str = "127.0.0.1", port: int = 0, reasoning: bool = False, reply_tokens_max: int = 0) -> None:
+        if ttft_ms < 0 or tokens_per_s <= 0 or reply_tokens_max < 0:
+            raise ValueError("ttft_ms must be >= 0, tokens_per_s > 0 and reply_tokens_max >= 0")
         self.ttft_ms, self.tokens_per_s = ttft_ms, tokens_per_s
+        self.reply_tokens_max = reply_tokens_max
+        """The server's own cap on a reply's tokens (as llama.cpp's --n-predict; 0: none). A reply cut by it or
+        by the request's max_tokens ends with finish_reason 'length', as OpenAI's do."""
         self.reasoning = reasoning
         """Answer like a GPT-5-family model (see reasoning_refusal)."""
         self.requests: list[dict[str, Any]] = []
@@ -123,13 +126,16 @@ class ReferenceServer:
     def __exit__(self, *_exc: object) -> None:
         self.stop()
 
-    def plan(self, body: dict[str, Any]) -> list[str]:
-        """The tokens of the reply to one request (max_tokens honoured)."""
+    def plan(self, body: dict[str, Any]) -> tuple[list[str], str]:
+        """The tokens of the reply to one request (max_tokens and reply_tokens_max honoured), and its
+        finish_reason: 'length' when one of them cut it, else 'stop'."""
         self.requests.append(body)
         self.images.extend(_image_types(body.get("messages", [])))
         tokens = tokenize(reply_text(_last_user_text(body.get("messages", [])), asked_format(body)))
-        limit = body.get("max_tokens") or body.get("max_completion_tokens")
-        return tokens[: int(limit)] if limit else tokens
+        limits = [int(n) for n in (body.get("max_tokens") or body.get("max_completion_tokens"),
+                                   self.reply_tokens_max) if n]
+        limit = min(limits, default=len(tokens))
+        return tokens[:limit], "length" if limit < len(tokens) else "stop"
 
     def token_due_s(self, start_s: float, index: int) -> float:
         """Monotonic time at which token `index` is due: TTFT, then one every 1/rate s."""
@@ -189,25 +195,25 @@ class _ChatHandler(BaseHTTPRequestHandler):
             self.reference.requests.append(body)
             self._send_json(400, refusal)
             return
-        tokens = self.reference.plan(body)
+        tokens, finish_reason = self.reference.plan(body)
         if body.get("stream"):
-            self._stream(body, tokens, start_s)
+            self._stream(body, tokens, start_s, finish_reason)
         else:
-            self._whole(body, tokens, start_s)
+            self._whole(body, tokens, start_s, finish_reason)
 
-    def _whole(self, body: dict[str, Any], tokens: list[str], start_s: float) -> None:
+    def _whole(self, body: dict[str, Any], tokens: list[str], start_s: float, finish_reason: str) -> None:
         """Non-streaming: wait as long as generating every token takes, then one JSON."""
         _sleep_until(self.reference.token_due_s(start_s, max(0, len(tokens) - 1)))
         self._send_json(200, {
             "id": f"chatcmpl-{uuid.uuid4().hex[:12]}", "object": "chat.completion", "created": int(time.time()),
             "model": body.get("model", MODEL_NAME),
-            "choices": [{"index": 0, "finish_reason": "stop",
+            "choices": [{"index": 0, "finish_reason": finish_reason,
                          "message": {"role": "assistant", "content": "".join(tokens)}}],
             "usage": _usage(body, tokens),
         })
 
-    def _stream(self, body: dict[str, Any], tokens: list[str], start_s: float) -> None:
-        """SSE: a chunk per token at the configured pace, a stop chunk, then [DONE]."""
+    def _stream(self, body: dict[str, Any], tokens: list[str], start_s: float, finish_reason: str) -> None:
+        """SSE: a chunk per token at the configured pace, a chunk with the finish_reason, then [DONE]."""
         self.send_response(200)
         self.send_header("Content-Type", "text/event-stream")
         self.send_header("Cache-Control", "no-cache")
@@ -220,7 +226,7 @@ class _ChatHandler(BaseHTTPRequestHandler):
                 _sleep_until(self.reference.token_due_s(start_s, index))
                 delta = {"role": "assistant", "content": token} if index == 0 else {"content": token}
                 self._event({**meta, "choices": [{"index": 0, "delta": delta, "finish_reason": None}]})
-            self._event({**meta, "choices": [{"index": 0, "delta": {}, "finish_reason": "stop"}]})
+            self._event({**meta, "choices": [{"index": 0, "delta": {}, "finish_reason": finish_reason}]})
             if (body.get("stream_options") or {}).get("include_usage"):
                 self._event({**meta, "choices": [], "usage": _usage(body, tokens)})
             self._chunk(b"data: [DONE]\n\n")

@@ -20,7 +20,10 @@ class BackendError(Exception):
 
 
 class ChatBackend(Protocol):
-    """An LLM that streams a chat completion."""
+    """An LLM that streams a chat completion.
+
+    A backend may also say why its latest stream ended in `finish_reason` ('length': max_tokens cut the reply;
+    the brain reads it with getattr, so a tagged reply's unfinished last sentence is not spoken)."""
 
     name: str
     """Shown in events and logs, e.g. 'embedded:SmolLM2-135M' or 'openai:gpt-4o'."""

@@ -298,10 +298,13 @@ class Brain:
                     for event in self.events.emit(item, reply, turn):
                         yield event
                 if word_count(reply.budget.held_text) >= self.profile.word_budget:
+                    reader.cut_short = True
                     return  # enough held for the next turn: stop the model rather than wait
                 if len(reader.raw) > reply_chars_max(self.profile):
                     reply.notes.append(f"cut at {len(reader.raw)} characters (the model ignored max_tokens)")
+                    reader.cut_short = True
                     return
+        reader.cut_short = getattr(backend, "finish_reason", "") == "length"  # max_tokens cut the reply
 
     def _with_sight(self, messages: list[Message], backend: ChatBackend) -> list[Message]:
         """What the camera saw, added to this request only (never to the history)."""

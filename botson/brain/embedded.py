@@ -212,6 +212,8 @@ class EmbeddedBackend:
         self.last_prefill.set()
         self.timings: dict[str, Any] = {}
         """llama.cpp's timings of the latest stream (cache_n: tokens reused from the KV cache, prompt_n: evaluated)."""
+        self.finish_reason = ""
+        """Why the latest stream ended, as llama.cpp said: 'stop', 'length' (max_tokens cut it), or ''."""
         self.prefilled: deque[dict[str, Any]] = deque(maxlen=PREFILLS_KEPT)
         """llama.cpp's timings of the latest prefills that ran (prompt_n: tokens evaluated), for tests and benches."""
 
@@ -270,6 +272,7 @@ class EmbeddedBackend:
         request = self._request(messages, schema, max_tokens, grammar)
         self._asked += 1  # a prefill still waiting for the model is not needed now
         self.timings = {}
+        self.finish_reason = ""
         stop = threading.Event()
 
         def post(kind: str, item: Any) -> None:
@@ -299,6 +302,7 @@ class EmbeddedBackend:
                     return
                 if kind == "error":
                     raise BackendError(f"embedded model failed: {item}")
+                self.finish_reason = _finish_reason(item) or self.finish_reason
                 text = _delta_text(item)
                 if text:
                     yield text
@@ -308,6 +312,14 @@ class EmbeddedBackend:
     def close(self) -> None:
         """Stop using the model (it stays loaded for the next backend in this process)."""
         self._server = None
+
+
+def _finish_reason(chunk: Any) -> str:
+    """The finish_reason of one streamed chunk ('' for the chunks before the last)."""
+    try:
+        return str(chunk["choices"][0].get("finish_reason") or "")
+    except (KeyError, IndexError, TypeError, AttributeError):
+        return ""
 
 
 def _delta_text(chunk: Any) -> str:

@@ -116,6 +116,8 @@ class RemoteBackend:
         self._client_factory = client_factory or self._make_client
         self.retried: list[str] = []
         """The retries of the latest stream, one line each (the brain puts them in the turn's `repaired`)."""
+        self.finish_reason = ""
+        """Why the latest stream ended, as the server said: 'stop', 'length' (max_tokens cut it), or ''."""
 
     def missing_key(self) -> str | None:
         """One line naming the unset variable, or None when the key is there (or not needed)."""
@@ -152,6 +154,7 @@ class RemoteBackend:
         loop = asyncio.get_running_loop()
         retries = self.settings.max_retries if loop.time() >= self._down_until_s else 0
         self.retried = []
+        self.finish_reason = ""
         for attempt in range(retries + 1):
             started = False
             try:
@@ -185,6 +188,7 @@ class RemoteBackend:
             break
         try:
             async for chunk in stream:
+                self.finish_reason = _finish_reason(chunk) or self.finish_reason
                 text = _chunk_text(chunk)
                 if text:
                     yield text
@@ -257,6 +261,12 @@ def _first_line(exc: Exception) -> str:
     """The first line of an exception's text, kept short."""
     text = str(exc).strip().splitlines()
     return text[0][:200] if text else ""
+
+
+def _finish_reason(chunk: Any) -> str:
+    """The finish_reason a streamed chunk carries ('' for most chunks, which carry none)."""
+    choices = getattr(chunk, "choices", None) or []
+    return str(getattr(choices[0], "finish_reason", None) or "") if choices else ""
 
 
 def _chunk_text(chunk: Any) -> str:

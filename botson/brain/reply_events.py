@@ -39,6 +39,14 @@ FRESH_LINES = {
 the model's first sentence is said again only when all of these were used."""
 
 
+def _unfinished(item: StreamedSentiment | StreamedSentence, reader: ReplyStream) -> bool:
+    """True for a last piece the stream cut before its sentence ended: a JSON Response left open, or a tagged
+    text whose stream was cut short (max_tokens; the tagged form has no closing mark to tell)."""
+    if not isinstance(item, StreamedSentence) or item.text.endswith(SENTENCE_ENDS):
+        return False
+    return not reader.tagged or reader.cut_short
+
+
 def readable(sentence: str) -> bool:
     """True unless most of the sentence's letters are outside the Latin script (the voices are English)."""
     letters = [ch for ch in sentence if ch.isalpha()]
@@ -75,7 +83,7 @@ class ReplyEvents:
         out: list[Event] = []
         dropped: list[str] = []
         for item in reader.finish():  # the stream stopped inside the Response text (a tagged text ends there)
-            cut = not reader.tagged and not item.text.endswith(SENTENCE_ENDS) if isinstance(item, StreamedSentence) else False
+            cut = _unfinished(item, reader)
             if reply.started and cut:
                 dropped = ["unfinished sentence dropped"]
                 continue

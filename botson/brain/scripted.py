@@ -25,16 +25,19 @@ class ScriptedBackend:
         """The reply schema of every request."""
         self.grammars: list[str] = []
         """The grammar of every request ('' for none)."""
-        self._script: list[tuple[str, BackendError | None, float]] = []
+        self.finish_reason = ""
+        """Why the latest reply ended: its scripted finish_reason once it was all streamed ('' before)."""
+        self._script: list[tuple[str, BackendError | None, float, str]] = []
 
-    def say(self, raw: str, delay_s: float = 0.0) -> ScriptedBackend:
-        """Queue a raw reply (streamed in chunks, delay_s between them)."""
-        self._script.append((raw, None, delay_s))
+    def say(self, raw: str, delay_s: float = 0.0, finish_reason: str = "stop") -> ScriptedBackend:
+        """Queue a raw reply (streamed in chunks, delay_s between them); finish_reason 'length' says max_tokens
+        cut it, as a model's server would."""
+        self._script.append((raw, None, delay_s, finish_reason))
         return self
 
     def fail(self, message: str = "scripted failure", after: str = "", transient: bool = False) -> ScriptedBackend:
         """Queue a failure, after streaming `after` first."""
-        self._script.append((after, BackendError(message, transient=transient), 0.0))
+        self._script.append((after, BackendError(message, transient=transient), 0.0, ""))
         return self
 
     async def stream(self, messages: list[Message], schema: dict[str, Any] | None,
@@ -45,13 +48,15 @@ class ScriptedBackend:
         self.grammars.append(grammar)
         if not self._script:
             raise BackendError(f"{self.name}: nothing left to say")
-        raw, error, delay_s = self._script.pop(0)
+        self.finish_reason = ""
+        raw, error, delay_s, finish_reason = self._script.pop(0)
         for start in range(0, len(raw), self.chunk_chars):
             if delay_s:
                 await asyncio.sleep(delay_s)
             yield raw[start:start + self.chunk_chars]
         if error:
             raise error
+        self.finish_reason = finish_reason
 
     def close(self) -> None:
         """Nothing to free."""

@@ -91,6 +91,9 @@ class ReplyStream:
         """Tagged replies: where the spoken text starts in raw (None: not tagged, or not known yet)."""
         self._untagged = False
         """The reply's start is not a tag: it is read as JSON (or left to the final parse)."""
+        self.cut_short = False
+        """The stream stopped before the reply's end (max_tokens, or the brain's own caps): a tagged text's last
+        piece may be unfinished (a JSON reply shows it by its open Response string)."""
 
     @property
     def tagged(self) -> bool:

@@ -73,6 +73,16 @@ def test_max_tokens_cuts_the_reply(server: ReferenceServer) -> None:
     done = _client(server).chat.completions.create(model="m", messages=HELLO, max_tokens=3)
     assert len(done.choices[0].message.content or "") <= 12
     assert server.requests[-1]["max_tokens"] == 3
+    assert done.choices[0].finish_reason == "length", "a reply max_tokens cut says so, as OpenAI's do"
+
+
+def test_a_server_token_cap_cuts_every_reply_and_says_length() -> None:
+    with ReferenceServer(ttft_ms=0, tokens_per_s=2000, reply_tokens_max=5) as server:
+        chunks = list(_client(server).chat.completions.create(model="m", messages=HELLO, stream=True))
+    text = "".join(c.choices[0].delta.content or "" for c in chunks if c.choices)
+    assert len(text) <= 20 and chunks[-1].choices[0].finish_reason == "length"
+    with pytest.raises(ValueError, match="reply_tokens_max >= 0"):
+        ReferenceServer(reply_tokens_max=-1)
 
 
 def test_unknown_route_is_404(server: ReferenceServer) -> None:

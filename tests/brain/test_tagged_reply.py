@@ -51,6 +51,38 @@ async def test_a_tagged_reply_streams_its_sentiment_then_its_sentences() -> None
     assert isinstance(done, ReplyDone) and done.repaired == [] and done.sentiment == "sad"
 
 
+@pytest.mark.parametrize("raw", ["sad|Oh no, I am sorry to hear it. That is a bad start to",
+                                 '{"Sentiment":"sad","Response":"Oh no, I am sorry to hear it. That is a bad start to'])
+async def test_a_reply_cut_at_max_tokens_drops_its_unfinished_sentence_in_either_form(raw: str) -> None:
+    """finish_reason 'length': the tagged form has no closing mark, so the model's word is what tells it was cut."""
+    model = ScriptedBackend("openai:gpt-4o", chunk_chars=3).say(raw, finish_reason="length")
+    brain = Brain(BOTSON, [model], reply_format="tagged")
+    events = await _turn(brain, "My phone broke this morning.")
+    assert _said(events) == ["Oh no,", "I am sorry to hear it."]
+    done = events[-1]
+    assert isinstance(done, ReplyDone) and "unfinished sentence dropped" in done.repaired and done.sentiment == "sad"
+    stored = json.loads(brain.history.exchanges[-1][1]["content"])
+    assert stored == {"Sentiment": "sad", "Response": "Oh no, I am sorry to hear it."}, "the history: what was said"
+
+
+async def test_a_reference_server_reply_cut_by_its_token_cap_ends_on_a_whole_sentence() -> None:
+    """Through the OpenAI SDK: the server cuts every reply at 18 tokens and says finish_reason 'length'."""
+    with ReferenceServer(ttft_ms=0, tokens_per_s=2000, reply_tokens_max=18) as server:
+        settings = RemoteSettings(model="botson-reference", key_env="UNSET_KEY", base_url=server.base_url,
+                                  key_required=False)
+        said = {}
+        for reply_format in ("tagged", "json"):
+            backend = RemoteBackend(settings)
+            events = await _turn(Brain(BOTSON, [backend], reply_format=reply_format),
+                                 "My cat was sick this week and I feel sad.")
+            done = events[-1]
+            assert isinstance(done, ReplyDone) and "unfinished sentence dropped" in done.repaired
+            assert backend.finish_reason == "length"
+            said[reply_format] = _said(events)
+    assert said == {"tagged": ["I am so sorry to hear that.", "That sounds really hard."],  # not "Do you want to ta"
+                    "json": ["I am so sorry to hear that."]}
+
+
 async def test_the_request_asks_for_the_form_and_the_history_goes_back_in_it() -> None:
     model = ScriptedBackend("openai:gpt-4o").say("greeting|Hello Sam!").say("happy|Well done!")
     brain = Brain(BOTSON, [model], reply_format="tagged")
