@@ -194,6 +194,14 @@ class EarsConfig:
     the recogniser hears over the robot: WebRTC ducks a new voice) or 'none'. Without one: half-duplex."""
     barge_in_min_speech_ms: int = 250
     """While Botson speaks, this much voiced, pitched speech counts as the person cutting in (shorter: a noise)."""
+    rejoin_within_ms: int = 1500
+    """Full duplex: the person going on over the reply this soon after their last word (the voice has only just
+    started: they were pausing mid-sentence, 'I want to learn.' | 'how to dance') rejoins their turn: the reply
+    stops, leaves what the model sees, and the whole sentence is answered. Later words are a new turn. 0: never.
+    Measured with `python -m botson.conversation.heard_duplex` (docs/latency.md, "Session 9: rejoin")."""
+    rejoin_words: Literal["audio", "text"] = "audio"
+    """How a rejoined turn's words are made: 'audio' transcribes the first half's audio and the continuation as
+    one utterance, 'text' joins the two transcripts (measured with heard_duplex --policy)."""
     take_back_min_speech_ms: int = 200
     """Half duplex: after the end of the turn, before the voice starts, this much voiced, pitched speech takes the
     end back (the person only paused: the reply is dropped, the words join the utterance). 0: never."""

@@ -42,6 +42,7 @@ RANGES: dict[str, tuple[float | None, float | None, str]] = {
     "ears.pause_quiet_db": (0, 80, "0 (off) to 80"),
     "ears.barge_in_min_speech_ms": (20, 2000, "20 to 2000"),
     "ears.take_back_min_speech_ms": (0, 2000, "0 (never) to 2000"),
+    "ears.rejoin_within_ms": (0, 5000, "0 (never) to 5000"),
     "ears.first_word_after_end_ms": (0, 2000, "0 to 2000"),
     "voice.tts_timeout_s": (1e-9, None, "more than 0 seconds"),
     "voice.threads": (0, 64, "0 (onnxruntime's default) to 64"),

@@ -100,6 +100,18 @@ class EndTakenBack(Event):
 
 
 @dataclass(kw_only=True)
+class TurnRejoined(Event):
+    """Full duplex: the person went on just after the robot's voice started (they had only paused): the reply is
+    cut and forgotten, and their words are answered joined with what they say next."""
+
+    kind: ClassVar[str] = "turn_rejoined"
+    after_end_ms: float = 0.0
+    """From the person's last word to their going on, milliseconds."""
+    heard_ms: float = 0.0
+    """How much of the reply's audio went out before it stopped, milliseconds."""
+
+
+@dataclass(kw_only=True)
 class ThinkingGlance(Event):
     """The body glanced aside (waiting through a pause, or thinking after the turn) or back to the person."""
 

@@ -127,6 +127,17 @@ def summary(rows: list[Heard], mode: str) -> dict[str, Any]:
             "voice_to_voice_median_ms": statistics.median(v2v) if v2v else None}
 
 
+def choose_items(args: argparse.Namespace) -> tuple[Path, list[Item]]:
+    """The turn set's folder and the items asked for: the paused ones (--paused-filter), every Nth finished one
+    (--finished-every), at most --limit."""
+    from botson.ears.turnset import build
+
+    folder, items = build(Path(args.dir) if args.dir else None)
+    finished = [i for i in items if len(i.phrases_ms) == 1][:: args.finished_every] if args.finished_every else []
+    chosen = [i for i in items if len(i.phrases_ms) > 1 and args.paused_filter in i.id] + finished
+    return folder, chosen[: args.limit] if args.limit else chosen
+
+
 async def run(args: argparse.Namespace) -> dict[str, Any]:
     """Build the robot once on a fake sound device and the reference model; every item in every mode."""
     from botson.bench.brains import bench_config, make_bench_brain
@@ -136,14 +147,10 @@ async def run(args: argparse.Namespace) -> dict[str, Any]:
     from botson.conversation.turns.half_duplex import can_take_back
     from botson.ears.fake_sounddevice import FakeSoundDevice
     from botson.ears.sources import SoundDeviceMic
-    from botson.ears.turnset import build
     from botson.profile import load_profile
     from botson.voice.speakers import RecordingSpeaker
 
-    folder, items = build(Path(args.dir) if args.dir else None)
-    finished = [i for i in items if len(i.phrases_ms) == 1][:: args.finished_every] if args.finished_every else []
-    chosen = [i for i in items if len(i.phrases_ms) > 1 and args.paused_filter in i.id] + finished
-    chosen = chosen[: args.limit] if args.limit else chosen
+    folder, chosen = choose_items(args)
     server = ReferenceServer(250.0, 60.0).start()
     fake = FakeSoundDevice()
     fake.add_device("mic", inputs=1, rates_hz=(16000,), default_rate_hz=16000)

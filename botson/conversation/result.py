@@ -33,13 +33,17 @@ class TurnResult:
     """'used': the reply started during the end silence; 'dropped': one was started and thrown away; '' none."""
     interrupted: bool = False
     """The person talked over the reply and it was cut; `reply` is what was said up to the cut."""
+    rejoined: bool = False
+    """The person cut the reply just after it started, only pausing (turns/rejoin.py): their words are answered
+    with the next utterance's, and the history forgot the reply."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the demo's and chat's --json output)."""
         return {"turn": self.turn, "transcript": self.transcript, "reply": self.reply,
                 "sentiment": self.sentiment, "gesture": self.gesture, "repaired": self.repaired,
                 "audio_path": self.audio_path, "timings_ms": self.timings_ms,
-                "speculation": self.speculation, "interrupted": self.interrupted}
+                "speculation": self.speculation, "interrupted": self.interrupted,
+                "rejoined": self.rejoined}
 
 
 class TurnClock:

@@ -125,11 +125,13 @@ async def test_a_cough_or_a_short_noise_does_not_stop_the_robot(espeak: Any) -> 
     await robot.close()
 
 
-async def test_words_said_while_the_robot_is_still_thinking_are_answered_together(espeak: Any) -> None:
+@pytest.mark.parametrize("join", ["audio", "text"])
+async def test_words_said_while_the_robot_is_still_thinking_are_answered_together(espeak: Any, join: str) -> None:
     first, more = espeak_speech("Tell me about Rome."), espeak_speech("and its emperors please.")
     backend = ScriptedBackend().say(json.dumps({"Sentiment": "happy", "Response": "Too late."}), delay_s=0.5)
     backend.say(json.dumps({"Sentiment": "happy", "Response": "Augustus was the first."}))
-    robot, mic, events, _stt = _robot(espeak, backend)
+    config = Config(ears=EarsConfig(speculative_reply=False, duplex="auto", rejoin_words=join))  # type: ignore[arg-type]
+    robot, mic, events, stt = _robot(espeak, backend, config)
     mic.silence(300)
     mic.play(first)
     mic.silence(END_SILENCE_MS + 300)
@@ -137,9 +139,13 @@ async def test_words_said_while_the_robot_is_still_thinking_are_answered_togethe
     cut = await robot.hear_and_reply()
     assert cut is not None and cut.interrupted and cut.reply == ""
     answer = await robot.hear_and_reply()
-    assert answer is not None and answer.transcript == "utterance 1 utterance 2"
+    # 'audio': the first words' audio and the rest's are transcribed as one; 'text': the transcripts are joined
+    joined = "utterance 2" if join == "audio" else "utterance 1 utterance 2"
+    assert answer is not None and answer.transcript == joined
+    if join == "audio":
+        assert stt.heard_ms[-1] >= first.duration_ms + more.duration_ms
     assert answer.reply == "Augustus was the first."
-    assert [u["content"] for u, _ in robot.brain.history.exchanges] == ["utterance 1 utterance 2"]
+    assert [u["content"] for u, _ in robot.brain.history.exchanges] == [joined]
     await robot.close()
 
 

@@ -5,7 +5,8 @@ without one, the robot falls back to half duplex. The barge-in's audio, from jus
 before its onset, is replayed into the next listen, so the new utterance is heard
 whole. What the history keeps of a cut reply is what the person heard of it; a
 reply cut before its first word leaves the person's words to be answered with the
-next utterance.
+next utterance, and so does one the person cut just after it started, within
+ears.rejoin_within_ms of their last word (they were only pausing: turns/rejoin.py).
 """
 
 from __future__ import annotations
@@ -20,9 +21,18 @@ from botson.conversation.reply import ReplyOutput
 from botson.conversation.result import TurnResult
 from botson.conversation.speculation import Speculator
 from botson.conversation.turns.half_duplex import HalfDuplex
+from botson.conversation.turns.rejoin import Unanswered, rejoins
 from botson.ears.bargein import BargeInDetector, ReplayedSource
 from botson.ears.base import AudioSource, Utterance
-from botson.events import BargeIn, ReplyInterrupted, TurnDone, VoicePaused, VoiceResumed, now_ms
+from botson.events import (
+    BargeIn,
+    ReplyInterrupted,
+    TurnDone,
+    TurnRejoined,
+    VoicePaused,
+    VoiceResumed,
+    now_ms,
+)
 
 if TYPE_CHECKING:
     from botson.conversation.robot import Robot
@@ -37,10 +47,12 @@ class FullDuplex(HalfDuplex):
         super().__init__(robot)
         self.carried: list[np.ndarray] = []
         """Frames the barge-in watch heard that the next listen must hear first."""
-        self.unanswered = ""
-        """Words of a turn whose reply was cut before the person heard any of it."""
+        self.unanswered: Unanswered | None = None
+        """A turn whose reply was cut before the person heard any of it, or rejoined: its words wait."""
         self._paused: ReplyOutput | None = None
-        self._last_text = ""
+        self._last = Unanswered("")
+        """The words and audio of the turn being answered."""
+        self._speech_end_at_ms = 0.0
 
     @property
     def mutes_mic(self) -> bool:  # type: ignore[override]
@@ -68,6 +80,7 @@ class FullDuplex(HalfDuplex):
         if self.mutes_mic:
             return await super().answer(utterance, turn, speculator)
         detector = self.detector()
+        self._speech_end_at_ms = utterance.speech_end_at_ms
         answering = asyncio.create_task(super().answer(utterance, turn, speculator))
         watching = asyncio.create_task(detector.watch(ears.source, self._pause, self._resume, turn))
         await asyncio.wait({answering, watching}, return_when=asyncio.FIRST_COMPLETED)
@@ -82,11 +95,18 @@ class FullDuplex(HalfDuplex):
         return await self._cut(answering, detector, barged, turn)
 
     async def _transcribe(self, audio: Audio, turn: int) -> str:
-        """The transcript, after the words of a turn whose reply nobody heard."""
+        """The transcript, after the words of a turn whose reply nobody heard (ears.rejoin_words: the two audios
+        transcribed as one, or the two transcripts joined)."""
+        before, self.unanswered = self.unanswered, None
+        if before is not None and before.audio is not None and self.robot.config.ears.rejoin_words == "audio":
+            joined = before.joined_audio(audio)
+            text = await super()._transcribe(joined, turn)
+            self._last = Unanswered(text, joined)
+            return text
         text = await super()._transcribe(audio, turn)
-        before, self.unanswered = self.unanswered, ""
-        self._last_text = f"{before} {text}".strip() if before and text else text
-        return self._last_text
+        self._last = Unanswered(before.joined_text(text) if before else text,
+                                before.joined_audio(audio) if before else audio)
+        return self._last.text
 
     async def _cut(self, answering: asyncio.Task[TurnResult], detector: BargeInDetector, barged: BargeIn,
                    turn: int) -> TurnResult:
@@ -100,14 +120,26 @@ class FullDuplex(HalfDuplex):
         if out is None:
             return self._cut_before_reply(turn, onset_at_ms, paused_at_ms)
         result = await out.cut(onset_at_ms, paused_at_ms)
-        if not result.reply:
-            self.unanswered = result.transcript
+        heard = out.voice.audio_so_far()
+        if heard is not None and rejoins(self._speech_end_at_ms, onset_at_ms, self.robot.config.ears.rejoin_within_ms):
+            result.rejoined = self._rejoin(heard, turn, onset_at_ms)
+        elif not result.reply:
+            self.unanswered = self._last
         return result
+
+    def _rejoin(self, heard: Audio, turn: int, onset_at_ms: float) -> bool:
+        """The person was only pausing: the cut reply leaves the history, the turn's words wait for the rest."""
+        self.robot.brain.history.drop_turn(turn)
+        self.unanswered = self._last
+        self.robot.bus.emit(TurnRejoined(turn=turn, after_end_ms=round(onset_at_ms - self._speech_end_at_ms, 1),
+                                         heard_ms=round(heard.duration_ms, 1)))
+        return True
 
     def _cut_before_reply(self, turn: int, onset_at_ms: float, paused_at_ms: float) -> TurnResult:
         """The person went on before the reply had started: nothing was said, their words wait."""
         robot = self.robot
-        transcript = self.unanswered = self._last_text
+        self.unanswered = self._last
+        transcript = self._last.text
         robot.bus.emit(ReplyInterrupted(turn=turn, spoken="", reaction_ms=round(paused_at_ms - onset_at_ms, 1)))
         done_at = now_ms()
         timings = robot.clock.timings_ms(done_at) if robot.clock else {}
