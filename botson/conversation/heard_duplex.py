@@ -28,6 +28,8 @@ import asyncio
 import contextlib
 import json
 import statistics
+import sys
+from collections.abc import Coroutine
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -41,6 +43,8 @@ from botson.ears.testset import Item
 from botson.events import Event, now_ms
 
 QUESTION = "Hello robot, tell me something nice."
+ITEM_TIMEOUT_S = 90.0
+"""An item that takes longer is reported as timed out (the loop's stacks go to stderr) and the run goes on."""
 
 
 @dataclass
@@ -60,6 +64,8 @@ class DuplexHeard:
     """A rejoin: from the person's last word (the VAD's) to their going on, milliseconds."""
     barged: bool = False
     """The robot's reply was cut (a barge-in)."""
+    full_duplex: bool = True
+    """The robot was still in full duplex after the item (False: the echo stage gave up, the mic is muted)."""
 
 
 def speech_level(item: Item, audio: Audio, level_db: float = LEVEL_DB) -> Audio:
@@ -97,13 +103,21 @@ def paused_outcome(item: Item, first: Any, second: Any, events: list[Event], spe
     return row
 
 
-def finished_outcome(item: Item, follow: str, first: Any, second: Any) -> DuplexHeard:
-    """A finished item followed by something new: answered alone (new turn), joined (false rejoin), or lost."""
+def finished_outcome(item: Item, follow: str, first: Any, second: Any, events: list[Event]) -> DuplexHeard:
+    """A finished item followed by something new: answered alone (new turn), joined after the robot's voice had
+    started (false rejoin) or before it (joined before the voice), or lost."""
     row = DuplexHeard(item.id, False, "", first.transcript if first else "", second.transcript if second else "",
                       barged=bool(first and first.interrupted))
-    own = set(_words(item.text)[-LAST_WORDS:])
-    if first is not None and first.rejoined or own & set(_words(row.answered)):
-        row.outcome = "false rejoin"
+    events = [e for e in events if first is not None and e.turn == first.turn]
+    voice_at, cut_at = _first_at(events, "audio_started"), _first_at(events, "reply_interrupted")
+    if voice_at is not None and cut_at is not None:
+        row.wrong_reply_ms = round(cut_at - voice_at, 1)  # here: the reply heard before the new words cut it
+    rejoined = next((e for e in events if e.kind == "turn_rejoined"), None)
+    if rejoined is not None:
+        row.after_end_ms = rejoined.after_end_ms  # type: ignore[attr-defined]
+    own = set(_words(item.text)) - set(_words(follow))
+    if own & set(_words(row.answered)):
+        row.outcome = "false rejoin" if voice_at is not None else "joined before the voice"
     elif second is None or not set(_words(follow)) & set(_words(row.answered)):
         row.outcome = "follow-up lost"
     else:
@@ -189,9 +203,10 @@ async def hear_finished(lr: DuplexRoom, item: Item, audio: Audio, index: int, fo
     start = await lr.say(audio)
     delay_s = (item.speech_end_ms + follow_after_ms) / 1000.0
     loop.call_later(delay_s, lr.fake.speak_into, follow)
+    mark = len(lr.events)
     first = await robot.hear_and_reply()
     second = await robot.hear_and_reply(no_speech_ms=int(delay_s * 1000) + 3000)
-    row = finished_outcome(item, INTERRUPTIONS[index % len(INTERRUPTIONS)], first, second)
+    row = finished_outcome(item, INTERRUPTIONS[index % len(INTERRUPTIONS)], first, second, lr.events[mark:])
     await lr.drain(start + delay_s * 1000.0 + follow.duration_ms)
     return row
 
@@ -210,7 +225,21 @@ def summary(rows: list[DuplexHeard]) -> dict[str, Any]:
             "rejoined": len(rejoined),
             "rejoin_wrong_reply_ms": {"median": statistics.median(heard), "max": max(heard)} if heard else None,
             "rejoin_after_end_ms": {"min": min(after), "max": max(after)} if after else None,
-            "finished_false_rejoins": sum(r.outcome == "false rejoin" for r in finished)}
+            "finished_false_rejoins": sum(r.outcome == "false rejoin" for r in finished),
+            "half_duplex_rows": sum(not r.full_duplex for r in rows)}
+
+
+async def _within(hearing: Coroutine[Any, Any, DuplexHeard], timeout_s: float, timed_out: DuplexHeard) -> DuplexHeard:
+    """The item's row, or timed_out (the loop's tasks' stacks on stderr, to see where it waited)."""
+    task = asyncio.ensure_future(hearing)
+    done, _ = await asyncio.wait({task}, timeout=timeout_s)
+    if task in done:
+        return task.result()
+    for other in asyncio.all_tasks():
+        other.print_stack(limit=6, file=sys.stderr)
+    task.cancel()
+    await asyncio.gather(task, return_exceptions=True)
+    return timed_out
 
 
 async def run(args: argparse.Namespace) -> dict[str, Any]:
@@ -227,8 +256,10 @@ async def run(args: argparse.Namespace) -> dict[str, Any]:
         await lr.warm_up()
         for index, item in enumerate(chosen):
             audio = speech_level(item, read_wav(folder / item.files[args.condition]))
-            row = (await hear_paused(lr, item, audio) if len(item.phrases_ms) > 1
-                   else await hear_finished(lr, item, audio, index, follow_after_ms))
+            hearing = (hear_paused(lr, item, audio) if len(item.phrases_ms) > 1
+                       else hear_finished(lr, item, audio, index, follow_after_ms))
+            row = await _within(hearing, ITEM_TIMEOUT_S, DuplexHeard(item.id, len(item.phrases_ms) > 1, "timed out"))
+            row.full_duplex = not lr.robot.turn_taking.mutes_mic
             rows.append(row)
             if args.progress:
                 print(json.dumps(asdict(row)), flush=True)

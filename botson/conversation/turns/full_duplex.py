@@ -89,6 +89,7 @@ class FullDuplex(HalfDuplex):
             detector.stop()  # ends the watch at its next frame even if a cancel is lost on the way
             watching.cancel()
             await asyncio.gather(watching, return_exceptions=True)
+            self._resume()  # a watch that ended (or failed) over a paused voice: the reply goes on, never hangs
             self.carried = detector.heard_frames()
             return await answering
         self.robot.bus.emit(barged)
