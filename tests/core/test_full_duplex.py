@@ -125,6 +125,24 @@ async def test_a_cough_or_a_short_noise_does_not_stop_the_robot(espeak: Any) -> 
     await robot.close()
 
 
+async def test_a_mic_that_ends_over_a_paused_voice_lets_the_reply_go_on(espeak: Any) -> None:
+    """The voice paused for a burst, then the barge-in watch lost its mic: the reply resumes and ends (it hung)."""
+    first = espeak_speech("Tell me about Rome.")
+    hum = Audio(espeak_speech("Hmm, right.").samples[: SPEECH_RATE_HZ * 180 // 1000], SPEECH_RATE_HZ)
+    reply = "Rome was founded on seven hills. It grew into a great empire over many centuries."
+    backend = ScriptedBackend().say(json.dumps({"Sentiment": "happy", "Response": reply}))
+    robot, mic, events, _stt = _robot(espeak, backend)
+    robot.bus.listen(lambda event: mic.close() if event.kind == "voice_paused" else None)
+    mic.silence(300)
+    mic.play(first)
+    mic.silence(END_SILENCE_MS + 2000)
+    mic.play(hum)
+    result = await asyncio.wait_for(robot.hear_and_reply(), 60)  # a guard against the hang, not a timing
+    assert "voice_paused" in _kinds(events) and "voice_resumed" in _kinds(events)
+    assert result is not None and not result.interrupted and result.reply == reply
+    await robot.close()
+
+
 @pytest.mark.parametrize("join", ["audio", "text"])
 async def test_words_said_while_the_robot_is_still_thinking_are_answered_together(espeak: Any, join: str) -> None:
     first, more = espeak_speech("Tell me about Rome."), espeak_speech("and its emperors please.")
