@@ -59,9 +59,11 @@ class DuplexHeard:
     answered: str = ""
     """The transcript the robot answered in the end (the rejoined one, or the follow-up's turn)."""
     wrong_reply_ms: float | None = None
-    """A paused item: the first half's reply the person heard before the voice stopped, milliseconds."""
+    """From the reply's first audio to the reply_interrupted event (the voice had faded before), milliseconds."""
     after_end_ms: float | None = None
     """A rejoin: from the person's last word (the VAD's) to their going on, milliseconds."""
+    heard_ms: float | None = None
+    """A rejoin: the reply's audio that went out before its fade (TurnRejoined.heard_ms), milliseconds."""
     barged: bool = False
     """The robot's reply was cut (a barge-in)."""
     full_duplex: bool = True
@@ -89,7 +91,7 @@ def paused_outcome(item: Item, first: Any, second: Any, events: list[Event], spe
         row.wrong_reply_ms = round(cut_at - voice_at, 1)
     rejoined = next((e for e in events if e.kind == "turn_rejoined"), None)
     if rejoined is not None:
-        row.after_end_ms = rejoined.after_end_ms  # type: ignore[attr-defined]
+        row.after_end_ms, row.heard_ms = rejoined.after_end_ms, rejoined.heard_ms  # type: ignore[attr-defined]
     if first is None or not first.interrupted:
         row.answered = row.first
         early = voice_at is not None and voice_at < speech_end_ms
@@ -216,14 +218,16 @@ def summary(rows: list[DuplexHeard]) -> dict[str, Any]:
     paused = [r for r in rows if r.paused]
     finished = [r for r in rows if not r.paused]
     rejoined = [r for r in paused if r.outcome.startswith("rejoined")]
-    heard = [r.wrong_reply_ms for r in rejoined if r.wrong_reply_ms is not None]
+    heard = [r.heard_ms for r in rejoined if r.heard_ms is not None]
+    cut = [r.wrong_reply_ms for r in rejoined if r.wrong_reply_ms is not None]
     after = [r.after_end_ms for r in rejoined if r.after_end_ms is not None]
     outcomes = sorted({r.outcome for r in rows})
     return {"paused": len(paused), "finished": len(finished),
             "outcomes": {o: sum(r.outcome == o for r in rows) for o in outcomes},
             "heard_split_not_repaired": sum(r.outcome == "split, not repaired" for r in paused),
             "rejoined": len(rejoined),
-            "rejoin_wrong_reply_ms": {"median": statistics.median(heard), "max": max(heard)} if heard else None,
+            "rejoin_heard_ms": {"median": statistics.median(heard), "max": max(heard)} if heard else None,
+            "rejoin_voice_to_cut_ms": {"median": statistics.median(cut), "max": max(cut)} if cut else None,
             "rejoin_after_end_ms": {"min": min(after), "max": max(after)} if after else None,
             "finished_false_rejoins": sum(r.outcome == "false rejoin" for r in finished),
             "half_duplex_rows": sum(not r.full_duplex for r in rows)}
@@ -242,19 +246,28 @@ async def _within(hearing: Coroutine[Any, Any, DuplexHeard], timeout_s: float, t
     return timed_out
 
 
+async def _fresh_room(args: argparse.Namespace, base_url: str, old: DuplexRoom | None = None) -> DuplexRoom:
+    """A new robot in a new room, started and warmed up (after an item timed out, or the echo stage gave up: the
+    rest would be heard half duplex); the old one is closed, as far as it lets itself be."""
+    if old is not None:
+        await asyncio.wait({asyncio.ensure_future(old.robot.close())}, timeout=15.0)
+    lr = DuplexRoom(args, base_url)
+    await lr.robot.start()
+    await lr.warm_up()
+    return lr
+
+
 async def run(args: argparse.Namespace) -> dict[str, Any]:
-    """One robot in one room; a warm-up, then every chosen item."""
+    """One robot in one room (a new one after an item that timed out); a warm-up, then every chosen item."""
     from botson.bench.reference_server import ReferenceServer
 
     folder, chosen = choose_items(args)
     server = ReferenceServer(250.0, 60.0).start()
-    lr = DuplexRoom(args, server.base_url)
+    lr = await _fresh_room(args, server.base_url)
     follow_after_ms = args.follow_after_ms or lr.config.ears.rejoin_within_ms + 1000.0
     rows: list[DuplexHeard] = []
     try:
-        await lr.robot.start()
-        await lr.warm_up()
-        for index, item in enumerate(chosen):
+        for index, item in list(enumerate(chosen))[args.skip:]:
             audio = speech_level(item, read_wav(folder / item.files[args.condition]))
             hearing = (hear_paused(lr, item, audio) if len(item.phrases_ms) > 1
                        else hear_finished(lr, item, audio, index, follow_after_ms))
@@ -263,6 +276,8 @@ async def run(args: argparse.Namespace) -> dict[str, Any]:
             rows.append(row)
             if args.progress:
                 print(json.dumps(asdict(row)), flush=True)
+            if row.outcome == "timed out" or not row.full_duplex:
+                lr = await _fresh_room(args, server.base_url, lr)
     finally:
         await lr.robot.close()
         server.stop()
@@ -302,6 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paused-filter", default="", help="only paused items whose id holds this")
     parser.add_argument("--finished-every", type=int, default=3, help="every Nth finished item (0: none)")
     parser.add_argument("--limit", type=int, default=0)
+    parser.add_argument("--skip", type=int, default=0, help="start at the Nth chosen item (resume a run)")
     parser.add_argument("--echo-gain", type=float, default=0.5, help="the robot's echo at the mic (1.0: as loud)")
     parser.add_argument("--follow-after-ms", type=float, default=0.0,
                         help="finished items: the new words this long after the last word (0: the window + 1 s)")

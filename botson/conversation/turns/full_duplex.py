@@ -114,6 +114,8 @@ class FullDuplex(HalfDuplex):
         """Stop the reply where the person heard it; keep the barge-in's audio for the next listen."""
         robot = self.robot
         out = robot.current_output if robot.current_output and robot.current_output.turn == turn else None
+        if out is not None:  # first: a paused voice whose cancel got lost (3.11's wait_for) would hold the answer
+            await out.voice.interrupt()
         answering.cancel()
         await asyncio.gather(answering, return_exceptions=True)
         self.carried, self._paused = detector.heard_frames(), None
