@@ -118,7 +118,8 @@ def finished_outcome(item: Item, follow: str, first: Any, second: Any, events: l
     if rejoined is not None:
         row.after_end_ms = rejoined.after_end_ms  # type: ignore[attr-defined]
     own = set(_words(item.text)) - set(_words(follow))
-    if own & set(_words(row.answered)):
+    joined = len(own & set(_words(row.answered))) >= max(1, len(own) // 2)  # one word may be the follow-up misheard
+    if rejoined is not None or joined:
         row.outcome = "false rejoin" if voice_at is not None else "joined before the voice"
     elif second is None or not set(_words(follow)) & set(_words(row.answered)):
         row.outcome = "follow-up lost"
