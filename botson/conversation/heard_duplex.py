@@ -37,7 +37,13 @@ from typing import Any
 import numpy as np
 
 from botson.audio import SPEECH_RATE_HZ, Audio, float_to_int16, read_wav
-from botson.conversation.heard_turns import LAST_WORDS, _words, choose_items, first_half_only
+from botson.conversation.heard_turns import (
+    LAST_WORDS,
+    _words,
+    choose_items,
+    first_half_only,
+    item_parser,
+)
 from botson.ears.duplex_script import INTERRUPTIONS, LEVEL_DB, person_phrase
 from botson.ears.testset import Item
 from botson.events import Event, now_ms
@@ -312,12 +318,7 @@ def words(args: argparse.Namespace) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     """Command line: the items chosen, a JSON report."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dir", default="", help="turn set folder (default: $BOTSON_HOME/testsets/turns-v3)")
-    parser.add_argument("--condition", default="clean", choices=("clean", "snr20", "snr10"))
-    parser.add_argument("--paused-filter", default="", help="only paused items whose id holds this")
-    parser.add_argument("--finished-every", type=int, default=3, help="every Nth finished item (0: none)")
-    parser.add_argument("--limit", type=int, default=0)
+    parser = item_parser(__doc__.splitlines()[0], "clean")
     parser.add_argument("--skip", type=int, default=0, help="start at the Nth chosen item (resume a run)")
     parser.add_argument("--echo-gain", type=float, default=0.5, help="the robot's echo at the mic (1.0: as loud)")
     parser.add_argument("--follow-after-ms", type=float, default=0.0,

@@ -178,14 +178,20 @@ async def run(args: argparse.Namespace) -> dict[str, Any]:
             "rows": [asdict(r) | {"split": r.split} for r in rows]}
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Command line: the items chosen, both modes, a JSON report."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def item_parser(description: str, condition: str) -> argparse.ArgumentParser:
+    """The options that choose the turn-set items (shared with heard_duplex): folder, condition, filter, limit."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--dir", default="", help="turn set folder (default: $BOTSON_HOME/testsets/turns-v4)")
-    parser.add_argument("--condition", default="snr20", choices=("clean", "snr20", "snr10"))
+    parser.add_argument("--condition", default=condition, choices=("clean", "snr20", "snr10"))
     parser.add_argument("--paused-filter", default="", help="only paused items whose id holds this")
     parser.add_argument("--finished-every", type=int, default=3, help="every Nth finished item (0: none)")
     parser.add_argument("--limit", type=int, default=0)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: the items chosen, both modes, a JSON report."""
+    parser = item_parser(__doc__.splitlines()[0], "snr20")
     parser.add_argument("--modes", default="off,on", help="take-back off, on, or both (the order they run)")
     parser.add_argument("--policy", default="", help='ears config overrides as JSON, e.g. {"pause_quiet_db": 0}')
     parser.add_argument("--json", action="store_true")
