@@ -202,8 +202,12 @@ class EarsConfig:
     rejoin_within_ms: int = 1500
     """Full duplex: the person going on over the reply this soon after their last word (the voice has only just
     started: they were pausing mid-sentence, 'I want to learn.' | 'how to dance') rejoins their turn: the reply
-    stops, leaves what the model sees, and the whole sentence is answered. Later words are a new turn. 0: never.
-    Measured with `python -m botson.conversation.heard_duplex` (docs/latency.md, "Session 9: rejoin")."""
+    stops, leaves what the model sees, and the whole sentence is answered. Later words are a new turn. The same
+    window bounds the join of a turn whose reply the person heard no word of (cut while the robot was thinking or
+    within its first word): within it their words wait for the rest; later, the new words are a new turn, and the
+    unanswered question stays in the history (marked for a capable model). 0: never rejoin, and the no-word join
+    has no time limit (as before the window). Measured with `python -m botson.conversation.heard_duplex`
+    (docs/latency.md, "Session 9: rejoin", and "Session 10: the no-word join's window")."""
     rejoin_words: Literal["audio", "text"] = "audio"
     """How a rejoined turn's words are made: 'audio' transcribes the first half's audio and the continuation as
     one utterance, 'text' joins the two transcripts (measured with heard_duplex --policy)."""

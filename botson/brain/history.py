@@ -1,7 +1,9 @@
 """The dialogue so far, fitted to a model's context window: oldest turns go first (or into a summary), the pre-prompt never.
 
 A reply the person cut (barge-in) is kept as what they heard of it; a model is shown it marked as cut where it
-stopped, or (a small model, which copies such a fragment as its next reply) not at all: see CUT_REPLIES.
+stopped, or (a small model, which copies such a fragment as its next reply) not at all: see CUT_REPLIES. A reply
+cut before the person heard a word of it, when they went on to something new (full duplex, past
+ears.rejoin_within_ms), is kept the same way: their words, an empty reply, shown marked as UNANSWERED_NOTE.
 """
 
 from __future__ import annotations
@@ -19,12 +21,17 @@ CUT_REPLIES = ("auto", "marked", "dropped")
 'dropped' (the exchange left out), 'auto' (dropped for a small model, marked for a capable one)."""
 CUT_NOTE = "[the person interrupted here]"
 """Written after the heard words of a cut reply: the model sees that it was cut, and where."""
+UNANSWERED_NOTE = "[the person spoke again before this reply began]"
+"""A cut reply the person heard no word of, in place of its words: the model sees the question went unanswered."""
 _SENTENCE_END = (".", "!", "?", "…")
 
 
 def cut_marked(heard: str) -> str:
-    """The heard words of a cut reply, with the mark that it was cut there ("That would be— [the person ...]")."""
+    """The heard words of a cut reply, with the mark that it was cut there ("That would be— [the person ...]");
+    nothing heard: UNANSWERED_NOTE."""
     heard = heard.strip()
+    if not heard:
+        return UNANSWERED_NOTE
     if heard.endswith(_SENTENCE_END):
         return f"{heard} {CUT_NOTE}"
     return f"{heard.rstrip(',;:')}— {CUT_NOTE}"

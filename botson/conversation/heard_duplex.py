@@ -15,7 +15,10 @@ wall clock (the person goes on whether or not the robot speaks). Per item:
   transcript lacks the sentence's last words);
 - finished: the person says something new (a duplex_script interruption) --follow-after-ms
   after their last word, past the rejoin window: `new turn` (it is answered alone), `false
-  rejoin` (joined with the finished sentence), `follow-up lost`.
+  rejoin` (joined with the finished sentence by the rejoin, TurnRejoined), `false join` (joined
+  by the no-word rule: the person heard no word of the reply, after the voice had started or
+  before), `follow-up lost`. The summary counts the new turns whose first reply was cut before
+  a word (the no-word rule's window kept them apart: finished_unheard_new_turns).
 
     python -m botson.conversation.heard_duplex --condition clean --finished-every 3 --json
     python -m botson.conversation.heard_duplex --words   # the two ways to make a rejoined turn's words
@@ -72,6 +75,8 @@ class DuplexHeard:
     """A rejoin: the reply's audio that went out before its fade (TurnRejoined.heard_ms), milliseconds."""
     barged: bool = False
     """The robot's reply was cut (a barge-in)."""
+    unheard: bool = False
+    """The first reply was cut before the person heard a word of it."""
     full_duplex: bool = True
     """The robot was still in full duplex after the item (False: the echo stage gave up, the mic is muted)."""
 
@@ -112,10 +117,11 @@ def paused_outcome(item: Item, first: Any, second: Any, events: list[Event], spe
 
 
 def finished_outcome(item: Item, follow: str, first: Any, second: Any, events: list[Event]) -> DuplexHeard:
-    """A finished item followed by something new: answered alone (new turn), joined after the robot's voice had
-    started (false rejoin) or before it (joined before the voice), or lost."""
+    """A finished item followed by something new: answered alone (new turn), joined by the rejoin (false rejoin)
+    or by the no-word rule (false join), or lost."""
     row = DuplexHeard(item.id, False, "", first.transcript if first else "", second.transcript if second else "",
-                      barged=bool(first and first.interrupted))
+                      barged=bool(first and first.interrupted), unheard=bool(first and first.interrupted
+                                                                             and not first.reply))
     events = [e for e in events if first is not None and e.turn == first.turn]
     voice_at, cut_at = _first_at(events, "audio_started"), _first_at(events, "reply_interrupted")
     if voice_at is not None and cut_at is not None:
@@ -125,8 +131,10 @@ def finished_outcome(item: Item, follow: str, first: Any, second: Any, events: l
         row.after_end_ms = rejoined.after_end_ms  # type: ignore[attr-defined]
     own = set(_words(item.text)) - set(_words(follow))
     joined = len(own & set(_words(row.answered))) >= max(1, len(own) // 2)  # one word may be the follow-up misheard
-    if rejoined is not None or joined:
-        row.outcome = "false rejoin" if voice_at is not None else "joined before the voice"
+    if rejoined is not None:
+        row.outcome = "false rejoin"
+    elif joined:
+        row.outcome = "false join"
     elif second is None or not set(_words(follow)) & set(_words(row.answered)):
         row.outcome = "follow-up lost"
     else:
@@ -236,7 +244,10 @@ def summary(rows: list[DuplexHeard]) -> dict[str, Any]:
             "rejoin_heard_ms": {"median": statistics.median(heard), "max": max(heard)} if heard else None,
             "rejoin_voice_to_cut_ms": {"median": statistics.median(cut), "max": max(cut)} if cut else None,
             "rejoin_after_end_ms": {"min": min(after), "max": max(after)} if after else None,
+            "finished_new_turns": sum(r.outcome == "new turn" for r in finished),
             "finished_false_rejoins": sum(r.outcome == "false rejoin" for r in finished),
+            "finished_false_joins": sum(r.outcome == "false join" for r in finished),
+            "finished_unheard_new_turns": sum(r.outcome == "new turn" and r.unheard for r in finished),
             "half_duplex_rows": sum(not r.full_duplex for r in rows)}
 
 

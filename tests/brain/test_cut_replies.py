@@ -9,7 +9,7 @@ import re
 import pytest
 
 from botson.brain.brain import Brain
-from botson.brain.history import CUT_NOTE, cut_marked
+from botson.brain.history import CUT_NOTE, UNANSWERED_NOTE, cut_marked
 from botson.brain.reply_schema import reply_json
 from botson.brain.scripted import ScriptedBackend
 from botson.brain.summary import summary_request
@@ -134,3 +134,20 @@ async def test_a_cut_before_any_word_leaves_the_exchange_out_for_every_model() -
     await _answer(brain, JOKE)
     assert STORY not in [m["content"] for m in model.requests[0]]
     assert len(brain.history.exchanges) == len(DEMO_SO_FAR) + 1, "the four turns and the joke"
+
+
+@pytest.mark.parametrize(("name", "shown"), [("openai:gpt-4o", True), (SMALL, False)])
+async def test_a_question_left_unanswered_by_a_new_turn_stays_asked(name: str, shown: bool) -> None:
+    """Full duplex: the person heard no word of the reply and said something new past the window; a capable
+    model sees the question asked and unanswered, a small one (which copies the last assistant turn) does not."""
+    model = ScriptedBackend(name).say(reply_json("happy", "Here is one."))
+    brain = Brain(BOTSON, [model], reply_format="json")
+    _cut_story(brain, "That would be a long story.", "")
+    brain.note_unanswered(5, STORY, "serious")
+    await _answer(brain, JOKE)
+    sent = [m["content"] for m in model.requests[0]]
+    assert (STORY in sent) is shown
+    assert (reply_json("serious", UNANSWERED_NOTE) in sent) is shown
+    assert brain.history.exchanges[4] == ({"role": "user", "content": STORY},
+                                          {"role": "assistant", "content": reply_json("serious", "")})
+    assert cut_marked("") == UNANSWERED_NOTE

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from botson.conversation.heard_duplex import finished_outcome, paused_outcome
+from botson.conversation.heard_duplex import finished_outcome, paused_outcome, summary
 from botson.conversation.result import TurnResult
 from botson.ears.testset import Item
 from botson.events import AudioStarted, ReplyInterrupted, TurnRejoined
@@ -35,4 +35,17 @@ def test_a_new_sentence_after_a_finished_one_is_a_new_turn_even_with_a_word_mish
     misheard = TurnResult(2, "Sorry, what time is it, how?")
     assert finished_outcome(FINISHED, follow, first, misheard, []).outcome == "new turn"
     joined = TurnResult(2, "How are you today? Sorry, what time is it now?")
-    assert finished_outcome(FINISHED, follow, first, joined, [AudioStarted(turn=1, at_ms=1.0)]).outcome == "false rejoin"
+    rejoined = [AudioStarted(turn=1, at_ms=1.0), TurnRejoined(turn=1, at_ms=2.0, after_end_ms=900.0, heard_ms=260.0)]
+    assert finished_outcome(FINISHED, follow, first, joined, rejoined).outcome == "false rejoin"
+
+
+def test_a_new_sentence_joined_after_an_unheard_reply_is_a_false_join_and_one_answered_alone_counts() -> None:
+    unheard = TurnResult(1, "How are you today?", reply="", interrupted=True)
+    follow = "Sorry, what time is it now?"
+    joined = TurnResult(2, "How are you today? Sorry, what time is it now?")
+    row = finished_outcome(FINISHED, follow, unheard, joined, [AudioStarted(turn=1, at_ms=1.0)])
+    assert (row.outcome, row.unheard) == ("false join", True)
+    alone = finished_outcome(FINISHED, follow, unheard, TurnResult(2, follow), [AudioStarted(turn=1, at_ms=1.0)])
+    assert (alone.outcome, alone.unheard) == ("new turn", True)
+    assert summary([row, alone])["finished_false_joins"] == 1
+    assert summary([row, alone])["finished_unheard_new_turns"] == 1

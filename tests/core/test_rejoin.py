@@ -17,12 +17,13 @@ from typing import Any
 from botson.audio import Audio
 from botson.body.sim import SimBody
 from botson.brain.brain import Brain
+from botson.brain.history import UNANSWERED_NOTE
 from botson.brain.scripted import ScriptedBackend
 from botson.config import Config, EarsConfig
 from botson.conversation import Ears, Robot
 from botson.conversation.turns.choose import turn_taking_for
 from botson.conversation.turns.full_duplex import FullDuplex
-from botson.conversation.turns.rejoin import Unanswered, rejoins
+from botson.conversation.turns.rejoin import Unanswered, joins_unheard, rejoins
 from botson.ears.endpoint import Endpointer, make_vad
 from botson.ears.sources import FakeMic
 from botson.events import EventBus
@@ -38,6 +39,9 @@ FIRST, REST, WHOLE = "I want to learn.", "how to dance", "I want to learn how to
 FALSE_START = ("Oh, that is a lovely thing to learn. Many people take lessons for years, and some of them go on "
                "to teach others what they know about it.")
 ANSWER = "Dancing! Let us start with a waltz."
+QUESTION, NEW = "Are we friends?", "Can you tell me a joke instead?"
+LONG_WORD = "Pneumonoultramicroscopicsilicovolcanoconiosis."
+"""A first sentence of one long word (some 3 s of espeak): a cut in its first half leaves no word heard."""
 
 
 def _reply(text: str) -> str:
@@ -112,6 +116,90 @@ async def test_something_new_after_the_window_is_a_new_turn(espeak: Any) -> None
     assert stt.heard_ms[-1] < question.duration_ms + new.duration_ms, "the new words were transcribed alone"
     assert [u["content"] for u, _ in robot.brain.history.exchanges] == ["Tell me about Rome.", "What about Greece?"]
     await robot.close()
+
+
+async def test_words_said_while_the_robot_is_still_thinking_join_within_the_window(espeak: Any) -> None:
+    first, rest = espeak_speech(FIRST), espeak_speech(REST)
+    stt = LengthSTT(max(first.duration_ms, rest.duration_ms) + 300 + END_SILENCE_MS + 300, FIRST, WHOLE)
+    slow = ScriptedBackend(chunk_chars=10_000).say(_reply("Too late."), delay_s=PAUSE_MS / 1000 + 4)
+    robot, mic, events = _robot(espeak, slow.say(_reply(ANSWER)), stt)
+    mic.silence(300)
+    mic.play(first)
+    mic.silence(PAUSE_MS)  # within the window, before any word of the reply
+    mic.play(rest)
+    cut = await robot.hear_and_reply()
+    assert cut is not None and cut.interrupted and cut.reply == "" and not cut.rejoined
+    assert "audio_started" not in _kinds(events) and robot.brain.history.exchanges == []
+    answer = await robot.hear_and_reply()
+    assert answer is not None and answer.transcript == WHOLE and answer.reply == ANSWER
+    assert stt.heard_ms[-1] >= first.duration_ms + rest.duration_ms, "the two audios transcribed as one"
+    assert [u["content"] for u, _ in robot.brain.history.exchanges] == [WHOLE]
+    await robot.close()
+
+
+def _asked_then_new(espeak: Any, backend: ScriptedBackend) -> tuple[Robot, FakeMic, list, LengthSTT, Audio, Audio]:
+    """A robot that will hear QUESTION, and NEW alone or joined to it (NEW's audio is longer than QUESTION's)."""
+    question, new = espeak_speech(QUESTION), espeak_speech(NEW)
+    stt = LengthSTT(question.duration_ms + 300 + END_SILENCE_MS + 200, QUESTION, NEW)
+    robot, mic, events = _robot(espeak, backend, stt)
+    mic.silence(300)
+    mic.play(question)
+    return robot, mic, events, stt, question, new
+
+
+async def _answered_alone(robot: Robot, stt: LengthSTT, question: Audio, new: Audio) -> None:
+    """The next turn is NEW alone; the model is shown QUESTION asked and unanswered before it."""
+    answer = await robot.hear_and_reply()
+    assert answer is not None and answer.transcript == NEW and answer.reply == "Why did the robot cross the road?"
+    assert stt.heard_ms[-1] < question.duration_ms + new.duration_ms, "the new words were transcribed alone"
+    history = robot.brain.history.exchanges
+    assert [u["content"] for u, _ in history] == [QUESTION, NEW]
+    assert json.loads(history[0][1]["content"])["Response"] == "", "the person heard nothing of that reply"
+    backend = robot.brain.backends[0]
+    assert isinstance(backend, ScriptedBackend)
+    shown = [m["content"] for m in backend.requests[-1]]
+    assert shown[-3] == QUESTION and shown[-2].endswith(f"|{UNANSWERED_NOTE}") and shown[-1] == NEW
+
+
+async def test_a_new_sentence_past_the_window_while_the_robot_thinks_is_a_new_turn(espeak: Any) -> None:
+    slow = ScriptedBackend(chunk_chars=10_000).say(_reply("Too late."), delay_s=WINDOW_MS / 1000 + 4)
+    joke = "Why did the robot cross the road?"
+    robot, mic, events, stt, question, new = _asked_then_new(espeak, slow.say(_reply(joke)))
+    mic.silence(WINDOW_MS + 1500)  # the reply is not ready yet: the person says something new, past the window
+    mic.play(new)
+    cut = await robot.hear_and_reply()
+    assert cut is not None and cut.interrupted and cut.reply == "" and not cut.rejoined
+    assert "audio_started" not in _kinds(events)
+    await _answered_alone(robot, stt, question, new)
+    await robot.close()
+
+
+async def test_a_new_sentence_past_the_window_under_the_first_word_is_a_new_turn(espeak: Any) -> None:
+    """docs/latency.md, session 9 run 6: the reply started late, 306 ms of it went out (no word), and the new
+    question 2.5 s after the last word was answered joined with the old one."""
+    joke = "Why did the robot cross the road?"
+    late = ScriptedBackend(chunk_chars=10_000).say(_reply(f"{LONG_WORD} Yes, we are."), delay_s=WINDOW_MS / 1000 + 1.5)
+    robot, mic, events, stt, question, new = _asked_then_new(espeak, late.say(_reply(joke)))
+    said: list[Audio] = []
+
+    def cut_in(event: Any) -> None:  # the person's new question starts with the reply's first audio
+        if event.kind == "audio_started" and not said:
+            said.append(new)
+            mic.play(new)
+
+    robot.bus.listen(cut_in)
+    cut = await robot.hear_and_reply()
+    assert cut is not None and cut.interrupted and cut.reply == "" and not cut.rejoined
+    kinds = _kinds(events)
+    assert kinds.index("audio_started") < kinds.index("barge_in") and "turn_rejoined" not in kinds
+    await _answered_alone(robot, stt, question, new)
+    await robot.close()
+
+
+def test_the_no_word_join_keeps_the_rejoin_window_and_zero_joins_whenever() -> None:
+    assert joins_unheard(speech_end_at_ms=1000.0, onset_at_ms=2400.0, within_ms=1500)
+    assert not joins_unheard(speech_end_at_ms=1000.0, onset_at_ms=3500.0, within_ms=1500)
+    assert joins_unheard(speech_end_at_ms=1000.0, onset_at_ms=9000.0, within_ms=0), "0: the rule before the window"
 
 
 def test_the_window_counts_from_the_last_word_and_zero_never_rejoins() -> None:

@@ -4,10 +4,14 @@ Needs an echo-free mic (an echo canceller between the mic and the voice detector
 without one, the robot falls back to half duplex. The barge-in's audio, from just
 before its onset, is replayed into the next listen, so the new utterance is heard
 whole. What the history keeps of a cut reply is what the person heard of it (a
-model is shown it marked as cut, or a small one not at all: brain.cut_replies); a
-reply cut before its first word leaves the person's words to be answered with the
-next utterance, and so does one the person cut just after it started, within
-ears.rejoin_within_ms of their last word (they were only pausing: turns/rejoin.py).
+model is shown it marked as cut, or a small one not at all: brain.cut_replies). A
+reply the person cut just after it started, within ears.rejoin_within_ms of their
+last word, rejoins the turn (they were only pausing: turns/rejoin.py): their words
+wait to be answered with the next utterance. So do the words of a reply they heard
+no word of, if they went on within the same window; later, what they say is a new
+turn, answered alone, and the history keeps the unanswered turn as asked, its empty
+reply marked (brain.note_unanswered). rejoin_within_ms = 0: no rejoin, and the
+no-word join has no time limit (as before the window).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from botson.conversation.reply import ReplyOutput
 from botson.conversation.result import TurnResult
 from botson.conversation.speculation import Speculator
 from botson.conversation.turns.half_duplex import HalfDuplex
-from botson.conversation.turns.rejoin import Unanswered, rejoins
+from botson.conversation.turns.rejoin import Unanswered, joins_unheard, rejoins
 from botson.ears.bargein import BargeInDetector, ReplayedSource
 from botson.ears.base import AudioSource, Utterance
 from botson.events import (
@@ -49,7 +53,8 @@ class FullDuplex(HalfDuplex):
         self.carried: list[np.ndarray] = []
         """Frames the barge-in watch heard that the next listen must hear first."""
         self.unanswered: Unanswered | None = None
-        """A turn whose reply was cut before the person heard any of it, or rejoined: its words wait."""
+        """A turn whose reply was cut before the person heard any of it (within the window), or rejoined: its words
+        wait."""
         self._paused: ReplyOutput | None = None
         self._last = Unanswered("")
         """The words and audio of the turn being answered."""
@@ -128,8 +133,17 @@ class FullDuplex(HalfDuplex):
         if heard is not None and rejoins(self._speech_end_at_ms, onset_at_ms, self.robot.config.ears.rejoin_within_ms):
             result.rejoined = self._rejoin(heard, turn, onset_at_ms)
         elif not result.reply:
-            self.unanswered = self._last
+            self._unheard(turn, result.sentiment or self.robot.profile.fallback_sentiment, onset_at_ms)
         return result
+
+    def _unheard(self, turn: int, sentiment: str, onset_at_ms: float) -> None:
+        """The person heard no word of the reply: within ears.rejoin_within_ms of their last word their words wait
+        for the rest (they were going on); later, they start a new turn and this one stays in the history, asked
+        and unanswered."""
+        if joins_unheard(self._speech_end_at_ms, onset_at_ms, self.robot.config.ears.rejoin_within_ms):
+            self.unanswered = self._last
+        else:
+            self.robot.brain.note_unanswered(turn, self._last.text, sentiment)
 
     def _rejoin(self, heard: Audio, turn: int, onset_at_ms: float) -> bool:
         """The person was only pausing: the cut reply leaves the history, the turn's words wait for the rest."""
@@ -140,9 +154,9 @@ class FullDuplex(HalfDuplex):
         return True
 
     def _cut_before_reply(self, turn: int, onset_at_ms: float, paused_at_ms: float) -> TurnResult:
-        """The person went on before the reply had started: nothing was said, their words wait."""
+        """The person spoke before the reply had started: nothing was said (their words wait, or stay unanswered)."""
         robot = self.robot
-        self.unanswered = self._last
+        self._unheard(turn, robot.profile.fallback_sentiment, onset_at_ms)
         transcript = self._last.text
         robot.bus.emit(ReplyInterrupted(turn=turn, spoken="", reaction_ms=round(paused_at_ms - onset_at_ms, 1)))
         done_at = now_ms()
