@@ -207,7 +207,8 @@ class EarsConfig:
     within its first word): within it their words wait for the rest; later, the new words are a new turn, and the
     unanswered question stays in the history (marked for a capable model). 0: never rejoin, and the no-word join
     has no time limit (as before the window). Measured with `python -m botson.conversation.heard_duplex`
-    (docs/latency.md, "Session 9: rejoin", and "Session 10: the no-word join's window")."""
+    (docs/latency.md, "Session 9 (issue 12): full duplex rejoins a turn answered too soon", and its session 10
+    paragraph on the no-word join)."""
     rejoin_words: Literal["audio", "text"] = "audio"
     """How a rejoined turn's words are made: 'audio' transcribes the first half's audio and the continuation as
     one utterance, 'text' joins the two transcripts (measured with heard_duplex --policy)."""
