@@ -37,6 +37,9 @@ from botson.events import (
 
 __all__ = ["Endpointer", "EnergyVad", "State", "VoiceDetector", "WebrtcVad", "make_vad"]
 
+QUIET_GATE_AFTER_MS = 400
+"""A pause after speech this long is heard through the VAD's stricter gate (NoiseGatedVad.is_speech_after_quiet),
+milliseconds: past the end-of-turn decision at 200 ms, inside the waits (the unsure 1.2 s, the 2 s hold)."""
 TAIL_MS = 200
 """Silence kept after the last voiced frame, so the recogniser hears the word end."""
 START_GAP_MS = 160
@@ -191,7 +194,7 @@ class Endpointer:
     def _step(self, t: _Turn, frame: np.ndarray, pre_roll: deque[np.ndarray], kept: list[np.ndarray],
               emit: Callable[[Event], object], turn: int) -> bool:
         """Advance the state machine by one frame; True when the turn is over."""
-        voiced = self.vad.is_speech(frame)
+        voiced = self._voiced(t, frame)
         frame_end_ms = t.position_ms + FRAME_MS
         if t.state is State.QUIET:
             if voiced:
@@ -219,6 +222,13 @@ class Endpointer:
         else:
             t.silent_run_ms += FRAME_MS
         return self._transition(t, voiced, pre_roll, kept, emit, turn)
+
+    def _voiced(self, t: _Turn, frame: np.ndarray) -> bool:
+        """The VAD's verdict; in a pause of QUIET_GATE_AFTER_MS or more after speech, its stricter one where it has
+        one (NoiseGatedVad.is_speech_after_quiet: a noise frame does not start a long wait's silence again)."""
+        if t.state is State.STOPPING and t.silent_run_ms >= QUIET_GATE_AFTER_MS:
+            return bool(getattr(self.vad, "is_speech_after_quiet", self.vad.is_speech)(frame))
+        return self.vad.is_speech(frame)
 
     def _transition(self, t: _Turn, voiced: bool, pre_roll: deque[np.ndarray], kept: list[np.ndarray],
                     emit: Callable[[Event], object], turn: int) -> bool:

@@ -94,6 +94,14 @@ class NoiseFloor:
         return self._floor_db
 
 
+QUIET_GATE_DB = 8.0
+"""The gate in a long pause after speech (is_speech_after_quiet), dB over the floor. At the 6 dB gate a frame of
+pink noise that webrtc calls speech started a pause's silence again and was judged as a new pause, on its own
+pitch and words: on the turn set (`botson eval ears --turns`) 8 dB takes the splits from 33 to 24 of 204 and the
+cut finished turns from 4 to 2, with the same waits; 10 dB did as well on splits but cost 1.6 points of word
+error at 10 dB SNR (8 dB: none; docs/latency.md, Session 10)."""
+
+
 class NoiseGatedVad:
     """A VAD whose 'speech' must also stand margin_db above the noise floor (steady noise is not speech)."""
 
@@ -109,12 +117,21 @@ class NoiseGatedVad:
         Digital silence (a muted mic, while the robot speaks) is not the room: it is never speech and
         never counts towards the floor, or the room's noise would pass the gate after every reply; it
         only ages the floor's oldest frames out (a long one forgets the room, as before)."""
+        return self._gated(frame, self.margin_db)
+
+    def is_speech_after_quiet(self, frame: np.ndarray) -> bool:
+        """As is_speech, behind the higher QUIET_GATE_DB: for the endpointer in a long pause after speech, where a
+        noise frame would start the silence again (a voice going on stands higher over the room)."""
+        return self._gated(frame, max(self.margin_db, QUIET_GATE_DB))
+
+    def _gated(self, frame: np.ndarray, margin_db: float) -> bool:
+        """The inner verdict unless the frame is digital silence or within margin_db of the floor."""
         if not frame.any():
             self._floor.forget_oldest()
             return False
         level = frame_level_db(frame)
         floor = self._floor.update(level)
-        if floor is not None and level < floor + self.margin_db:
+        if floor is not None and level < floor + margin_db:
             return False
         return self.inner.is_speech(frame)
 
