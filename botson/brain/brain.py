@@ -182,24 +182,27 @@ class Brain:
 
         Nothing heard: the exchange is left out; the turn loop answers these words with the next ones, or (a new
         turn) keeps them unanswered with note_unanswered."""
-        self._held = None
         if not spoken:
+            self._held = None
             self.history.drop_turn(turn)
             return
-        self.history.amend_or_add(turn, text, reply_json(sentiment, spoken),
-                                  marked_text=reply_json(sentiment, cut_marked(spoken)))
-        self.prefill_next()
+        self._keep_cut(turn, text, spoken, sentiment)
 
     def note_unanswered(self, turn: int, text: str, sentiment: str) -> None:
         """The person heard no word of this turn's reply and went on to something new (a new turn, not their words
         going on): the history keeps their words with an empty reply, and a model is shown it as a cut reply,
         marked unanswered (history.UNANSWERED_NOTE) or not at all (cut_replies_for: a small model copies the
         last assistant turn, note included)."""
+        if text:
+            self._keep_cut(turn, text, "", sentiment)
+        else:
+            self._held = None
+
+    def _keep_cut(self, turn: int, text: str, spoken: str, sentiment: str) -> None:
+        """The exchange as the person heard it, and as a model is shown it (cut_marked)."""
         self._held = None
-        if not text:
-            return
-        self.history.amend_or_add(turn, text, reply_json(sentiment, ""),
-                                  marked_text=reply_json(sentiment, cut_marked("")))
+        self.history.amend_or_add(turn, text, reply_json(sentiment, spoken),
+                                  marked_text=reply_json(sentiment, cut_marked(spoken)))
         self.prefill_next()
 
     def prefill_next(self) -> None:

@@ -18,7 +18,6 @@ import numpy as np
 from botson.audio import SPEECH_RATE_HZ
 from botson.ears.base import FRAME_MS, Utterance
 from botson.ears.endpoint import TAIL_MS
-from botson.ears.vad import frame_level_db
 
 LOUD_OVER_FLOOR_DB = 10.0
 """A frame this far above the utterance's noise floor is still the voice, dB (6 dB let pink noise through)."""
@@ -37,7 +36,9 @@ def last_loud_end_ms(samples: np.ndarray) -> float | None:
     count = len(samples) // size
     if count == 0:
         return None
-    levels = np.array([frame_level_db(samples[i * size:(i + 1) * size]) for i in range(count)])
+    frames = samples[: count * size].astype(np.float64).reshape(count, size)
+    rms = np.sqrt(np.mean(frames**2, axis=1))
+    levels = 20.0 * np.log10(np.maximum(rms, 1e-6) / 32768.0)  # vad.frame_level_db, every frame at once
     heard = levels[levels > DIGITAL_SILENCE_DB]
     if len(heard) == 0:
         return None

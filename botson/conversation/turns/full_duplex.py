@@ -59,8 +59,8 @@ class FullDuplex(HalfDuplex):
         self._paused: ReplyOutput | None = None
         self._last = Unanswered("")
         """The words and audio of the turn being answered."""
-        self._last_word_at_ms = 0.0
-        """When the person's last word ended (not the VAD's last voiced frame: noise lengthens it)."""
+        self._answered: Utterance | None = None
+        """The utterance being answered: when its last word ended is read from it only if the person cuts in."""
 
     @property
     def mutes_mic(self) -> bool:  # type: ignore[override]
@@ -88,7 +88,7 @@ class FullDuplex(HalfDuplex):
         if self.mutes_mic:
             return await super().answer(utterance, turn, speculator)
         detector = self.detector()
-        self._last_word_at_ms = last_word_at_ms(utterance)
+        self._answered = utterance
         answering = asyncio.create_task(super().answer(utterance, turn, speculator))
         watching = asyncio.create_task(detector.watch(ears.source, self._pause, self._resume, turn))
         await asyncio.wait({answering, watching}, return_when=asyncio.FIRST_COMPLETED)
@@ -132,17 +132,21 @@ class FullDuplex(HalfDuplex):
             return self._cut_before_reply(turn, onset_at_ms, paused_at_ms)
         result = await out.cut(onset_at_ms, paused_at_ms)
         heard = out.voice.audio_so_far()
-        if heard is not None and rejoins(self._last_word_at_ms, onset_at_ms, self.robot.config.ears.rejoin_within_ms):
+        if heard is not None and rejoins(self._last_word_at_ms(), onset_at_ms, self.robot.config.ears.rejoin_within_ms):
             result.rejoined = self._rejoin(heard, turn, onset_at_ms)
         elif not result.reply:
             self._unheard(turn, result.sentiment or self.robot.profile.fallback_sentiment, onset_at_ms)
         return result
 
+    def _last_word_at_ms(self) -> float:
+        """When the person's last word ended (not the VAD's last voiced frame: noise lengthens that)."""
+        return last_word_at_ms(self._answered) if self._answered is not None else 0.0
+
     def _unheard(self, turn: int, sentiment: str, onset_at_ms: float) -> None:
         """The person heard no word of the reply: within ears.rejoin_within_ms of their last word their words wait
         for the rest (they were going on); later, they start a new turn and this one stays in the history, asked
         and unanswered."""
-        if joins_unheard(self._last_word_at_ms, onset_at_ms, self.robot.config.ears.rejoin_within_ms):
+        if joins_unheard(self._last_word_at_ms(), onset_at_ms, self.robot.config.ears.rejoin_within_ms):
             self.unanswered = self._last
         else:
             self.robot.brain.note_unanswered(turn, self._last.text, sentiment)
@@ -151,7 +155,7 @@ class FullDuplex(HalfDuplex):
         """The person was only pausing: the cut reply leaves the history, the turn's words wait for the rest."""
         self.robot.brain.history.drop_turn(turn)
         self.unanswered = self._last
-        self.robot.bus.emit(TurnRejoined(turn=turn, after_end_ms=round(onset_at_ms - self._last_word_at_ms, 1),
+        self.robot.bus.emit(TurnRejoined(turn=turn, after_end_ms=round(onset_at_ms - self._last_word_at_ms(), 1),
                                          heard_ms=round(heard.duration_ms, 1)))
         return True
 
